@@ -1,0 +1,102 @@
+use std::path::PathBuf;
+
+/// Everything that can go wrong reading, writing or capturing depth.
+///
+/// Each variant carries what a person needs to fix the input: the path, the line, what was
+/// expected and what was found.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The operating system refused a read or a write.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A text file (labels, predictions, manifest) has a line that does not parse.
+    #[error("{path}:{line}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The 1-based line number.
+        line: usize,
+        /// What was expected and what was found.
+        message: String,
+    },
+    /// A binary or image file is not what its reader expects.
+    #[error("{path}: {message}")]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// What was expected and what was found.
+        message: String,
+    },
+    /// A buffer's length does not match the frame's size.
+    #[error(
+        "buffer of {found} values does not match a {width}x{height} frame ({expected} expected)"
+    )]
+    BufferSize {
+        /// Frame width.
+        width: u32,
+        /// Frame height.
+        height: u32,
+        /// `width * height`.
+        expected: usize,
+        /// The buffer's length.
+        found: usize,
+    },
+    /// A frame inside one sequence has a different size from the first.
+    #[error("{path}: frame is {found_width}x{found_height} but the sequence is {width}x{height}")]
+    SizeChanged {
+        /// The offending frame's file.
+        path: PathBuf,
+        /// The sequence's width.
+        width: u32,
+        /// The sequence's height.
+        height: u32,
+        /// The frame's width.
+        found_width: u32,
+        /// The frame's height.
+        found_height: u32,
+    },
+    /// A camera could not be opened or read.
+    #[error("camera {device}: {message}")]
+    Camera {
+        /// Which device (a URI, a path such as `/dev/video0`, or "first device").
+        device: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+impl Error {
+    /// An [`Error::Io`] for `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// An [`Error::Format`] for `path`.
+    pub fn format(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
+        Error::Format {
+            path: path.into(),
+            message: message.into(),
+        }
+    }
+
+    /// An [`Error::Parse`] at `line` (1-based) of `path`.
+    pub fn parse(path: impl Into<PathBuf>, line: usize, message: impl Into<String>) -> Self {
+        Error::Parse {
+            path: path.into(),
+            line,
+            message: message.into(),
+        }
+    }
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

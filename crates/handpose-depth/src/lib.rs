@@ -1,0 +1,17 @@
+//! Depth frames, camera intrinsics, dataset formats, file replay and camera capture.
+//!
+//! Every depth in this crate is in millimetres as `u16`, with 0 meaning "no reading". Every 3D
+//! point is in millimetres in the camera frame (x right, z forward, y as the [`Intrinsics`] say).
+#![warn(missing_docs)]
+
+mod dataset;
+mod error;
+mod frame;
+mod intrinsics;
+pub mod labels;
+
+pub use dataset::Dataset;
+pub use error::{Error, Result};
+pub use frame::{DepthFrame, LabelImage};
+pub use intrinsics::{Intrinsics, YAxis};
+pub use labels::JointFrame;

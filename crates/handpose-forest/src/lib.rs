@@ -1,0 +1,2 @@
+//! Randomised decision forest on depth-difference features: breadth-first training and per-pixel inference.
+#![warn(missing_docs)]
