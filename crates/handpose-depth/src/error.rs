@@ -61,6 +61,14 @@ pub enum Error {
         /// The frame's height.
         found_height: u32,
     },
+    /// A parameter is out of its valid range.
+    #[error("invalid parameter {name}: {message}")]
+    InvalidParameter {
+        /// The parameter.
+        name: &'static str,
+        /// What was expected and what was found.
+        message: String,
+    },
     /// A camera could not be opened or read.
     #[error("camera {device}: {message}")]
     Camera {

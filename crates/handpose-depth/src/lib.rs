@@ -8,6 +8,7 @@ mod dataset;
 mod error;
 mod frame;
 mod intrinsics;
+pub mod io;
 pub mod labels;
 
 pub use dataset::Dataset;
