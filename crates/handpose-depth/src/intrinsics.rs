@@ -31,6 +31,9 @@ pub struct Intrinsics {
     pub y_axis: YAxis,
 }
 
+// The presets keep the digits their sources publish, beyond f32's precision, so that they can be
+// compared with those sources by eye.
+#[allow(clippy::excessive_precision)]
 impl Intrinsics {
     /// ICVL (Intel Creative camera) as the de-facto evaluation scripts use it.
     pub const ICVL: Intrinsics = Intrinsics {
