@@ -1,7 +1,50 @@
-//! Hand pose estimation from depth: a randomised decision forest labels the hand's parts, and a
-//! rigid-body hand model is pulled onto the labelled cloud (Krejov, Gilbert and Bowden, FG 2015).
+//! # handpose
 //!
-//! This facade re-exports each layer; use the layer crates directly for a smaller build.
+//! Real-time 3D hand pose from a depth camera. A randomised decision forest gives a coarse,
+//! per-voxel labelling of the hand's 17 bones; a 17-body convex hand model is pulled onto the
+//! labelled cloud inside a rigid-body simulation that enforces joint limits, prevents
+//! self-intersection and carries momentum between frames. This is the combined method of
+//! P. Krejov, A. Gilbert and R. Bowden, *Combining Discriminative and Model Based Approaches for
+//! Hand Pose Estimation*, IEEE FG 2015.
+//!
+//! ## The pipeline
+//!
+//! ```text
+//!   DepthSource ──▶ DepthFrame (u16 mm)                                   [depth]
+//!        │
+//!        ▼
+//!   hand segmentation ──▶ hand mask, masked depth                         [voxel]
+//!        │
+//!        ▼
+//!   back-projection ──▶ point cloud (mm) ──▶ voxel-grid centroids          [voxel]
+//!        │                                        │ representative pixels
+//!        ▼                                        ▼
+//!   decision forest, depth-difference features (Eq. 1) ──▶ P(bone | voxel) [forest]
+//!        │
+//!        ▼
+//!   point-to-surface constraints (closest point, Eq. 4) on the labelled body,
+//!   rigid-body simulation with joint limits and self-collision             [fit, model]
+//!        │
+//!        ▼
+//!   TrackedHand: 17 bone poses and centroids, ICVL / NYU / MSRA joints      [fit, eval]
+//! ```
+//!
+//! ## Layers
+//!
+//! | module | crate | what it holds |
+//! |---|---|---|
+//! | [`depth`] | `handpose-depth` | frames, intrinsics, dataset formats, replay, recording, OpenNI2 / V4L2 capture |
+//! | [`model`] | `handpose-model` | the 17-body hand, joint limits, poses, forward kinematics, benchmark joints |
+//! | [`synth`] | `handpose-synth` | synthetic labelled depth with sensor realism |
+//! | [`forest`] | `handpose-forest` | training and inference of the randomised decision forest |
+//! | [`voxel`] | `handpose-voxel` | segmentation, point cloud, voxel grid |
+//! | [`fit`] | `handpose-fit` | the rigid-body fit and the tracker |
+//! | [`eval`] | `handpose-eval` | the benchmarks' metrics and plots |
+//!
+//! ## Features
+//!
+//! - `openni2`: capture from OpenNI2 devices and `.oni` playback (needs `libopenni2-dev`).
+//! - `v4l2`: capture from V4L2 depth cameras streaming `Z16`.
 #![warn(missing_docs)]
 
 #[doc(inline)]
