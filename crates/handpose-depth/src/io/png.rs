@@ -146,7 +146,7 @@ pub fn write_label_png(path: impl AsRef<Path>, labels: &LabelImage) -> Result<()
     )
 }
 
-fn write_png(
+pub(crate) fn write_png(
     path: &Path,
     bytes: &[u8],
     width: u32,
