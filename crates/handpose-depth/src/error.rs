@@ -61,6 +61,18 @@ pub enum Error {
         /// The frame's height.
         found_height: u32,
     },
+    /// A sequence's list names a frame that is in none of the places it may be.
+    #[error("{list}: frame {index} ({name}) not found; looked at {}", tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))]
+    MissingFrame {
+        /// The labels or list file that names the frame.
+        list: PathBuf,
+        /// The frame's 0-based position in the list.
+        index: usize,
+        /// The name as the list gives it.
+        name: String,
+        /// The paths tried, in order.
+        tried: Vec<PathBuf>,
+    },
     /// A parameter is out of its valid range.
     #[error("invalid parameter {name}: {message}")]
     InvalidParameter {

@@ -10,9 +10,14 @@ mod frame;
 mod intrinsics;
 pub mod io;
 pub mod labels;
+pub mod source;
 
 pub use dataset::Dataset;
 pub use error::{Error, Result};
 pub use frame::{DepthFrame, LabelImage};
 pub use intrinsics::{Intrinsics, YAxis};
 pub use labels::JointFrame;
+pub use source::{
+    DepthOnly, DepthSource, FrameFiles, FrameFormat, IcvlSequence, LabelledFrame, LabelledSource,
+    MsraSequence, NyuSequence,
+};

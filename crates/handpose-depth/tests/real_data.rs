@@ -2,7 +2,7 @@
 
 use handpose_depth::io::{DepthUnit, read_depth_png, read_depth_png_with, read_nyu_png};
 use handpose_depth::labels::read_joint_file;
-use handpose_depth::{Dataset, Intrinsics};
+use handpose_depth::{Dataset, Error, Intrinsics, LabelledSource, NyuSequence};
 use std::path::PathBuf;
 
 fn data(rel: &str) -> PathBuf {
@@ -115,4 +115,22 @@ fn sr305_frames_decode_in_eighths_of_a_millimetre() {
     }
     // 8 + 11 frames: SOURCES.md lists no 120.png in the second sequence.
     assert_eq!(frames, 19);
+}
+
+#[test]
+fn the_nyu_sequence_pairs_frame_1_with_line_1_and_reports_the_missing_rest() {
+    let mut seq = NyuSequence::open(
+        data("nyu/groundtruth/nyu_test_groundtruth_label.txt"),
+        data("nyu/groundtruth/nyu_test_list.txt"),
+        data("nyu/frames"),
+    )
+    .unwrap();
+    assert_eq!(seq.len(), 8252);
+    assert_eq!(seq.intrinsics(), Intrinsics::NYU);
+    let first = seq.next().unwrap().unwrap();
+    assert_eq!((first.frame.width(), first.frame.height()), (640, 480));
+    assert_eq!(first.joints.len(), 14);
+    // Only frame 1 of the 8252 is stored here.
+    let e = seq.next().unwrap().unwrap_err();
+    assert!(matches!(e, Error::MissingFrame { index: 1, .. }), "{e}");
 }
