@@ -30,3 +30,41 @@ pub(crate) mod test_util {
             .unwrap()
     }
 }
+
+#[cfg(test)]
+mod round_trip {
+    use super::test_util::tmp;
+    use super::*;
+    use crate::{DepthFrame, Intrinsics};
+    use proptest::prelude::*;
+
+    fn arb_frame() -> impl Strategy<Value = DepthFrame> {
+        (1u32..40, 1u32..30).prop_flat_map(|(w, h)| {
+            proptest::collection::vec(any::<u16>(), (w * h) as usize)
+                .prop_map(move |d| DepthFrame::new(w, h, d, Intrinsics::ICVL).unwrap())
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+        /// Every writer's output reads back to the same frame, for any u16 depth.
+        #[test]
+        fn every_format_round_trips_exactly(f in arb_frame()) {
+            let dir = tmp();
+            let k = Intrinsics::ICVL;
+            let p = dir.path().join("f.png");
+            write_depth_png(&p, &f).unwrap();
+            prop_assert_eq!(&read_depth_png(&p, &k).unwrap(), &f);
+            write_nyu_png(&p, &f).unwrap();
+            prop_assert_eq!(&read_nyu_png(&p, &k).unwrap(), &f);
+            let e = dir.path().join("f.exr");
+            for unit in [DepthUnit::MILLIMETRE, DepthUnit::METRE] {
+                write_depth_exr_with(&e, &f, unit).unwrap();
+                prop_assert_eq!(&read_depth_exr(&e, &k).unwrap(), &f);
+            }
+            let b = dir.path().join("f.bin");
+            write_msra_bin(&b, &f).unwrap();
+            prop_assert_eq!(&read_msra_bin(&b, &k).unwrap(), &f);
+        }
+    }
+}

@@ -6,10 +6,14 @@
 //! [`LabelledSource::depth_only`] turns any of them into a plain depth source.
 
 mod files;
+mod recording;
 mod sequences;
 
 pub use files::{FrameFiles, FrameFormat};
-pub use sequences::{IcvlSequence, MsraSequence, NyuSequence};
+pub use recording::{
+    Manifest, ManifestFrame, RECORDING_FORMAT, RECORDING_VERSION, Recorder, Recording,
+};
+pub use sequences::{ICVL_NO_READING, IcvlSequence, MsraSequence, NyuSequence};
 
 use crate::{DepthFrame, Error, Intrinsics, LabelImage, Result};
 use nalgebra::Point3;

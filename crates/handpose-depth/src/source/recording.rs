@@ -1,0 +1,387 @@
+//! Our own recording format: a folder of 16-bit PNG frames and a `manifest.json`.
+//!
+//! ```text
+//! DIR/manifest.json   {"format": "handpose-recording", "version": 1, "width", "height",
+//!                      "intrinsics": {fx, fy, cx, cy, y_axis},
+//!                      "frames": [{"file": "frames/000000.png", "index": 0, "timestamp_us": 0}, ...]}
+//! DIR/frames/000000.png ...
+//! ```
+
+use super::{DepthSource, SizeCheck};
+use crate::io;
+use crate::{DepthFrame, Error, Intrinsics, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The `format` field of every manifest.
+pub const RECORDING_FORMAT: &str = "handpose-recording";
+/// The manifest version this crate writes and reads.
+pub const RECORDING_VERSION: u32 = 1;
+const MANIFEST: &str = "manifest.json";
+
+/// A recording's `manifest.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Always [`RECORDING_FORMAT`].
+    pub format: String,
+    /// Always [`RECORDING_VERSION`].
+    pub version: u32,
+    /// Frame width in pixels.
+    pub width: u32,
+    /// Frame height in pixels.
+    pub height: u32,
+    /// The camera.
+    pub intrinsics: Intrinsics,
+    /// The frames, in order.
+    pub frames: Vec<ManifestFrame>,
+}
+
+/// One frame of a [`Manifest`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ManifestFrame {
+    /// The PNG, relative to the recording's folder.
+    pub file: String,
+    /// The frame's index in its source.
+    pub index: u64,
+    /// The frame's timestamp in microseconds.
+    pub timestamp_us: u64,
+}
+
+/// Writes frames into a recording folder. The manifest is written by [`Recorder::finish`]
+/// (and, as a fallback, when the recorder is dropped), so an interrupted capture keeps the
+/// frames written so far.
+#[derive(Debug)]
+pub struct Recorder {
+    dir: PathBuf,
+    manifest: Manifest,
+    size: SizeCheck,
+    finished: bool,
+}
+
+impl Recorder {
+    /// Starts a recording in `dir` (created if needed); errors if `dir` already holds one.
+    pub fn create(dir: impl AsRef<Path>, intrinsics: Intrinsics) -> Result<Self> {
+        let dir = dir.as_ref().to_path_buf();
+        if dir.join(MANIFEST).exists() {
+            return Err(Error::format(
+                &dir,
+                "already holds a recording (manifest.json); choose an empty folder",
+            ));
+        }
+        let frames = dir.join("frames");
+        std::fs::create_dir_all(&frames).map_err(|e| Error::io(&frames, e))?;
+        Ok(Recorder {
+            dir,
+            manifest: Manifest {
+                format: RECORDING_FORMAT.into(),
+                version: RECORDING_VERSION,
+                width: 0,
+                height: 0,
+                intrinsics,
+                frames: Vec::new(),
+            },
+            size: SizeCheck::default(),
+            finished: false,
+        })
+    }
+
+    /// Appends a frame; errors if its size or intrinsics differ from the recording's.
+    pub fn write(&mut self, frame: &DepthFrame) -> Result<()> {
+        let file = format!("frames/{:06}.png", self.manifest.frames.len());
+        let path = self.dir.join(&file);
+        self.size.check(&path, frame.width(), frame.height())?;
+        if frame.intrinsics != self.manifest.intrinsics {
+            return Err(Error::format(
+                &path,
+                format!(
+                    "frame {} has intrinsics {:?}, the recording {:?}",
+                    frame.index, frame.intrinsics, self.manifest.intrinsics
+                ),
+            ));
+        }
+        io::write_depth_png(&path, frame)?;
+        self.manifest.width = frame.width();
+        self.manifest.height = frame.height();
+        self.manifest.frames.push(ManifestFrame {
+            file,
+            index: frame.index,
+            timestamp_us: frame.timestamp_us,
+        });
+        Ok(())
+    }
+
+    /// Number of frames written.
+    pub fn len(&self) -> usize {
+        self.manifest.frames.len()
+    }
+
+    /// True before the first frame.
+    pub fn is_empty(&self) -> bool {
+        self.manifest.frames.is_empty()
+    }
+
+    /// Writes the manifest; returns the recording's folder.
+    pub fn finish(mut self) -> Result<PathBuf> {
+        self.write_manifest()?;
+        self.finished = true;
+        Ok(self.dir.clone())
+    }
+
+    /// Records every frame of `source` into `dir`; returns the number of frames. Stops at the
+    /// source's first error (the frames before it are kept and the manifest is written).
+    pub fn record<S: DepthSource>(source: S, dir: impl AsRef<Path>) -> Result<usize> {
+        let mut rec = Recorder::create(dir, source.intrinsics())?;
+        let mut outcome = Ok(());
+        for frame in source {
+            if let Err(e) = frame.and_then(|f| rec.write(&f)) {
+                outcome = Err(e);
+                break;
+            }
+        }
+        let n = rec.len();
+        rec.finish()?;
+        outcome.map(|()| n)
+    }
+
+    fn write_manifest(&self) -> Result<()> {
+        let path = self.dir.join(MANIFEST);
+        let tmp = self.dir.join("manifest.json.tmp");
+        let text = serde_json::to_string_pretty(&self.manifest)
+            .map_err(|e| Error::format(&path, format!("cannot encode the manifest: {e}")))?;
+        // Write then rename, so that a reader never sees half a manifest.
+        std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
+        std::fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))
+    }
+}
+
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        if !self.finished {
+            // Best effort: an error here has nowhere to go, and the frames are on disk.
+            let _ = self.write_manifest();
+        }
+    }
+}
+
+/// Replays a recording written by [`Recorder`], with its own indices and timestamps.
+#[derive(Clone, Debug)]
+pub struct Recording {
+    dir: PathBuf,
+    manifest: Manifest,
+    next: usize,
+}
+
+impl Recording {
+    /// Reads `dir/manifest.json`.
+    pub fn open(dir: impl AsRef<Path>) -> Result<Self> {
+        let dir = dir.as_ref().to_path_buf();
+        let path = dir.join(MANIFEST);
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let manifest: Manifest = serde_json::from_str(&text)
+            .map_err(|e| Error::parse(&path, e.line(), format!("not a recording manifest: {e}")))?;
+        if manifest.format != RECORDING_FORMAT || manifest.version != RECORDING_VERSION {
+            return Err(Error::format(
+                &path,
+                format!(
+                    "format {:?} version {}: expected {RECORDING_FORMAT:?} version {RECORDING_VERSION}",
+                    manifest.format, manifest.version
+                ),
+            ));
+        }
+        Ok(Recording {
+            dir,
+            manifest,
+            next: 0,
+        })
+    }
+
+    /// The manifest.
+    pub fn manifest(&self) -> &Manifest {
+        &self.manifest
+    }
+
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.manifest.frames.len()
+    }
+
+    /// True if the recording has no frame.
+    pub fn is_empty(&self) -> bool {
+        self.manifest.frames.is_empty()
+    }
+
+    /// Loads frame `i`.
+    pub fn load(&self, i: usize) -> Result<DepthFrame> {
+        let m = &self.manifest.frames[i];
+        let path = self.dir.join(&m.file);
+        let frame = io::read_depth_png(&path, &self.manifest.intrinsics)?;
+        SizeCheck(Some((self.manifest.width, self.manifest.height))).check(
+            &path,
+            frame.width(),
+            frame.height(),
+        )?;
+        Ok(frame.with_time(m.index, m.timestamp_us))
+    }
+}
+
+impl Iterator for Recording {
+    type Item = Result<DepthFrame>;
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.next >= self.manifest.frames.len() {
+            return None;
+        }
+        self.next += 1;
+        Some(self.load(self.next - 1))
+    }
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = self.manifest.frames.len() - self.next;
+        (n, Some(n))
+    }
+}
+
+impl DepthSource for Recording {
+    fn intrinsics(&self) -> Intrinsics {
+        self.manifest.intrinsics
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::YAxis;
+    use crate::io::test_util::tmp;
+    use proptest::prelude::*;
+
+    /// An in-memory source for the tests.
+    struct Frames(std::vec::IntoIter<DepthFrame>, Intrinsics);
+    impl Iterator for Frames {
+        type Item = Result<DepthFrame>;
+        fn next(&mut self) -> Option<Self::Item> {
+            self.0.next().map(Ok)
+        }
+    }
+    impl DepthSource for Frames {
+        fn intrinsics(&self) -> Intrinsics {
+            self.1
+        }
+    }
+
+    fn arb_intrinsics() -> impl Strategy<Value = Intrinsics> {
+        (
+            1.0f32..2000.0,
+            1.0f32..2000.0,
+            -10.0f32..700.0,
+            -10.0f32..500.0,
+            any::<bool>(),
+        )
+            .prop_map(|(fx, fy, cx, cy, up)| Intrinsics {
+                fx,
+                fy,
+                cx,
+                cy,
+                y_axis: if up { YAxis::Up } else { YAxis::Down },
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        #[test]
+        fn recording_round_trip_is_exact(
+            k in arb_intrinsics(),
+            w in 1u32..24,
+            h in 1u32..16,
+            n in 0usize..5,
+            seed in any::<u64>(),
+            times in proptest::collection::vec(any::<u64>(), 5),
+        ) {
+            let frames: Vec<DepthFrame> = (0..n)
+                .map(|i| {
+                    let d = (0..w * h)
+                        .map(|p| {
+                            let x = seed
+                                .wrapping_add(u64::from(p).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+                                .wrapping_add(i as u64)
+                                .wrapping_mul(6_364_136_223_846_793_005);
+                            (x >> 48) as u16
+                        })
+                        .collect();
+                    DepthFrame::new(w, h, d, k).unwrap().with_time(seed.wrapping_add(i as u64), times[i])
+                })
+                .collect();
+            let dir = tmp();
+            let out = dir.path().join("rec");
+            let count = Recorder::record(Frames(frames.clone().into_iter(), k), &out).unwrap();
+            prop_assert_eq!(count, n);
+            let rec = Recording::open(&out).unwrap();
+            prop_assert_eq!(rec.intrinsics(), k);
+            let back: Vec<DepthFrame> = rec.map(Result::unwrap).collect();
+            prop_assert_eq!(back, frames);
+        }
+    }
+
+    #[test]
+    fn size_and_intrinsics_changes_are_refused() {
+        let dir = tmp();
+        let mut rec = Recorder::create(dir.path(), Intrinsics::ICVL).unwrap();
+        rec.write(&DepthFrame::empty(4, 4, Intrinsics::ICVL))
+            .unwrap();
+        let e = rec
+            .write(&DepthFrame::empty(5, 4, Intrinsics::ICVL))
+            .unwrap_err();
+        assert!(matches!(e, Error::SizeChanged { .. }), "{e}");
+        let e = rec
+            .write(&DepthFrame::empty(4, 4, Intrinsics::NYU))
+            .unwrap_err();
+        assert!(e.to_string().contains("intrinsics"), "{e}");
+        rec.finish().unwrap();
+        let e = Recorder::create(dir.path(), Intrinsics::ICVL).unwrap_err();
+        assert!(e.to_string().contains("already holds a recording"), "{e}");
+        assert_eq!(Recording::open(dir.path()).unwrap().len(), 1);
+    }
+
+    #[test]
+    fn a_dropped_recorder_still_leaves_a_manifest() {
+        let dir = tmp();
+        {
+            let mut rec = Recorder::create(dir.path(), Intrinsics::ICVL).unwrap();
+            rec.write(&DepthFrame::empty(4, 4, Intrinsics::ICVL))
+                .unwrap();
+        }
+        assert_eq!(Recording::open(dir.path()).unwrap().len(), 1);
+    }
+
+    #[test]
+    fn bad_manifests_and_frames_are_errors() {
+        let dir = tmp();
+        let e = Recording::open(dir.path()).unwrap_err();
+        assert!(matches!(e, Error::Io { .. }), "{e}");
+        std::fs::write(dir.path().join(MANIFEST), "{\n\"format\": 3\n}").unwrap();
+        let e = Recording::open(dir.path()).unwrap_err();
+        assert!(matches!(e, Error::Parse { line: 2, .. }), "{e}");
+        std::fs::remove_file(dir.path().join(MANIFEST)).unwrap();
+        let mut rec = Recorder::create(dir.path(), Intrinsics::ICVL).unwrap();
+        rec.write(&DepthFrame::empty(4, 4, Intrinsics::ICVL))
+            .unwrap();
+        rec.finish().unwrap();
+        // A frame replaced by one of another size.
+        io::write_depth_png(
+            dir.path().join("frames/000000.png"),
+            &DepthFrame::empty(2, 2, Intrinsics::ICVL),
+        )
+        .unwrap();
+        let e = Recording::open(dir.path())
+            .unwrap()
+            .next()
+            .unwrap()
+            .unwrap_err();
+        assert!(matches!(e, Error::SizeChanged { .. }), "{e}");
+        let text = std::fs::read_to_string(dir.path().join(MANIFEST)).unwrap();
+        std::fs::write(
+            dir.path().join(MANIFEST),
+            text.replace("\"version\": 1", "\"version\": 9"),
+        )
+        .unwrap();
+        let e = Recording::open(dir.path()).unwrap_err();
+        assert!(e.to_string().contains("version 9"), "{e}");
+    }
+}
