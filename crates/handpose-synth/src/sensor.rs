@@ -1,0 +1,501 @@
+//! Sensor realism applied to a clean render: depth noise, quantisation, dropout at depth
+//! discontinuities and small holes. Every effect is optional.
+//!
+//! The effects act on the renderer's f32 depth (mm) and labels in place; a pixel that loses its
+//! reading gets depth `INFINITY` (written as 0) and label [`NO_DEPTH`].
+
+use crate::render::{BACKGROUND, NO_DEPTH};
+use crate::{Error, Result};
+use rand::{Rng, RngCore};
+use serde::{Deserialize, Serialize};
+
+/// Gaussian depth noise whose standard deviation grows with depth squared, as for triangulating
+/// and time-of-flight sensors alike: `sigma(z) = sigma_mm + sigma_at_1m_mm * (z / 1 m)^2`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DepthNoise {
+    /// The depth-independent part, mm.
+    pub sigma_mm: f32,
+    /// The part that scales with depth squared, mm at 1 m.
+    pub sigma_at_1m_mm: f32,
+}
+
+/// Depth quantisation with a step that grows with depth squared (disparity quantisation);
+/// never finer than the 1 mm of the `u16` output.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Quantisation {
+    /// Step in mm at 1 m (a Kinect v1 has about 2.8 mm).
+    pub step_at_1m_mm: f32,
+}
+
+/// Readings lost at depth discontinuities (mixed pixels at silhouettes).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EdgeDropout {
+    /// A neighbour this much nearer or farther (mm), or without a reading, makes an edge.
+    pub threshold_mm: f32,
+    /// Probability that an edge pixel loses its reading.
+    pub probability: f32,
+    /// How many pixels wide the edge band is (1 = the edge pixels themselves).
+    pub width_px: u32,
+}
+
+/// Small round holes (specular spots, sensor dropouts) on the hand.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Holes {
+    /// Mean number of holes a frame (Poisson).
+    pub mean_count: f32,
+    /// Smallest radius, pixels.
+    pub min_radius_px: f32,
+    /// Largest radius, pixels.
+    pub max_radius_px: f32,
+}
+
+/// Unchecked sensor parameters; [`check`](SensorParams::check) them before use.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SensorParams {
+    /// Nearer readings are dropped (mm).
+    pub min_range_mm: f32,
+    /// Farther readings are dropped (mm).
+    pub max_range_mm: f32,
+    /// Depth noise, or `None`.
+    pub noise: Option<DepthNoise>,
+    /// Quantisation beyond whole millimetres, or `None`.
+    pub quantisation: Option<Quantisation>,
+    /// Dropout at discontinuities, or `None`.
+    pub edge_dropout: Option<EdgeDropout>,
+    /// Holes, or `None`.
+    pub holes: Option<Holes>,
+}
+
+impl Default for SensorParams {
+    /// A short-range time-of-flight camera like ICVL's (Creative Senz3D class): about 2 mm
+    /// noise on a hand at 400 mm, ragged silhouettes, a few holes.
+    fn default() -> Self {
+        SensorParams {
+            min_range_mm: 150.0,
+            max_range_mm: 2000.0,
+            noise: Some(DepthNoise {
+                sigma_mm: 1.0,
+                sigma_at_1m_mm: 6.0,
+            }),
+            quantisation: Some(Quantisation { step_at_1m_mm: 2.8 }),
+            edge_dropout: Some(EdgeDropout {
+                threshold_mm: 15.0,
+                probability: 0.5,
+                width_px: 1,
+            }),
+            holes: Some(Holes {
+                mean_count: 3.0,
+                min_radius_px: 1.0,
+                max_radius_px: 3.0,
+            }),
+        }
+    }
+}
+
+impl SensorParams {
+    /// A perfect sensor: only the range limits and the 1 mm of the output.
+    pub fn clean() -> Self {
+        SensorParams {
+            noise: None,
+            quantisation: None,
+            edge_dropout: None,
+            holes: None,
+            ..SensorParams::default()
+        }
+    }
+
+    /// Validates every value.
+    pub fn check(self) -> Result<SensorConfig> {
+        let finite_nonneg = |name: &'static str, v: f32| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(Error::param(name, format!("{v} must be finite and >= 0")))
+            }
+        };
+        finite_nonneg("min_range_mm", self.min_range_mm)?;
+        finite_nonneg("max_range_mm", self.max_range_mm)?;
+        if self.max_range_mm <= self.min_range_mm {
+            return Err(Error::param(
+                "max_range_mm",
+                format!(
+                    "{} must exceed min_range_mm {}",
+                    self.max_range_mm, self.min_range_mm
+                ),
+            ));
+        }
+        if let Some(n) = &self.noise {
+            finite_nonneg("noise.sigma_mm", n.sigma_mm)?;
+            finite_nonneg("noise.sigma_at_1m_mm", n.sigma_at_1m_mm)?;
+        }
+        if let Some(q) = &self.quantisation {
+            finite_nonneg("quantisation.step_at_1m_mm", q.step_at_1m_mm)?;
+        }
+        if let Some(e) = &self.edge_dropout {
+            finite_nonneg("edge_dropout.threshold_mm", e.threshold_mm)?;
+            if !(0.0..=1.0).contains(&e.probability) {
+                return Err(Error::param(
+                    "edge_dropout.probability",
+                    format!("{} must be in [0, 1]", e.probability),
+                ));
+            }
+            if e.width_px == 0 || e.width_px > 8 {
+                return Err(Error::param(
+                    "edge_dropout.width_px",
+                    format!("{} must be 1..=8", e.width_px),
+                ));
+            }
+        }
+        if let Some(h) = &self.holes {
+            finite_nonneg("holes.mean_count", h.mean_count)?;
+            if h.mean_count > 100.0 {
+                return Err(Error::param(
+                    "holes.mean_count",
+                    format!("{} must be <= 100", h.mean_count),
+                ));
+            }
+            finite_nonneg("holes.min_radius_px", h.min_radius_px)?;
+            if !(h.max_radius_px.is_finite() && h.max_radius_px >= h.min_radius_px) {
+                return Err(Error::param(
+                    "holes.max_radius_px",
+                    format!(
+                        "{} must be finite and >= min_radius_px {}",
+                        h.max_radius_px, h.min_radius_px
+                    ),
+                ));
+            }
+        }
+        Ok(SensorConfig(self))
+    }
+}
+
+/// Checked sensor parameters.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SensorConfig(SensorParams);
+
+impl SensorConfig {
+    /// The parameters.
+    pub fn params(&self) -> &SensorParams {
+        &self.0
+    }
+}
+
+/// Applies a [`SensorConfig`] to frames, reusing its scratch buffers.
+#[derive(Clone, Debug)]
+pub struct Sensor {
+    config: SensorConfig,
+    edge: Vec<u8>,
+    edge_next: Vec<u8>,
+}
+
+impl Sensor {
+    /// A sensor with `config`.
+    pub fn new(config: SensorConfig) -> Sensor {
+        Sensor {
+            config,
+            edge: Vec::new(),
+            edge_next: Vec::new(),
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SensorConfig {
+        &self.config
+    }
+
+    /// Degrades a clean render in place: `depth` (mm, `INFINITY` = none) and `labels`, row-major
+    /// with `width` columns. All randomness comes from `rng`, in a fixed pixel order.
+    pub fn apply(
+        &mut self,
+        depth: &mut [f32],
+        labels: &mut [u8],
+        width: usize,
+        rng: &mut impl RngCore,
+    ) {
+        let p = self.config.0;
+        debug_assert_eq!(depth.len(), labels.len());
+        let height = depth.len() / width.max(1);
+        // Discontinuities are a property of the true surface: find them before noise.
+        if let Some(e) = p.edge_dropout {
+            self.mark_edges(depth, width, height, e);
+            for (z, &edge) in depth.iter_mut().zip(&self.edge) {
+                if edge != 0 && rng.random::<f32>() < e.probability {
+                    *z = f32::INFINITY;
+                }
+            }
+        }
+        if let Some(h) = p.holes {
+            punch_holes(depth, labels, width, height, h, rng);
+        }
+        for z in depth.iter_mut() {
+            if !z.is_finite() {
+                continue;
+            }
+            let m = *z * 1e-3;
+            if let Some(n) = p.noise {
+                let sigma = n.sigma_mm + n.sigma_at_1m_mm * m * m;
+                *z += sigma * fast_normal(rng);
+            }
+            if let Some(q) = p.quantisation {
+                let step = (q.step_at_1m_mm * m * m).max(1.0);
+                *z = (*z / step).round() * step;
+            }
+            if *z < p.min_range_mm || *z > p.max_range_mm {
+                *z = f32::INFINITY;
+            }
+        }
+        for (z, l) in depth.iter().zip(labels.iter_mut()) {
+            if !z.is_finite() {
+                *l = NO_DEPTH;
+            }
+        }
+    }
+
+    fn mark_edges(&mut self, depth: &[f32], w: usize, h: usize, e: EdgeDropout) {
+        self.edge.clear();
+        self.edge.resize(depth.len(), 0);
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                let z = depth[i];
+                if !z.is_finite() {
+                    continue;
+                }
+                let differs = |j: usize| {
+                    let n = depth[j];
+                    !n.is_finite() || (n - z).abs() > e.threshold_mm
+                };
+                if (x > 0 && differs(i - 1))
+                    || (x + 1 < w && differs(i + 1))
+                    || (y > 0 && differs(i - w))
+                    || (y + 1 < h && differs(i + w))
+                {
+                    self.edge[i] = 1;
+                }
+            }
+        }
+        for _ in 1..e.width_px {
+            self.edge_next.clone_from(&self.edge);
+            for y in 0..h {
+                for x in 0..w {
+                    let i = y * w + x;
+                    if self.edge[i] != 0 && depth[i].is_finite() {
+                        continue;
+                    }
+                    let near = (x > 0 && self.edge[i - 1] != 0)
+                        || (x + 1 < w && self.edge[i + 1] != 0)
+                        || (y > 0 && self.edge[i - w] != 0)
+                        || (y + 1 < h && self.edge[i + w] != 0);
+                    if near && depth[i].is_finite() {
+                        self.edge_next[i] = 1;
+                    }
+                }
+            }
+            std::mem::swap(&mut self.edge, &mut self.edge_next);
+        }
+    }
+}
+
+/// Punches round holes centred on hand pixels (labels below [`BACKGROUND`]).
+fn punch_holes(
+    depth: &mut [f32],
+    labels: &[u8],
+    w: usize,
+    h: usize,
+    holes: Holes,
+    rng: &mut impl RngCore,
+) {
+    let count = poisson(holes.mean_count, rng);
+    for _ in 0..count {
+        // Rejection sampling of a hand pixel; a frame without hand simply gets no hole.
+        let mut centre = None;
+        for _ in 0..64 {
+            let i = rng.random_range(0..depth.len());
+            if labels[i] < BACKGROUND && depth[i].is_finite() {
+                centre = Some(i);
+                break;
+            }
+        }
+        let Some(c) = centre else { continue };
+        let r =
+            holes.min_radius_px + rng.random::<f32>() * (holes.max_radius_px - holes.min_radius_px);
+        let (cx, cy) = ((c % w) as i64, (c / w) as i64);
+        let ri = r.ceil() as i64;
+        for dy in -ri..=ri {
+            for dx in -ri..=ri {
+                let (x, y) = (cx + dx, cy + dy);
+                if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
+                    continue;
+                }
+                if ((dx * dx + dy * dy) as f32) <= r * r {
+                    depth[y as usize * w + x as usize] = f32::INFINITY;
+                }
+            }
+        }
+    }
+}
+
+/// A Poisson variate by Knuth's product method (fine for the small means used here).
+fn poisson(mean: f32, rng: &mut impl RngCore) -> u32 {
+    let limit = (-mean).exp();
+    let mut k = 0;
+    let mut p = rng.random::<f32>();
+    while p > limit && k < 1000 {
+        k += 1;
+        p *= rng.random::<f32>();
+    }
+    k
+}
+
+/// An approximately standard normal variate from one 64-bit draw: the sum of four 16-bit
+/// uniforms (Irwin–Hall), rescaled to unit variance. Bounded at ±3.46: sensor noise has no
+/// use for farther tails, and this is several times cheaper than Box–Muller per pixel.
+#[inline]
+pub fn fast_normal(rng: &mut impl RngCore) -> f32 {
+    let r = rng.next_u64();
+    let s = (r & 0xffff) + ((r >> 16) & 0xffff) + ((r >> 32) & 0xffff) + (r >> 48);
+    // Four U(0, 65535): mean 2 * 65535, variance 4 * 65536^2 / 12.
+    const MEAN: f32 = 2.0 * 65535.0;
+    const INV_SD: f32 = 1.0 / (65536.0 * 0.577_350_3);
+    (s as f32 - MEAN) * INV_SD
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_pcg::Pcg64Mcg;
+
+    /// A 40x30 scene: wall at 800 mm, a 10x10 "hand" square at 400 mm labelled 1.
+    fn scene() -> (Vec<f32>, Vec<u8>) {
+        let (w, h) = (40, 30);
+        let mut d = vec![800.0f32; w * h];
+        let mut l = vec![BACKGROUND; w * h];
+        for y in 10..20 {
+            for x in 15..25 {
+                d[y * w + x] = 400.0;
+                l[y * w + x] = 1;
+            }
+        }
+        (d, l)
+    }
+
+    #[test]
+    fn the_fast_normal_has_unit_variance_and_zero_mean() {
+        let mut rng = Pcg64Mcg::seed_from_u64(1);
+        let n = 200_000;
+        let xs: Vec<f32> = (0..n).map(|_| fast_normal(&mut rng)).collect();
+        let mean = xs.iter().sum::<f32>() / n as f32;
+        let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f32>() / n as f32;
+        // Standard errors at n = 2e5: mean 0.0022, variance about 0.003.
+        assert!(mean.abs() < 0.01, "{mean}");
+        assert!((var - 1.0).abs() < 0.015, "{var}");
+    }
+
+    #[test]
+    fn noise_grows_with_depth_squared() {
+        let params = SensorParams {
+            noise: Some(DepthNoise {
+                sigma_mm: 0.0,
+                sigma_at_1m_mm: 8.0,
+            }),
+            ..SensorParams::clean()
+        };
+        let mut s = Sensor::new(params.check().unwrap());
+        let mut rng = Pcg64Mcg::seed_from_u64(2);
+        let sd_at = |z: f32, s: &mut Sensor, rng: &mut Pcg64Mcg| {
+            let mut d = vec![z; 20_000];
+            let mut l = vec![1u8; 20_000];
+            s.apply(&mut d, &mut l, 200, rng);
+            (d.iter().map(|v| (v - z) * (v - z)).sum::<f32>() / d.len() as f32).sqrt()
+        };
+        let near = sd_at(500.0, &mut s, &mut rng);
+        let far = sd_at(1000.0, &mut s, &mut rng);
+        // Expected 2 mm and 8 mm; 20,000 samples give the sd to about 1 %.
+        assert!((near - 2.0).abs() < 0.1, "{near}");
+        assert!((far - 8.0).abs() < 0.3, "{far}");
+    }
+
+    #[test]
+    fn edge_dropout_only_removes_pixels_at_discontinuities() {
+        let params = SensorParams {
+            edge_dropout: Some(EdgeDropout {
+                threshold_mm: 20.0,
+                probability: 1.0,
+                width_px: 1,
+            }),
+            ..SensorParams::clean()
+        };
+        let mut s = Sensor::new(params.check().unwrap());
+        let (mut d, mut l) = scene();
+        s.apply(&mut d, &mut l, 40, &mut Pcg64Mcg::seed_from_u64(3));
+        // The square's border (36 px) and the wall's ring around it (40 px) go, nothing else.
+        let lost: Vec<usize> = (0..d.len()).filter(|&i| !d[i].is_finite()).collect();
+        assert_eq!(lost.len(), 36 + 40);
+        assert!(lost.iter().all(|&i| l[i] == NO_DEPTH));
+        assert!(d[15 * 40 + 20].is_finite() && d[0].is_finite());
+    }
+
+    #[test]
+    fn holes_land_on_the_hand_and_quantisation_snaps_far_depths() {
+        let params = SensorParams {
+            holes: Some(Holes {
+                mean_count: 4.0,
+                min_radius_px: 1.0,
+                max_radius_px: 1.0,
+            }),
+            quantisation: Some(Quantisation { step_at_1m_mm: 8.0 }),
+            ..SensorParams::clean()
+        };
+        let mut s = Sensor::new(params.check().unwrap());
+        let mut any = false;
+        for seed in 0..20 {
+            let (mut d, mut l) = scene();
+            s.apply(&mut d, &mut l, 40, &mut Pcg64Mcg::seed_from_u64(seed));
+            for y in 0..30 {
+                for x in 0..40 {
+                    let i = y * 40 + x;
+                    if !d[i].is_finite() {
+                        any = true;
+                        // A radius-1 hole centred on the square reaches at most 1 px outside.
+                        assert!((14..=25).contains(&x) && (9..=20).contains(&y), "{x},{y}");
+                    }
+                }
+            }
+            // At 800 mm the step is 8 * 0.64 = 5.12 mm: 800 -> 798.72 (156 steps).
+            assert!((d[0] - 156.0 * 5.12).abs() < 1e-2, "{}", d[0]);
+        }
+        assert!(any, "20 frames with 4 holes on average made none");
+    }
+
+    #[test]
+    fn bad_parameters_are_named() {
+        let mut p = SensorParams::default();
+        p.edge_dropout.as_mut().unwrap().probability = 1.5;
+        let e = p.check().unwrap_err();
+        assert!(e.to_string().contains("edge_dropout.probability"), "{e}");
+        let p = SensorParams {
+            max_range_mm: 100.0,
+            ..SensorParams::default()
+        };
+        assert!(p.check().is_err());
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_frame() {
+        let mut s = Sensor::new(SensorParams::default().check().unwrap());
+        let run = |s: &mut Sensor| {
+            let (mut d, mut l) = scene();
+            s.apply(&mut d, &mut l, 40, &mut Pcg64Mcg::seed_from_u64(9));
+            (d, l)
+        };
+        let a = run(&mut s);
+        let b = run(&mut s);
+        assert_eq!(a.1, b.1);
+        assert!(
+            a.0.iter()
+                .zip(&b.0)
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+        );
+    }
+}
