@@ -1,2 +1,21 @@
 //! Hand segmentation, back-projection and voxel-grid subsampling of depth frames.
+//!
+//! The first stage of the tracker (Krejov et al. 2015, Section III-A): a raw depth frame in, the
+//! hand out, as a pixel mask and contour, a depth frame in which everything else is 0 (what
+//! the forest reads), a cloud in millimetres and its voxel-grid subsampling, each voxel linked
+//! to a representative pixel.
+//!
+//! The hand is the nearest connected object to the camera: region growing over depth
+//! continuity from the nearest reading (or from the reading nearest a [`Hint`]), then a sphere
+//! of hand size around its centre. An object that fills the sphere (a wall, a table), or goes
+//! on beyond it along a long cut, or is too small, is "no hand". `docs/segmentation.md` in the
+//! repository has the details and the measured figures.
 #![warn(missing_docs)]
+
+mod error;
+mod extractor;
+mod params;
+
+pub use error::{Error, Result};
+pub use extractor::{Aabb, Hand, HandExtractor, Hint, Rejection};
+pub use params::{ExtractorParams, ValidExtractorParams};

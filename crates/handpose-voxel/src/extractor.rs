@@ -1,0 +1,777 @@
+//! The per-frame stage: find the hand, cut it out, back-project, drop outliers, voxelise.
+
+use crate::{Error, ExtractorParams, Result, ValidExtractorParams};
+use handpose_depth::{DepthFrame, Intrinsics};
+use nalgebra::{Point3, Vector3};
+
+/// Where to look for the hand, when something already knows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Hint {
+    /// The hand centre found in the previous frame (mm, camera frame). The hand is looked for
+    /// within `hand_radius_mm` of it and the centre is refined from there.
+    Previous(Point3<f32>),
+    /// A hand centre supplied with the data as `(u, v, d)` (pixels, pixels, mm), such as ICVL's
+    /// `icvl_center.txt`. It is used as the centre as is.
+    CentreUvd(Point3<f32>),
+}
+
+/// Why the last frame gave no hand (see [`HandExtractor::last_rejection`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Rejection {
+    /// No reading in the depth band (or near the hint) other than noise specks.
+    Empty,
+    /// The nearest object is smaller than `min_area_mm2`.
+    TooSmall {
+        /// Its surface in mm² inside the hand sphere.
+        area_mm2: f32,
+    },
+    /// The nearest object fills more of the hand sphere than a hand can (`max_area_mm2`):
+    /// a wall, a table, a body.
+    TooLarge {
+        /// Its surface in mm² inside the hand sphere.
+        area_mm2: f32,
+    },
+    /// The nearest object continues beyond the hand sphere along more than `max_cut_mm`: a
+    /// surface larger than a hand, not a hand and forearm.
+    Surface {
+        /// Length of the cut in mm.
+        cut_mm: f32,
+    },
+    /// The kept points span less than `min_extent_mm`.
+    SmallExtent {
+        /// Diagonal of their bounding box, mm.
+        extent_mm: f32,
+    },
+    /// Fewer than `min_voxels` voxels.
+    FewVoxels {
+        /// The number of occupied voxels.
+        voxels: usize,
+    },
+}
+
+/// An axis-aligned box in the camera frame (mm).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Smallest x, y, z.
+    pub min: Point3<f32>,
+    /// Largest x, y, z.
+    pub max: Point3<f32>,
+}
+
+impl Aabb {
+    /// Size along x, y and z.
+    pub fn extent(&self) -> Vector3<f32> {
+        self.max - self.min
+    }
+}
+
+/// A segmented hand: views into the [`HandExtractor`]'s buffers, valid until its next call.
+///
+/// Image coordinates are `(column, row)`. Clone what you need to keep (`points.to_vec()`).
+#[derive(Clone, Copy, Debug)]
+pub struct Hand<'a> {
+    /// Frame width.
+    pub width: u32,
+    /// Frame height.
+    pub height: u32,
+    /// Row-major, `true` on hand pixels.
+    pub mask: &'a [bool],
+    /// The mask's boundary pixels (hand pixels with a 4-neighbour that is not hand, or on the
+    /// image border), in raster order. Holes in the mask have their boundary here too.
+    pub contour: &'a [(u16, u16)],
+    /// The input frame with every non-hand pixel set to 0: what the forest reads.
+    pub masked_depth: &'a DepthFrame,
+    /// The centre of the hand sphere (mm): pass it back as [`Hint::Previous`] next frame.
+    pub centre: Point3<f32>,
+    /// The box around every kept point.
+    pub bounds: Aabb,
+    /// Every hand pixel back-projected (mm), in raster order.
+    pub cloud: &'a [Point3<f32>],
+    /// The pixel of each `cloud` point.
+    pub cloud_pixels: &'a [(u16, u16)],
+    /// The voxel grid: one point per occupied voxel, the centroid of its points, ordered by
+    /// voxel index (y, then x, then z, each increasing).
+    pub points: &'a [Point3<f32>],
+    /// For each voxel, the hand pixel whose point is nearest its centroid.
+    pub pixels: &'a [(u16, u16)],
+    /// For each voxel, how many hand pixels fell into it.
+    pub counts: &'a [u32],
+    /// The hand's surface as the camera sees it (mm²).
+    pub area_mm2: f32,
+    /// Length (mm) of the cut where the object went on beyond the hand sphere (the forearm).
+    pub cut_mm: f32,
+}
+
+impl Hand<'_> {
+    /// Whether pixel `(u, v)` (rounded to the nearest pixel) is a hand pixel; `false` off the image.
+    pub fn contains(&self, u: f32, v: f32) -> bool {
+        let (x, y) = (u.round(), v.round());
+        if !(x >= 0.0 && y >= 0.0 && x < self.width as f32 && y < self.height as f32) {
+            return false;
+        }
+        self.mask[y as usize * self.width as usize + x as usize]
+    }
+
+    /// Number of hand pixels.
+    pub fn pixel_count(&self) -> usize {
+        self.cloud.len()
+    }
+}
+
+/// Finds the hand in depth frames. Owns every buffer, so once it has seen a frame of a given
+/// size it does not allocate again.
+///
+/// ```
+/// use handpose_depth::{DepthFrame, Intrinsics};
+/// use handpose_voxel::{ExtractorParams, HandExtractor};
+/// let mut ex = HandExtractor::new(ExtractorParams::qvga().check()?);
+/// let empty = DepthFrame::empty(320, 240, Intrinsics::ICVL);
+/// assert!(ex.extract(&empty, None, None)?.is_none());
+/// # Ok::<(), handpose_voxel::Error>(())
+/// ```
+#[derive(Debug)]
+pub struct HandExtractor {
+    params: ValidExtractorParams,
+    width: u32,
+    height: u32,
+    /// Per pixel, the attempt that visited it (see `generation`).
+    stamp: Vec<u32>,
+    /// Increases with every region-growing attempt; stamps from earlier frames are below
+    /// `frame_start`, so nothing is cleared between frames.
+    generation: u32,
+    frame_start: u32,
+    /// Per pixel, its back-projection (valid on the current object's pixels only).
+    xyz: Vec<Point3<f32>>,
+    /// The current object's pixels, in the order they were reached.
+    object: Vec<u32>,
+    /// Object pixels where it leaves the image or the growing sphere (where the arm goes on).
+    roots: Vec<u32>,
+    /// Per pixel, hops from the roots (valid on the object's pixels only).
+    hops: Vec<u32>,
+    queue: Vec<u32>,
+    /// Hand pixels before outlier removal.
+    kept: Vec<u32>,
+    keep_flag: Vec<bool>,
+    mask: Vec<bool>,
+    masked: DepthFrame,
+    cloud: Vec<Point3<f32>>,
+    cloud_pixels: Vec<(u16, u16)>,
+    contour: Vec<(u16, u16)>,
+    keys: Vec<(u64, u32)>,
+    points: Vec<Point3<f32>>,
+    pixels: Vec<(u16, u16)>,
+    counts: Vec<u32>,
+    rejection: Option<Rejection>,
+}
+
+/// The 8 neighbour offsets (dx, dy).
+const NEIGHBOURS: [(i32, i32); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (-1, -1),
+    (1, -1),
+    (-1, 1),
+];
+
+impl HandExtractor {
+    /// An extractor with these parameters; buffers are sized on the first frame.
+    pub fn new(params: ValidExtractorParams) -> Self {
+        HandExtractor {
+            params,
+            width: 0,
+            height: 0,
+            stamp: Vec::new(),
+            generation: 0,
+            frame_start: 0,
+            xyz: Vec::new(),
+            object: Vec::new(),
+            roots: Vec::new(),
+            hops: Vec::new(),
+            queue: Vec::new(),
+            kept: Vec::new(),
+            keep_flag: Vec::new(),
+            mask: Vec::new(),
+            masked: DepthFrame::empty(0, 0, Intrinsics::ICVL),
+            cloud: Vec::new(),
+            cloud_pixels: Vec::new(),
+            contour: Vec::new(),
+            keys: Vec::new(),
+            points: Vec::new(),
+            pixels: Vec::new(),
+            counts: Vec::new(),
+            rejection: None,
+        }
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &ValidExtractorParams {
+        &self.params
+    }
+
+    /// Why the last call returned `Ok(None)`; `None` after a call that found a hand.
+    pub fn last_rejection(&self) -> Option<Rejection> {
+        self.rejection
+    }
+
+    /// Segments one frame. `hint` says where the hand was or is; `band` (inclusive, mm)
+    /// replaces the parameters' depth range for this frame. `Ok(None)` means no hand (see
+    /// [`last_rejection`](Self::last_rejection)); errors are for frames that cannot be read
+    /// (a side over 65,535 pixels, intrinsics that are not finite and positive).
+    pub fn extract(
+        &mut self,
+        frame: &DepthFrame,
+        hint: Option<Hint>,
+        band: Option<(u16, u16)>,
+    ) -> Result<Option<Hand<'_>>> {
+        let k = frame.intrinsics;
+        self.prepare(frame)?;
+        let p = *self.params.get();
+        let (lo, hi) = band.unwrap_or((p.min_depth_mm, p.max_depth_mm));
+        let lo = lo.max(1);
+        self.rejection = None;
+        self.frame_start = self.generation.wrapping_add(1);
+        let (w, h) = (self.width as usize, self.height as usize);
+        let depth = frame.depth();
+        let f_mean = (k.fx * k.fy).sqrt();
+
+        let hint_xyz = match hint {
+            Some(Hint::Previous(c)) => Some(c),
+            Some(Hint::CentreUvd(c)) => Some(k.uvd_to_xyz(&c)),
+            None => None,
+        };
+        if let Some(c) = hint_xyz
+            && !(c.coords.iter().all(|v| v.is_finite()) && c.z > 0.0)
+        {
+            return Err(self.frame_error(
+                frame,
+                format!("hint {c:?} is not a point in front of the camera"),
+            ));
+        }
+        // The pixel window in which hint-guided seeds are searched.
+        let window = match hint_xyz {
+            Some(c) => sphere_window(&k, &c, p.hand_radius_mm, w, h),
+            None => (0, 0, w, h),
+        };
+
+        // Seeds: the nearest unvisited reading (near the hint, if any); an object smaller than
+        // a speck is noise, so the next nearest is tried.
+        let mut found = false;
+        for _ in 0..p.max_seed_attempts {
+            let Some(seed) =
+                self.nearest_seed(depth, lo, hi, window, hint_xyz, &k, p.hand_radius_mm)
+            else {
+                break;
+            };
+            let centre = hint_xyz.unwrap_or_else(|| self.xyz_of(depth, &k, seed));
+            let area = self.grow(depth, &k, seed, lo, hi, &centre, p.grow_radius_mm, &p);
+            if area >= p.speck_area_mm2 {
+                found = true;
+                break;
+            }
+        }
+        if !found {
+            return Ok(self.reject(Rejection::Empty));
+        }
+
+        // The hand centre.
+        let r2 = p.hand_radius_mm * p.hand_radius_mm;
+        let mut centre = match (hint, hint_xyz) {
+            (Some(Hint::CentreUvd(_)), Some(c)) => c,
+            (Some(Hint::Previous(_)), Some(c)) => c,
+            _ => {
+                let end = self.free_end();
+                let e = self.xyz[end];
+                let re2 = p.end_radius_mm * p.end_radius_mm;
+                centroid(
+                    self.object
+                        .iter()
+                        .map(|&i| self.xyz[i as usize])
+                        .filter(|q| (q - e).norm_squared() <= re2),
+                )
+                .expect("the object has at least its free end")
+            }
+        };
+        if !matches!(hint, Some(Hint::CentreUvd(_))) {
+            for _ in 0..p.centre_iterations {
+                let c0 = centre;
+                if let Some(c) = centroid(
+                    self.object
+                        .iter()
+                        .map(|&i| self.xyz[i as usize])
+                        .filter(|q| (q - c0).norm_squared() <= r2),
+                ) {
+                    centre = c;
+                }
+            }
+        }
+
+        // Cut to the sphere; measure the object's surface inside it and the cut's length.
+        self.kept.clear();
+        for &i in &self.object {
+            if (self.xyz[i as usize] - centre).norm_squared() <= r2 {
+                self.kept.push(i);
+                self.mask[i as usize] = true;
+            }
+        }
+        let mut cut_mm = 0.0f32;
+        for &i in &self.object {
+            let i = i as usize;
+            if self.mask[i] {
+                continue;
+            }
+            let (x, y) = ((i % w) as i32, (i / w) as i32);
+            let touches = NEIGHBOURS[..4].iter().any(|&(dx, dy)| {
+                let (nx, ny) = (x + dx, y + dy);
+                nx >= 0
+                    && ny >= 0
+                    && (nx as usize) < w
+                    && (ny as usize) < h
+                    && self.mask[ny as usize * w + nx as usize]
+            });
+            if touches {
+                cut_mm += self.xyz[i].z / f_mean;
+            }
+        }
+
+        // Isolated outliers: too few hand points close by in the image neighbourhood.
+        let rad2 = p.outlier_radius_mm * p.outlier_radius_mm;
+        let win = p.outlier_window as i32;
+        self.keep_flag.clear();
+        for &i in &self.kept {
+            let i = i as usize;
+            let (x, y) = ((i % w) as i32, (i / w) as i32);
+            let q = self.xyz[i];
+            let mut n = 0u32;
+            'win: for ny in (y - win).max(0)..=(y + win).min(h as i32 - 1) {
+                for nx in (x - win).max(0)..=(x + win).min(w as i32 - 1) {
+                    let j = ny as usize * w + nx as usize;
+                    if j != i && self.mask[j] && (self.xyz[j] - q).norm_squared() <= rad2 {
+                        n += 1;
+                        if n >= p.min_neighbours {
+                            break 'win;
+                        }
+                    }
+                }
+            }
+            self.keep_flag.push(n >= p.min_neighbours);
+        }
+        for (&i, &keep) in self.kept.iter().zip(&self.keep_flag) {
+            if !keep {
+                self.mask[i as usize] = false;
+            }
+        }
+        // Raster order makes every later output independent of the growing order.
+        self.kept.sort_unstable();
+        let mut area = 0.0f32;
+        let mut lo_b = Point3::new(f32::INFINITY, f32::INFINITY, f32::INFINITY);
+        let mut hi_b = Point3::new(f32::NEG_INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
+        self.cloud.clear();
+        self.cloud_pixels.clear();
+        for &i in &self.kept {
+            let i = i as usize;
+            if !self.mask[i] {
+                continue;
+            }
+            let q = self.xyz[i];
+            area += q.z * q.z / (k.fx * k.fy);
+            lo_b = lo_b.inf(&q);
+            hi_b = hi_b.sup(&q);
+            self.cloud.push(q);
+            self.cloud_pixels.push(((i % w) as u16, (i / w) as u16));
+        }
+
+        if area < p.min_area_mm2 {
+            return Ok(self.reject(Rejection::TooSmall { area_mm2: area }));
+        }
+        if area > p.max_area_mm2 {
+            return Ok(self.reject(Rejection::TooLarge { area_mm2: area }));
+        }
+        if cut_mm > p.max_cut_mm {
+            return Ok(self.reject(Rejection::Surface { cut_mm }));
+        }
+        let extent = (hi_b - lo_b).norm();
+        if extent < p.min_extent_mm {
+            return Ok(self.reject(Rejection::SmallExtent { extent_mm: extent }));
+        }
+        self.voxelise(&centre, p.hand_radius_mm, p.voxel_mm);
+        if self.points.len() < p.min_voxels {
+            let voxels = self.points.len();
+            return Ok(self.reject(Rejection::FewVoxels { voxels }));
+        }
+
+        // Contour and masked depth.
+        self.contour.clear();
+        {
+            let masked = self.masked.depth_mut();
+            for &(x, y) in &self.cloud_pixels {
+                let (xi, yi) = (x as i32, y as i32);
+                let i = y as usize * w + x as usize;
+                masked[i] = depth[i];
+                let edge = NEIGHBOURS[..4].iter().any(|&(dx, dy)| {
+                    let (nx, ny) = (xi + dx, yi + dy);
+                    nx < 0
+                        || ny < 0
+                        || nx as usize >= w
+                        || ny as usize >= h
+                        || !self.mask[ny as usize * w + nx as usize]
+                });
+                if edge {
+                    self.contour.push((x, y));
+                }
+            }
+        }
+        self.masked.intrinsics = k;
+        self.masked.index = frame.index;
+        self.masked.timestamp_us = frame.timestamp_us;
+
+        Ok(Some(Hand {
+            width: self.width,
+            height: self.height,
+            mask: &self.mask,
+            contour: &self.contour,
+            masked_depth: &self.masked,
+            centre,
+            bounds: Aabb {
+                min: lo_b,
+                max: hi_b,
+            },
+            cloud: &self.cloud,
+            cloud_pixels: &self.cloud_pixels,
+            points: &self.points,
+            pixels: &self.pixels,
+            counts: &self.counts,
+            area_mm2: area,
+            cut_mm,
+        }))
+    }
+
+    /// Sizes the buffers for `frame` and clears what the previous frame left behind.
+    fn prepare(&mut self, frame: &DepthFrame) -> Result<()> {
+        let k = frame.intrinsics;
+        let ok = |v: f32| v.is_finite();
+        if !(ok(k.fx) && ok(k.fy) && ok(k.cx) && ok(k.cy) && k.fx > 0.0 && k.fy > 0.0) {
+            return Err(self.frame_error(
+                frame,
+                format!("intrinsics {k:?} are not finite with positive focal lengths"),
+            ));
+        }
+        if frame.width() > u16::MAX as u32 || frame.height() > u16::MAX as u32 {
+            return Err(self.frame_error(
+                frame,
+                "sides above 65535 pixels do not fit the u16 pixel coordinates".into(),
+            ));
+        }
+        let n = frame.width() as usize * frame.height() as usize;
+        if (frame.width(), frame.height()) != (self.width, self.height) {
+            self.width = frame.width();
+            self.height = frame.height();
+            self.stamp = vec![0; n];
+            self.generation = 0;
+            self.xyz = vec![Point3::origin(); n];
+            self.mask = vec![false; n];
+            self.hops = vec![u32::MAX; n];
+            self.masked = DepthFrame::empty(self.width, self.height, k);
+        } else {
+            // Only the previous hand's pixels are set: clear just those.
+            for &(x, y) in &self.cloud_pixels {
+                let i = y as usize * self.width as usize + x as usize;
+                self.mask[i] = false;
+                self.masked.depth_mut()[i] = 0;
+            }
+            // A rejected frame may have left mask bits of its cut set.
+            for &i in &self.kept {
+                self.mask[i as usize] = false;
+            }
+        }
+        self.kept.clear();
+        self.cloud.clear();
+        self.cloud_pixels.clear();
+        self.contour.clear();
+        self.points.clear();
+        self.pixels.clear();
+        self.counts.clear();
+        // Room for the stamps of every attempt of this frame.
+        if self.generation > u32::MAX - 2 * self.params.max_seed_attempts - 2 {
+            self.stamp.fill(0);
+            self.generation = 0;
+        }
+        Ok(())
+    }
+
+    fn frame_error(&self, frame: &DepthFrame, message: String) -> Error {
+        Error::Frame {
+            index: frame.index,
+            width: frame.width(),
+            height: frame.height(),
+            message,
+        }
+    }
+
+    fn reject(&mut self, why: Rejection) -> Option<Hand<'_>> {
+        // The cut's mask bits are cleared by the next `prepare` through `kept`; the mask the
+        // caller never sees must not hold them either, so clear them now.
+        for &i in &self.kept {
+            self.mask[i as usize] = false;
+        }
+        self.cloud.clear();
+        self.cloud_pixels.clear();
+        self.points.clear();
+        self.pixels.clear();
+        self.counts.clear();
+        self.rejection = Some(why);
+        None
+    }
+
+    #[inline]
+    fn xyz_of(&self, depth: &[u16], k: &Intrinsics, i: usize) -> Point3<f32> {
+        let w = self.width as usize;
+        k.back_project((i % w) as f32, (i / w) as f32, depth[i] as f32)
+    }
+
+    /// The nearest reading in `[lo, hi]` not visited this frame, inside `window`, and within
+    /// `radius` of the hint when there is one.
+    #[allow(clippy::too_many_arguments)]
+    fn nearest_seed(
+        &self,
+        depth: &[u16],
+        lo: u16,
+        hi: u16,
+        window: (usize, usize, usize, usize),
+        hint: Option<Point3<f32>>,
+        k: &Intrinsics,
+        radius: f32,
+    ) -> Option<usize> {
+        let w = self.width as usize;
+        let (x0, y0, x1, y1) = window;
+        let mut best: Option<(u16, usize)> = None;
+        for y in y0..y1 {
+            let row = y * w;
+            for x in x0..x1 {
+                let i = row + x;
+                let d = depth[i];
+                if d < lo || d > hi || self.stamp[i] >= self.frame_start {
+                    continue;
+                }
+                if best.is_some_and(|(bd, _)| d >= bd) {
+                    continue;
+                }
+                if let Some(c) = hint
+                    && (k.back_project(x as f32, y as f32, d as f32) - c).norm_squared()
+                        > radius * radius
+                {
+                    continue;
+                }
+                best = Some((d, i));
+            }
+        }
+        best.map(|(_, i)| i)
+    }
+
+    /// Region growing from `seed` over depth continuity, inside the sphere `(centre, radius)`.
+    /// Fills `object` and `xyz`; returns the object's surface in mm².
+    #[allow(clippy::too_many_arguments)]
+    fn grow(
+        &mut self,
+        depth: &[u16],
+        k: &Intrinsics,
+        seed: usize,
+        lo: u16,
+        hi: u16,
+        centre: &Point3<f32>,
+        radius: f32,
+        p: &ExtractorParams,
+    ) -> f32 {
+        self.generation += 1;
+        let g = self.generation;
+        let (w, h) = (self.width as usize, self.height as usize);
+        let f_mean = (k.fx * k.fy).sqrt();
+        let inv_area = 1.0 / (k.fx * k.fy);
+        let r2 = radius * radius;
+        self.object.clear();
+        self.roots.clear();
+        self.object.push(seed as u32);
+        self.stamp[seed] = g;
+        self.xyz[seed] = self.xyz_of(depth, k, seed);
+        let mut head = 0;
+        let mut area = 0.0;
+        while head < self.object.len() {
+            let i = self.object[head] as usize;
+            head += 1;
+            let d = depth[i] as f32;
+            area += d * d * inv_area;
+            let step = p.max_step_mm + p.step_per_spacing * d / f_mean;
+            let (x, y) = ((i % w) as i32, (i / w) as i32);
+            if x == 0 || y == 0 || x as usize == w - 1 || y as usize == h - 1 {
+                self.roots.push(i as u32);
+            }
+            for &(dx, dy) in &NEIGHBOURS {
+                // A missing reading next door is jumped once, with twice the step allowed,
+                // so that a line of dropped pixels does not split a finger.
+                for (reach, tol) in [(1, step), (2, 2.0 * step)] {
+                    let (nx, ny) = (x + reach * dx, y + reach * dy);
+                    if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+                        break;
+                    }
+                    let j = ny as usize * w + nx as usize;
+                    let dj = depth[j];
+                    if dj == 0 {
+                        continue;
+                    }
+                    if self.stamp[j] != g && dj >= lo && dj <= hi && (dj as f32 - d).abs() <= tol {
+                        let q = k.back_project(nx as f32, ny as f32, dj as f32);
+                        if (q - centre).norm_squared() <= r2 {
+                            self.stamp[j] = g;
+                            self.xyz[j] = q;
+                            self.object.push(j as u32);
+                        } else if self.roots.last() != Some(&(i as u32)) {
+                            self.roots.push(i as u32);
+                        }
+                    }
+                    break;
+                }
+            }
+        }
+        area
+    }
+
+    /// Breadth-first hop counts over the object from `sources`; returns the last pixel reached
+    /// (the farthest; among equals the one queued first, so the result is deterministic).
+    fn bfs_farthest(&mut self, sources: Sources) -> usize {
+        let g = self.generation;
+        let (w, h) = (self.width as usize, self.height as usize);
+        for &i in &self.object {
+            self.hops[i as usize] = u32::MAX;
+        }
+        self.queue.clear();
+        match sources {
+            Sources::Roots => {
+                for &i in &self.roots {
+                    if self.hops[i as usize] == u32::MAX {
+                        self.hops[i as usize] = 0;
+                        self.queue.push(i);
+                    }
+                }
+            }
+            Sources::One(i) => {
+                self.hops[i] = 0;
+                self.queue.push(i as u32);
+            }
+        }
+        let mut head = 0;
+        while head < self.queue.len() {
+            let i = self.queue[head] as usize;
+            head += 1;
+            let next = self.hops[i] + 1;
+            let (x, y) = ((i % w) as i32, (i / w) as i32);
+            for &(dx, dy) in &NEIGHBOURS {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+                    continue;
+                }
+                let j = ny as usize * w + nx as usize;
+                if self.stamp[j] == g && self.hops[j] == u32::MAX {
+                    self.hops[j] = next;
+                    self.queue.push(j as u32);
+                }
+            }
+        }
+        *self.queue.last().expect("sources are object pixels") as usize
+    }
+
+    /// The object's free end: farthest from its roots; an object with no root (wholly in
+    /// view and in the sphere) has two ends, found by two sweeps, and the upper one in the
+    /// image is taken (a raised hand above its elbow).
+    fn free_end(&mut self) -> usize {
+        if !self.roots.is_empty() {
+            return self.bfs_farthest(Sources::Roots);
+        }
+        let a = self.bfs_farthest(Sources::One(self.object[0] as usize));
+        let b = self.bfs_farthest(Sources::One(a));
+        if b < a { b } else { a }
+    }
+
+    /// Fills `points`, `pixels` and `counts` from `cloud`.
+    fn voxelise(&mut self, centre: &Point3<f32>, radius: f32, voxel: f32) {
+        let origin = centre - Vector3::repeat(radius);
+        let inv = 1.0 / voxel;
+        let max = (1u64 << 21) - 1;
+        self.keys.clear();
+        for (n, q) in self.cloud.iter().enumerate() {
+            let v = (q - origin) * inv;
+            let c = |t: f32| (t.max(0.0) as u64).min(max);
+            let key = (c(v.y) << 42) | (c(v.x) << 21) | c(v.z);
+            self.keys.push((key, n as u32));
+        }
+        self.keys.sort_unstable();
+        self.points.clear();
+        self.pixels.clear();
+        self.counts.clear();
+        let mut start = 0;
+        while start < self.keys.len() {
+            let key = self.keys[start].0;
+            let mut end = start;
+            let mut sum = Vector3::zeros();
+            while end < self.keys.len() && self.keys[end].0 == key {
+                sum += self.cloud[self.keys[end].1 as usize].coords;
+                end += 1;
+            }
+            let mean = Point3::from(sum / (end - start) as f32);
+            let mut best = (f32::INFINITY, 0u32);
+            for &(_, n) in &self.keys[start..end] {
+                let d = (self.cloud[n as usize] - mean).norm_squared();
+                if d < best.0 {
+                    best = (d, n);
+                }
+            }
+            self.points.push(mean);
+            self.pixels.push(self.cloud_pixels[best.1 as usize]);
+            self.counts.push((end - start) as u32);
+            start = end;
+        }
+    }
+}
+
+/// Where a breadth-first sweep starts.
+#[derive(Clone, Copy, Debug)]
+enum Sources {
+    /// From every root.
+    Roots,
+    /// From one pixel.
+    One(usize),
+}
+
+fn centroid(points: impl Iterator<Item = Point3<f32>>) -> Option<Point3<f32>> {
+    let mut sum = Vector3::zeros();
+    let mut n = 0usize;
+    for q in points {
+        sum += q.coords;
+        n += 1;
+    }
+    (n > 0).then(|| Point3::from(sum / n as f32))
+}
+
+/// The pixel window `(x0, y0, x1, y1)` (end exclusive) that holds the projection of a sphere.
+fn sphere_window(
+    k: &Intrinsics,
+    c: &Point3<f32>,
+    r: f32,
+    w: usize,
+    h: usize,
+) -> (usize, usize, usize, usize) {
+    let z_near = c.z - r;
+    if z_near <= 1.0 {
+        return (0, 0, w, h);
+    }
+    let uv = k.project(c);
+    let (ru, rv) = (k.fx * r / z_near, k.fy * r / z_near);
+    let clamp = |t: f32, n: usize| t.clamp(0.0, n as f32) as usize;
+    (
+        clamp((uv.x - ru).floor(), w),
+        clamp((uv.y - rv).floor(), h),
+        clamp((uv.x + ru).ceil() + 1.0, w),
+        clamp((uv.y + rv).ceil() + 1.0, h),
+    )
+}
