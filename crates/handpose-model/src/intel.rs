@@ -171,8 +171,18 @@ fn derive_landmarks(hulls: &[Vec<Point3<f32>>], joints: &[JointSpec]) -> Landmar
     }
 }
 
-/// The 17 bone poses stored in Intel's `model_hand.json` (`pose`), in millimetres.
-pub fn intel_json_pose(path: impl AsRef<Path>) -> Result<[Isometry3<f32>; 17]> {
+/// Intel's stored poses are of each body's centre-of-mass frame (the physics engine moves the
+/// body origin to the centre of mass), not of the frame its hull and anchors are given in: this
+/// moves them back by the model's hull centroids. Fitting the offsets by least squares to keep
+/// the joints together over the 70 stored poses gives the hull centroids to within 0.5 mm for the
+/// 15 digit bones (see `docs/model.md`).
+fn from_com_frames(model: &HandModel, com: [Isometry3<f32>; 17]) -> [Isometry3<f32>; 17] {
+    std::array::from_fn(|i| com[i] * Translation3::from(-model.bones[i].centroid.coords))
+}
+
+/// The 17 bone poses stored in Intel's `model_hand.json` (`pose`), in millimetres, as poses of
+/// `model`'s bone frames (`model` is the one loaded from the same file).
+pub fn intel_json_pose(path: impl AsRef<Path>, model: &HandModel) -> Result<[Isometry3<f32>; 17]> {
     let path = path.as_ref();
     let file = parse(path)?;
     if file.pose.len() != Bone::COUNT {
@@ -186,12 +196,15 @@ pub fn intel_json_pose(path: impl AsRef<Path>) -> Result<[Isometry3<f32>; 17]> {
         out[i] =
             pose7(p).ok_or_else(|| Error::format(path, format!("pose {i} is not a rigid pose")))?;
     }
-    Ok(out)
+    Ok(from_com_frames(model, out))
 }
 
 /// Reads an Intel `.pose` sequence: one frame a line, 17 bones × `x y z qx qy qz qw` (metres),
-/// returned in millimetres.
-pub fn read_intel_pose_file(path: impl AsRef<Path>) -> Result<Vec<[Isometry3<f32>; 17]>> {
+/// returned in millimetres as poses of `model`'s bone frames (see [`intel_json_pose`]).
+pub fn read_intel_pose_file(
+    path: impl AsRef<Path>,
+    model: &HandModel,
+) -> Result<Vec<[Isometry3<f32>; 17]>> {
     let path = path.as_ref();
     let text = read_text(path)?;
     let mut frames = Vec::new();
@@ -220,7 +233,7 @@ pub fn read_intel_pose_file(path: impl AsRef<Path>) -> Result<Vec<[Isometry3<f32
                 Error::parse(path, n + 1, format!("bone {i} is not a rigid pose"))
             })?;
         }
-        frames.push(poses);
+        frames.push(from_com_frames(model, poses));
     }
     if frames.is_empty() {
         return Err(Error::format(path, "no pose lines"));

@@ -152,6 +152,21 @@ impl HandModel {
         self.limit_violations(pose, tol).is_empty()
     }
 
+    /// How far, at most, any joint angle of `pose` lies outside this model's limits (radians;
+    /// 0 when the pose is within them).
+    pub fn limit_excess(&self, pose: &HandPose) -> f32 {
+        let mut worst = 0.0f32;
+        for (q, spec) in pose.joints.iter().zip(&self.joints) {
+            let a = JointAngles::from_rotation(q).to_array();
+            for k in 0..3 {
+                worst = worst
+                    .max(spec.limits.min[k] - a[k])
+                    .max(a[k] - spec.limits.max[k]);
+            }
+        }
+        worst
+    }
+
     /// The joints of `pose` outside the limits (widened by `tol`), with their angles.
     pub fn limit_violations(&self, pose: &HandPose, tol: f32) -> Vec<(Joint, JointAngles)> {
         Joint::ALL
