@@ -158,10 +158,8 @@ impl HandModel {
         let mut worst = 0.0f32;
         for (q, spec) in pose.joints.iter().zip(&self.joints) {
             let a = JointAngles::from_rotation(q).to_array();
-            for k in 0..3 {
-                worst = worst
-                    .max(spec.limits.min[k] - a[k])
-                    .max(a[k] - spec.limits.max[k]);
+            for ((v, lo), hi) in a.iter().zip(spec.limits.min).zip(spec.limits.max) {
+                worst = worst.max(lo - v).max(v - hi);
             }
         }
         worst
