@@ -1,2 +1,37 @@
-//! Randomised decision forest on depth-difference features: breadth-first training and per-pixel inference.
+//! Randomised decision forest on depth-difference features: breadth-first training and
+//! per-pixel inference (Section III-A of Krejov, Gilbert and Bowden 2015, after Shotton et al.
+//! 2011).
+//!
+//! - Feature (Eq. 1): `f = I(x + u / I(x)) − I(x + v / I(x))` with offsets `u`, `v` in
+//!   pixel·metres (an offset moves a probe by `u / depth_in_m` pixels); a probe off the image or
+//!   on a pixel without a reading reads [`BACKGROUND_MM`]. The forest is given frames in which
+//!   everything that is not hand is 0.
+//! - Training ([`Forest::train`], [`Forest::train_set`]): breadth-first, one level at a time
+//!   over all samples, Shannon information gain over random offsets × thresholds, leaves keep
+//!   the full distribution. Deterministic for a seed, whatever the thread count.
+//! - Inference: [`Forest::predict_pixels`] (Eq. 2, the averaged distributions),
+//!   [`Forest::label_frame`] (Eq. 3, argmax).
+//! - Model files ([`Forest::save`], [`Forest::load`]): a versioned header and flat trees.
+//!
+//! ```
+//! use handpose_forest::{Forest, ForestParams};
+//! let params = ForestParams::ci().check().unwrap();
+//! assert_eq!(params.num_classes(), 17);
+//! ```
 #![warn(missing_docs)]
+
+mod data;
+mod error;
+mod feature;
+mod forest;
+mod model_file;
+mod params;
+mod train;
+
+pub use data::{TrainingImage, TrainingSet};
+pub use error::{Error, ParamsError, Result};
+pub use feature::{BACKGROUND_MM, Offsets};
+pub use forest::{DataDescription, Forest, Header, Node, Tree, argmax};
+pub use model_file::{FORMAT_VERSION, MAGIC};
+pub use params::{CheckedForestParams, ClassBalance, ForestParams, MAX_DEPTH};
+pub use train::TrainStats;

@@ -1,0 +1,157 @@
+use std::path::PathBuf;
+
+/// A parameter set that makes no sense, found by [`crate::ForestParams::check`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ParamsError {
+    /// A forest needs at least one tree.
+    #[error("the forest needs at least one tree (trees = 0)")]
+    ZeroTrees,
+    /// A tree of depth 0 is a single leaf and learns only the class prior.
+    #[error("max_depth must be between 1 and {max}, found {found}")]
+    Depth {
+        /// The largest supported depth.
+        max: usize,
+        /// The value given.
+        found: usize,
+    },
+    /// No candidate offsets means no split can be found.
+    #[error("candidate_offsets must be at least 1 (found 0)")]
+    ZeroCandidates,
+    /// Thresholds per candidate, 1..=4096.
+    #[error("thresholds must be between 1 and 4096, found {0}")]
+    Thresholds(usize),
+    /// The thresholds' range in mm must be positive.
+    #[error("threshold_range_mm must be at least 1 mm (found 0)")]
+    ZeroThresholdRange,
+    /// The offsets' radius (pixel·metres) must be positive and finite.
+    #[error("radius must be positive and finite (pixel·metres), found {0}")]
+    Radius(f32),
+    /// A probability outside [0, 1].
+    #[error("zero_offset_probability must be in [0, 1], found {0}")]
+    ZeroOffsetProbability(f32),
+    /// No pixels sampled from an image means no training data.
+    #[error("pixels_per_image must be at least 1 (found 0)")]
+    ZeroPixelsPerImage,
+    /// A node with fewer than two samples cannot be split.
+    #[error("min_samples_split must be at least 2, found {0}")]
+    MinSamplesSplit(usize),
+    /// The label set: 1..=254 classes (label 255 is reserved for "no label").
+    #[error("classes must be between 1 and {max}, found {found} (with background: {background})")]
+    Classes {
+        /// The largest count allowed with this background setting.
+        max: usize,
+        /// The value given.
+        found: usize,
+        /// Whether the background class was requested too.
+        background: bool,
+    },
+    /// A rotation range outside (0, 180] degrees while rotations are requested.
+    #[error("max_rotation_deg must be in (0, 180] when rotations > 0, found {0}")]
+    RotationRange(f32),
+    /// The histogram budget cannot hold the histogram of a single candidate.
+    #[error(
+        "histogram_budget_bytes = {found} cannot hold one candidate's histogram ({needed} bytes)"
+    )]
+    HistogramBudget {
+        /// The budget given.
+        found: usize,
+        /// The bytes one candidate needs.
+        needed: usize,
+    },
+}
+
+/// Everything that can go wrong training, saving or loading a forest.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Invalid parameters.
+    #[error("invalid forest parameters: {0}")]
+    Params(#[from] ParamsError),
+    /// An error from the depth layer (reading frames).
+    #[error(transparent)]
+    Depth(#[from] handpose_depth::Error),
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file does not start with the forest magic bytes.
+    #[error("{path}: not a handpose forest file (expected the magic bytes \"HPFOREST\")")]
+    NotAForest {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The file is a forest in a format version this build cannot read.
+    #[error("{path}: forest format version {found}, this build reads version {supported}")]
+    UnsupportedVersion {
+        /// The file.
+        path: PathBuf,
+        /// The version in the file.
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+    },
+    /// The file ends before the forest does.
+    #[error("{path}: truncated forest file ({len} bytes)")]
+    Truncated {
+        /// The file.
+        path: PathBuf,
+        /// Its length.
+        len: usize,
+    },
+    /// The file decodes but its content is inconsistent (or does not decode for another reason).
+    #[error("{path}: corrupt forest file: {message}")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// Encoding the forest failed.
+    #[error("encoding the forest: {0}")]
+    Encode(String),
+    /// A training image whose depth and labels differ in size.
+    #[error(
+        "training image {image}: depth is {depth_w}x{depth_h} but labels are {label_w}x{label_h}"
+    )]
+    SizeMismatch {
+        /// The image's position in the training set.
+        image: usize,
+        /// Depth width.
+        depth_w: u32,
+        /// Depth height.
+        depth_h: u32,
+        /// Label width.
+        label_w: u32,
+        /// Label height.
+        label_h: u32,
+    },
+    /// A training label outside the forest's label set.
+    #[error(
+        "training image {image}: label {label} at pixel ({x}, {y}) is outside the label set \
+         (0..{classes}, background {background:?}, or 255 for none)"
+    )]
+    LabelOutOfRange {
+        /// The image's position in the training set.
+        image: usize,
+        /// Column.
+        x: u32,
+        /// Row.
+        y: u32,
+        /// The label found.
+        label: u8,
+        /// The number of hand classes.
+        classes: u8,
+        /// The background label, if the set has one.
+        background: Option<u8>,
+    },
+    /// Training was given no pixel it could sample.
+    #[error("no training samples: {0}")]
+    NoSamples(String),
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,150 @@
+//! The depth-comparison feature of Eq. 1: `f = I(x + u / I(x)) − I(x + v / I(x))`.
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// Depth (mm) read by a probe that lands off the image or on a pixel with no reading (which in
+/// the forest's input includes everything that is not hand).
+pub const BACKGROUND_MM: i32 = 10_000;
+
+/// A feature's two offsets in pixel·metres: at depth `d` mm an offset `u` moves the probe by
+/// `u * 1000 / d` pixels.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Offsets {
+    /// First offset (column, row), pixel·metres.
+    pub u: [f32; 2],
+    /// Second offset (column, row), pixel·metres.
+    pub v: [f32; 2],
+}
+
+impl Offsets {
+    /// A random pair uniform in the disc of `radius`; with probability `p_zero` one of the two
+    /// (either, at random) is zero.
+    pub(crate) fn random(rng: &mut impl Rng, radius: f32, p_zero: f32) -> Self {
+        let mut disc = || {
+            let r = radius * rng.random::<f32>().sqrt();
+            let a = rng.random::<f32>() * std::f32::consts::TAU;
+            [r * a.cos(), r * a.sin()]
+        };
+        let mut u = disc();
+        let mut v = disc();
+        if rng.random::<f32>() < p_zero {
+            if rng.random::<bool>() {
+                u = [0.0; 2];
+            } else {
+                v = [0.0; 2];
+            }
+        }
+        Offsets { u, v }
+    }
+}
+
+/// A read-only window onto depth: the full frame at inference, the hand's bounding box in the
+/// compact training store. Outside the window reads [`BACKGROUND_MM`], which is exact because a
+/// crop keeps every pixel with a reading.
+#[derive(Clone, Copy)]
+pub(crate) struct DepthView<'a> {
+    pub data: &'a [u16],
+    pub x0: i32,
+    pub y0: i32,
+    pub w: u32,
+    pub h: u32,
+}
+
+impl DepthView<'_> {
+    #[inline(always)]
+    pub fn read(&self, x: i32, y: i32) -> i32 {
+        let lx = x.wrapping_sub(self.x0) as u32;
+        let ly = y.wrapping_sub(self.y0) as u32;
+        if lx < self.w && ly < self.h {
+            let d = self.data[(ly * self.w + lx) as usize];
+            if d == 0 { BACKGROUND_MM } else { d as i32 }
+        } else {
+            BACKGROUND_MM
+        }
+    }
+}
+
+impl DepthView<'_> {
+    /// The stored depth (0 off the window or without a reading).
+    #[inline(always)]
+    pub fn raw(&self, x: i32, y: i32) -> u16 {
+        let lx = x.wrapping_sub(self.x0) as u32;
+        let ly = y.wrapping_sub(self.y0) as u32;
+        if lx < self.w && ly < self.h {
+            self.data[(ly * self.w + lx) as usize]
+        } else {
+            0
+        }
+    }
+}
+
+/// The probe's pixel coordinate: `x + round(offset / depth_m)`. The bias makes the truncating
+/// conversion a floor without calling `floorf`; saturation keeps far probes far.
+#[inline(always)]
+fn probe(x: f32, offset: f32, inv_m: f32) -> i32 {
+    const BIAS: f32 = 32768.0;
+    ((x + offset * inv_m + (0.5 + BIAS)) as i32).wrapping_sub(BIAS as i32)
+}
+
+/// Eq. 1 at pixel (`x`, `y`) whose depth is `1000 / inv_m` mm.
+#[inline(always)]
+pub(crate) fn evaluate(view: &DepthView, x: f32, y: f32, inv_m: f32, o: &Offsets) -> i32 {
+    let a = view.read(probe(x, o.u[0], inv_m), probe(y, o.u[1], inv_m));
+    let b = view.read(probe(x, o.v[0], inv_m), probe(y, o.v[1], inv_m));
+    a - b
+}
+
+/// `1 / depth_in_m` for a depth in mm.
+#[inline(always)]
+pub(crate) fn inv_metres(depth_mm: u16) -> f32 {
+    1000.0 / depth_mm as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn offsets_scale_with_inverse_depth_and_off_image_reads_background() {
+        // A 5x1 strip: depth 500 everywhere but column 3 at 400.
+        let data = [500u16, 500, 500, 400, 0];
+        let view = DepthView {
+            data: &data,
+            x0: 0,
+            y0: 0,
+            w: 5,
+            h: 1,
+        };
+        let inv = inv_metres(500); // 2 per metre: an offset of 1.5 px·m moves 3 px.
+        let o = Offsets {
+            u: [1.5, 0.0],
+            v: [0.0, 0.0],
+        };
+        assert_eq!(evaluate(&view, 0.0, 0.0, inv, &o), 400 - 500);
+        // Column 4 has no reading; column 5 is off the image: both read the constant.
+        assert_eq!(evaluate(&view, 1.0, 0.0, inv, &o), BACKGROUND_MM - 500);
+        assert_eq!(evaluate(&view, 2.0, 0.0, inv, &o), BACKGROUND_MM - 500);
+        let left = Offsets {
+            u: [-1.5, 0.0],
+            v: [0.0, 0.0],
+        };
+        assert_eq!(evaluate(&view, 1.0, 0.0, inv, &left), BACKGROUND_MM - 500);
+    }
+
+    #[test]
+    fn random_offsets_stay_in_the_radius_and_are_sometimes_zero() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+        let mut zeros = 0;
+        for _ in 0..2000 {
+            let o = Offsets::random(&mut rng, 20.0, 0.25);
+            for p in [o.u, o.v] {
+                assert!(p[0].hypot(p[1]) <= 20.0 + 1e-4);
+            }
+            zeros += usize::from(o.u == [0.0; 2] || o.v == [0.0; 2]);
+        }
+        // 25 % of 2000 = 500; binomial sd ≈ 19.
+        assert!((420..580).contains(&zeros), "{zeros}");
+    }
+}

@@ -1,0 +1,360 @@
+//! The trained forest: flat trees, Eq. 2 (average of the trees' distributions) and Eq. 3
+//! (argmax), training entry points.
+
+use crate::data::TrainingSet;
+use crate::error::{Error, Result};
+use crate::feature::{DepthView, Offsets, evaluate, inv_metres};
+use crate::params::{CheckedForestParams, ForestParams};
+use crate::train::{TrainStats, sample_pixels, train_tree};
+use handpose_depth::{DepthFrame, LabelImage};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Marks a leaf in [`Node::next`].
+pub(crate) const LEAF: u32 = 1 << 31;
+
+/// One node of a tree, split or leaf, 24 bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Node {
+    /// The split's offsets (unused in a leaf).
+    pub offsets: Offsets,
+    /// A sample goes left when its feature is `< threshold` (mm).
+    pub threshold: i32,
+    /// A split: the index of the left child (the right child follows it). A leaf: `1 << 31`
+    /// plus the index of its distribution.
+    pub next: u32,
+}
+
+impl Node {
+    pub(crate) fn placeholder() -> Self {
+        Node::leaf(0)
+    }
+
+    pub(crate) fn leaf(index: u32) -> Self {
+        Node {
+            offsets: Offsets {
+                u: [0.0; 2],
+                v: [0.0; 2],
+            },
+            threshold: 0,
+            next: LEAF | index,
+        }
+    }
+
+    /// The leaf's distribution index, or `None` for a split.
+    #[inline]
+    pub fn leaf_index(&self) -> Option<usize> {
+        (self.next & LEAF != 0).then_some((self.next & !LEAF) as usize)
+    }
+}
+
+/// One tree: nodes breadth-first in one vector, the leaves' normalised distributions in another
+/// (`classes` values each).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tree {
+    /// Nodes; the root is 0.
+    pub nodes: Vec<Node>,
+    /// Leaf `i`'s distribution is `leaves[i * classes..(i + 1) * classes]`.
+    pub leaves: Vec<f32>,
+}
+
+impl Tree {
+    /// Number of leaves.
+    pub fn num_leaves(&self, classes: usize) -> usize {
+        self.leaves.len() / classes
+    }
+
+    /// The depth of the deepest leaf (root = 0).
+    pub fn depth(&self) -> usize {
+        let mut depth = vec![0usize; self.nodes.len()];
+        let mut max = 0;
+        for (i, n) in self.nodes.iter().enumerate() {
+            if n.leaf_index().is_none() {
+                let c = n.next as usize;
+                depth[c] = depth[i] + 1;
+                depth[c + 1] = depth[i] + 1;
+                max = max.max(depth[i] + 1);
+            }
+        }
+        max
+    }
+
+    /// The leaf distribution reached by the pixel.
+    #[inline(always)]
+    fn leaf<'a>(&'a self, view: &DepthView, x: f32, y: f32, inv: f32, classes: usize) -> &'a [f32] {
+        let mut i = 0usize;
+        loop {
+            let n = &self.nodes[i];
+            if n.next & LEAF != 0 {
+                let l = (n.next & !LEAF) as usize * classes;
+                return &self.leaves[l..l + classes];
+            }
+            let f = evaluate(view, x, y, inv, &n.offsets);
+            i = n.next as usize + usize::from(f >= n.threshold);
+        }
+    }
+
+    /// Checks that every index points inside the tree (so inference cannot go out of bounds).
+    pub(crate) fn validate(&self, classes: usize) -> std::result::Result<(), String> {
+        if self.nodes.is_empty() {
+            return Err("a tree has no nodes".into());
+        }
+        if !self.leaves.len().is_multiple_of(classes) {
+            return Err(format!(
+                "leaf distributions hold {} values, not a multiple of {classes} classes",
+                self.leaves.len()
+            ));
+        }
+        let leaves = self.leaves.len() / classes;
+        for (i, n) in self.nodes.iter().enumerate() {
+            match n.leaf_index() {
+                Some(l) if l >= leaves => {
+                    return Err(format!("node {i} names leaf {l} of {leaves}"));
+                }
+                None if (n.next as usize) <= i || n.next as usize + 1 >= self.nodes.len() => {
+                    return Err(format!(
+                        "node {i} names children {} of {} nodes",
+                        n.next,
+                        self.nodes.len()
+                    ));
+                }
+                None if !n
+                    .offsets
+                    .u
+                    .iter()
+                    .chain(&n.offsets.v)
+                    .all(|x| x.is_finite()) =>
+                {
+                    return Err(format!("node {i} has non-finite offsets"));
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What the model file says about the forest besides its trees.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Classes predicted: labels `0..num_classes`.
+    pub num_classes: usize,
+    /// The background label among them, if learnt.
+    pub background: Option<u8>,
+    /// Names of the classes, if the trainer gave them (e.g. bone names).
+    pub class_names: Vec<String>,
+    /// The parameters the forest was trained with.
+    pub params: ForestParams,
+    /// The training data.
+    pub data: DataDescription,
+    /// The depth (mm) a probe read off the image or on no reading.
+    pub background_mm: i32,
+}
+
+/// The training data a forest was trained on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DataDescription {
+    /// Free text given by the trainer (e.g. the dataset folders and the seed).
+    pub description: String,
+    /// Frames pushed.
+    pub frames: usize,
+    /// Images including rotated copies.
+    pub images: usize,
+    /// Samples drawn for each tree.
+    pub samples_per_tree: Vec<usize>,
+}
+
+/// A trained randomised decision forest.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Forest {
+    /// Label set, parameters and data.
+    pub header: Header,
+    /// The trees.
+    pub trees: Vec<Tree>,
+}
+
+impl Forest {
+    /// Trains a forest on `images` without progress output.
+    pub fn train(params: &CheckedForestParams, images: &[crate::TrainingImage]) -> Result<Forest> {
+        let set = TrainingSet::from_images(params, images)?;
+        Ok(Forest::train_set(&set, false)?.0)
+    }
+
+    /// Trains a forest on a prepared set (the parameters are the set's). Shows a progress bar
+    /// per tree level on stderr when `progress` is set. Trees are trained one after the other,
+    /// each level in parallel.
+    pub fn train_set(set: &TrainingSet, progress: bool) -> Result<(Forest, TrainStats)> {
+        let p = set.params();
+        let evaluations = AtomicU64::new(0);
+        let mut trees = Vec::with_capacity(p.trees);
+        let mut stats = TrainStats::default();
+        for t in 0..p.trees {
+            let samples = sample_pixels(set, t);
+            if samples.is_empty() {
+                return Err(Error::NoSamples(format!(
+                    "{} images hold no pixel with depth and a label in 0..{}",
+                    set.images(),
+                    p.num_classes()
+                )));
+            }
+            stats.samples.push(samples.len());
+            let tree = train_tree(set, t, samples, progress, &evaluations);
+            stats.nodes.push(tree.nodes.len());
+            stats.leaves.push(tree.num_leaves(p.num_classes()));
+            trees.push(tree);
+        }
+        stats.feature_evaluations = evaluations.load(Ordering::Relaxed);
+        let header = Header {
+            num_classes: p.num_classes(),
+            background: p.background_label(),
+            class_names: Vec::new(),
+            params: p.params().clone(),
+            data: DataDescription {
+                description: set.description().to_owned(),
+                frames: set.frames(),
+                images: set.images(),
+                samples_per_tree: stats.samples.clone(),
+            },
+            background_mm: crate::BACKGROUND_MM,
+        };
+        Ok((Forest { header, trees }, stats))
+    }
+
+    /// Number of classes (length of each pixel's distribution).
+    pub fn num_classes(&self) -> usize {
+        self.header.num_classes
+    }
+
+    /// Total nodes over all trees.
+    pub fn num_nodes(&self) -> usize {
+        self.trees.iter().map(|t| t.nodes.len()).sum()
+    }
+
+    /// The averaged distributions (Eq. 2) of `pixels` (column, row), `num_classes` values each,
+    /// into `out`. A pixel off the frame or without depth gets all zeros. Allocates nothing.
+    ///
+    /// # Panics
+    /// If `out.len() != pixels.len() * num_classes()`.
+    pub fn predict_pixels(&self, frame: &DepthFrame, pixels: &[(u16, u16)], out: &mut [f32]) {
+        let c = self.num_classes();
+        assert_eq!(
+            out.len(),
+            pixels.len() * c,
+            "predict_pixels: out must hold pixels.len() * num_classes() values"
+        );
+        let view = frame_view(frame);
+        for (&px, o) in pixels.iter().zip(out.chunks_exact_mut(c)) {
+            self.predict_one(&view, px, o);
+        }
+    }
+
+    /// [`Forest::predict_pixels`] in parallel over pixels (worth it from a few thousand).
+    pub fn predict_pixels_par(&self, frame: &DepthFrame, pixels: &[(u16, u16)], out: &mut [f32]) {
+        let c = self.num_classes();
+        assert_eq!(
+            out.len(),
+            pixels.len() * c,
+            "predict_pixels_par: out must hold pixels.len() * num_classes() values"
+        );
+        let view = frame_view(frame);
+        const CHUNK: usize = 256;
+        pixels
+            .par_chunks(CHUNK)
+            .zip(out.par_chunks_mut(CHUNK * c))
+            .for_each(|(ps, os)| {
+                for (&px, o) in ps.iter().zip(os.chunks_exact_mut(c)) {
+                    self.predict_one(&view, px, o);
+                }
+            });
+    }
+
+    #[inline]
+    fn predict_one(&self, view: &DepthView, (x, y): (u16, u16), out: &mut [f32]) {
+        out.fill(0.0);
+        let d = view.raw(x as i32, y as i32);
+        if d == 0 {
+            return;
+        }
+        let inv = inv_metres(d);
+        let scale = 1.0 / self.trees.len() as f32;
+        let c = out.len();
+        for t in &self.trees {
+            let dist = t.leaf(view, x as f32, y as f32, inv, c);
+            for (o, &p) in out.iter_mut().zip(dist) {
+                *o += p * scale;
+            }
+        }
+    }
+
+    /// The label (Eq. 3, argmax of Eq. 2) of pixel (`x`, `y`), or `None` if it has no depth.
+    pub fn label_pixel(&self, frame: &DepthFrame, x: u16, y: u16, dist: &mut [f32]) -> Option<u8> {
+        self.predict_one(&frame_view(frame), (x, y), dist);
+        let d = frame.get(x as i32, y as i32)?;
+        (d > 0).then(|| argmax(dist))
+    }
+
+    /// Labels every pixel with depth (argmax); pixels without depth get [`LabelImage::NONE`].
+    pub fn label_frame(&self, frame: &DepthFrame) -> LabelImage {
+        let mut labels = LabelImage::filled(frame.width(), frame.height(), LabelImage::NONE);
+        let view = frame_view(frame);
+        let w = frame.width() as usize;
+        let mut dist = vec![0.0f32; self.num_classes()];
+        for (i, l) in labels.labels_mut().iter_mut().enumerate() {
+            if frame.depth()[i] > 0 {
+                self.predict_one(&view, ((i % w) as u16, (i / w) as u16), &mut dist);
+                *l = argmax(&dist);
+            }
+        }
+        labels
+    }
+
+    /// [`Forest::label_frame`] in parallel over rows.
+    pub fn label_frame_par(&self, frame: &DepthFrame) -> LabelImage {
+        let mut labels = LabelImage::filled(frame.width(), frame.height(), LabelImage::NONE);
+        let view = frame_view(frame);
+        let w = frame.width() as usize;
+        let c = self.num_classes();
+        if w == 0 {
+            return labels;
+        }
+        labels
+            .labels_mut()
+            .par_chunks_mut(w)
+            .enumerate()
+            .for_each_init(
+                || vec![0.0f32; c],
+                |dist, (y, row)| {
+                    for (x, l) in row.iter_mut().enumerate() {
+                        if frame.depth()[y * w + x] > 0 {
+                            self.predict_one(&view, (x as u16, y as u16), dist);
+                            *l = argmax(dist);
+                        }
+                    }
+                },
+            );
+        labels
+    }
+}
+
+/// The index of the largest value (the first on ties).
+#[inline]
+pub fn argmax(dist: &[f32]) -> u8 {
+    let mut best = 0;
+    for (i, &p) in dist.iter().enumerate() {
+        if p > dist[best] {
+            best = i;
+        }
+    }
+    best as u8
+}
+
+fn frame_view(frame: &DepthFrame) -> DepthView<'_> {
+    DepthView {
+        data: frame.depth(),
+        x0: 0,
+        y0: 0,
+        w: frame.width(),
+        h: frame.height(),
+    }
+}
