@@ -1,0 +1,394 @@
+//! Point-to-surface constraints (the paper's Eq. 4) and the per-frame convergence loop.
+//!
+//! Each labelled voxel `p` is bound to the closest point `p'` of its labelled body (parry's GJK
+//! projection onto that body only); when the body lies in front of `p` as the camera sees it
+//! (the ray from the camera to `p` enters the body first), `p'` is where the ray enters, so the
+//! body is pushed back rather than sideways. The pair is a spring pulling `p'` towards `p` with
+//! a mass-scaled gain `k = gain · m / (max(W, n₀) · dt²)` (`W` the body's total label weight,
+//! `n₀` a nominal count so that a handful of stray labels pull weakly). Each point's stretch is
+//! capped at `point_cap_mm` and each body's total pull at that of `body_cap_mm`, so mislabelled
+//! voxels cannot overpower the joints.
+
+use crate::world::{BODIES, HandWorld};
+use handpose_depth::{DepthFrame, Intrinsics};
+use nalgebra::{Isometry3, Point3, Vector3};
+
+/// Settings of the constraints and of the convergence loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitParams {
+    /// Spring gain as a fraction of the stiffest stable explicit spring (`0.1` in the notes).
+    pub gain: f32,
+    /// Label weight below which a body's pull is scaled down (`n₀` above).
+    pub nominal_points: f32,
+    /// Largest stretch of one point's spring, mm.
+    pub point_cap_mm: f32,
+    /// Largest mean stretch of a body's springs (its total pull), mm.
+    pub body_cap_mm: f32,
+    /// At most this many constraint points per body and frame (evenly subsampled).
+    pub max_points_per_body: usize,
+    /// Simulation steps per frame at most.
+    pub iterations: usize,
+    /// Simulation steps per frame at least.
+    pub min_iterations: usize,
+    /// Steps on the frame the model was (re)initialised on.
+    pub init_iterations: usize,
+    /// The frame has converged when no body centroid moved more than this in one step, mm.
+    pub settle_mm: f32,
+}
+
+impl Default for FitParams {
+    fn default() -> Self {
+        FitParams {
+            gain: 0.3,
+            nominal_points: 8.0,
+            point_cap_mm: 20.0,
+            body_cap_mm: 12.0,
+            max_points_per_body: 24,
+            iterations: 8,
+            min_iterations: 2,
+            init_iterations: 30,
+            settle_mm: 0.05,
+        }
+    }
+}
+
+/// How voxels find their body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Binding {
+    /// To the body the label names (the paper).
+    Labelled,
+    /// To whichever body is nearest (Melax's model-only tracker).
+    Nearest,
+}
+
+/// The fit's own measure of how well the model explains the cloud (mm).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FitError {
+    /// Mean point-to-surface distance of the constraint points.
+    pub mean_distance: f32,
+    /// Mean over bones of the largest distance of the bone's points (the 90th percentile, so
+    /// that one stray label does not decide it).
+    pub bone_worst: f32,
+    /// Mean over the bone centroids and fingertips of how far each floats in free space: in
+    /// front of the observed surface, or off the hand's silhouette (counted as `OFF_SILHOUETTE_MM`).
+    pub free_space: f32,
+    /// `bone_worst + free_space`: what recovery and the size search minimise.
+    pub total: f32,
+}
+
+/// Penalty of a model point that projects off the hand's silhouette, mm.
+pub const OFF_SILHOUETTE_MM: f32 = 20.0;
+
+/// The model in its world plus every per-frame buffer: no allocation per frame.
+pub struct Fitter {
+    /// The simulation.
+    pub world: HandWorld,
+    params: FitParams,
+    // Constraint points of this frame (selected, subsampled) with their bodies and weights.
+    pts: Vec<Point3<f32>>,
+    body: Vec<u8>,
+    weight: Vec<f32>,
+    dist: Vec<f32>,
+    // Per-body scratch.
+    counts: [usize; BODIES],
+    scratch: Vec<f32>,
+    assigned: Vec<u8>,
+    prev: [Point3<f32>; BODIES],
+}
+
+impl Fitter {
+    /// A fitter around a built world.
+    pub fn new(world: HandWorld, params: FitParams) -> Fitter {
+        Fitter {
+            world,
+            params,
+            pts: Vec::with_capacity(BODIES * 64),
+            body: Vec::with_capacity(BODIES * 64),
+            weight: Vec::with_capacity(BODIES * 64),
+            dist: Vec::with_capacity(BODIES * 64),
+            counts: [0; BODIES],
+            scratch: Vec::with_capacity(256),
+            assigned: Vec::with_capacity(1024),
+            prev: [Point3::origin(); BODIES],
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &FitParams {
+        &self.params
+    }
+
+    /// Number of constraint points in use this frame.
+    pub fn constraint_count(&self) -> usize {
+        self.pts.len()
+    }
+
+    /// Constraint points per body this frame.
+    pub fn counts(&self) -> &[usize; BODIES] {
+        &self.counts
+    }
+
+    /// Sets this frame's constraints from labelled points. `labels[i]` is a bone (0..17) or
+    /// anything else to skip the point; `weights[i]` is its confidence in `[0, 1]`. With
+    /// [`Binding::Nearest`] the labels are ignored and each point goes to its nearest body
+    /// at the current pose. Bodies with more points than `max_points_per_body` keep an even
+    /// subsample (every k-th in input order), which is deterministic.
+    pub fn set_points(
+        &mut self,
+        points: &[Point3<f32>],
+        labels: &[u8],
+        weights: &[f32],
+        binding: Binding,
+    ) {
+        self.pts.clear();
+        self.body.clear();
+        self.weight.clear();
+        let n = points.len().min(labels.len()).min(weights.len());
+        let mut total = [0usize; BODIES];
+        let assign = |fitter: &Fitter, i: usize| -> Option<usize> {
+            match binding {
+                Binding::Labelled => {
+                    let l = labels[i] as usize;
+                    (l < BODIES && weights[i] > 0.0).then_some(l)
+                }
+                Binding::Nearest => Some(fitter.nearest_body(&points[i])),
+            }
+        };
+        // Two passes: count per body, then keep every k-th so the subsample spans the body.
+        let mut assigned = std::mem::take(&mut self.assigned);
+        assigned.clear();
+        for i in 0..n {
+            let b = assign(self, i).map_or(u8::MAX, |b| b as u8);
+            assigned.push(b);
+            if (b as usize) < BODIES {
+                total[b as usize] += 1;
+            }
+        }
+        let cap = self.params.max_points_per_body.max(1);
+        let mut seen = [0usize; BODIES];
+        self.counts = [0; BODIES];
+        for (i, &b) in assigned.iter().enumerate() {
+            if b as usize >= BODIES {
+                continue;
+            }
+            let b = b as usize;
+            let k = seen[b];
+            seen[b] += 1;
+            // Keep point k when it crosses a multiple of total/cap.
+            let keep = total[b] <= cap || (k * cap) / total[b] != ((k + 1) * cap) / total[b];
+            if keep {
+                self.pts.push(points[i]);
+                self.body.push(b as u8);
+                self.weight.push(match binding {
+                    Binding::Labelled => weights[i].clamp(0.0, 1.0),
+                    Binding::Nearest => 1.0,
+                });
+                self.counts[b] += 1;
+            }
+        }
+        self.assigned = assigned;
+    }
+
+    /// The body whose surface is nearest `q` (bounding spheres prune the projections).
+    pub fn nearest_body(&self, q: &Point3<f32>) -> usize {
+        let mut best = (0usize, f32::MAX);
+        let mut lower = [(0usize, 0.0f32); BODIES];
+        for (b, l) in lower.iter_mut().enumerate() {
+            let (c, r) = self.world.bounding_sphere(b);
+            let cw = self.world.bone_pose(b) * c;
+            *l = (b, ((q - cw).norm() - r).max(0.0));
+        }
+        lower.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        for &(b, lb) in &lower {
+            if lb >= best.1 {
+                break;
+            }
+            let (s, inside) = self.world.project(b, q);
+            let d = if inside { 0.0 } else { (q - s).norm() };
+            if d < best.1 {
+                best = (b, d);
+            }
+        }
+        best.0
+    }
+
+    /// The surface point bound to constraint `i`: the camera ray's entry if the body is in
+    /// front of the point, else the closest surface point.
+    #[inline]
+    fn surface_point(&self, i: usize, poses: &[Isometry3<f32>; BODIES]) -> Point3<f32> {
+        let q = &self.pts[i];
+        let b = self.body[i] as usize;
+        let r = q.coords.norm();
+        if r > 1e-3 {
+            let dir = q.coords / r;
+            let (c, rad) = self.world.bounding_sphere(b);
+            let cw = poses[b] * c;
+            // Distance of the sphere's centre from the ray segment, before the exact cast.
+            let t = cw.coords.dot(&dir).clamp(0.0, r);
+            if (cw.coords - dir * t).norm() <= rad
+                && let Some(hit) = self.world.camera_ray(b, &dir, r)
+                && hit < r - 0.5
+            {
+                return Point3::from(dir * hit);
+            }
+        }
+        self.world.project(b, q).0
+    }
+
+    /// Applies the springs of the current constraints for one step (forces persist until the
+    /// next call) and records each point's distance.
+    fn apply_springs(&mut self) {
+        let poses = self.world.bone_poses();
+        let mut force = [Vector3::zeros(); BODIES];
+        let mut torque = [Vector3::zeros(); BODIES];
+        let mut wsum = [0.0f32; BODIES];
+        let com: [Point3<f32>; BODIES] = std::array::from_fn(|b| self.world.centroid(b));
+        self.dist.clear();
+        for i in 0..self.pts.len() {
+            let b = self.body[i] as usize;
+            let s = self.surface_point(i, &poses);
+            let mut d = self.pts[i] - s;
+            let len = d.norm();
+            self.dist.push(len);
+            if len > self.params.point_cap_mm {
+                d *= self.params.point_cap_mm / len;
+            }
+            let f = d * self.weight[i];
+            force[b] += f;
+            torque[b] += (s - com[b]).cross(&f);
+            wsum[b] += self.weight[i];
+        }
+        self.world.clear_forces();
+        let dt = self.world.dt();
+        for b in 0..BODIES {
+            if wsum[b] <= 0.0 {
+                continue;
+            }
+            let m = self.world.masses()[b];
+            let k = self.params.gain * m / (wsum[b].max(self.params.nominal_points) * dt * dt);
+            let mut f = force[b] * k;
+            let mut t = torque[b] * k;
+            let fmax = self.params.gain * m * self.params.body_cap_mm / (dt * dt);
+            let fl = f.norm();
+            if fl > fmax {
+                let s = fmax / fl;
+                f *= s;
+                t *= s;
+            }
+            self.world.add_wrench(b, &f, &t);
+        }
+    }
+
+    /// Runs the convergence loop on the current constraints: at most `iterations` steps (at
+    /// least `min_iterations`), stopping once the pose stops moving. Returns the steps taken.
+    pub fn converge(&mut self, iterations: usize) -> usize {
+        for b in 0..BODIES {
+            self.prev[b] = self.world.centroid(b);
+        }
+        let mut steps = 0;
+        for it in 0..iterations {
+            self.apply_springs();
+            self.world.step();
+            steps += 1;
+            let mut moved = 0.0f32;
+            for b in 0..BODIES {
+                let c = self.world.centroid(b);
+                moved = moved.max((c - self.prev[b]).norm());
+                self.prev[b] = c;
+            }
+            if it + 1 >= self.params.min_iterations && moved < self.params.settle_mm {
+                break;
+            }
+        }
+        self.world.clear_forces();
+        steps
+    }
+
+    /// The fit error of the current pose against the current constraints (recomputing each
+    /// point's distance) and, when given, the masked depth frame (non-hand = 0).
+    pub fn fit_error(
+        &mut self,
+        model: &handpose_model::HandModel,
+        masked: Option<&DepthFrame>,
+    ) -> FitError {
+        let poses = self.world.bone_poses();
+        self.dist.clear();
+        for i in 0..self.pts.len() {
+            let s = self.surface_point(i, &poses);
+            self.dist.push((self.pts[i] - s).norm());
+        }
+        let n = self.dist.len();
+        let mean_distance = if n > 0 {
+            self.dist.iter().sum::<f32>() / n as f32
+        } else {
+            0.0
+        };
+        // Per-bone 90th percentile of the distances.
+        let mut worst_sum = 0.0;
+        let mut bones = 0;
+        for b in 0..BODIES {
+            self.scratch.clear();
+            for i in 0..n {
+                if self.body[i] as usize == b {
+                    self.scratch.push(self.dist[i]);
+                }
+            }
+            if self.scratch.len() < 3 {
+                continue;
+            }
+            self.scratch.sort_by(f32::total_cmp);
+            let k = ((self.scratch.len() as f32 * 0.9) as usize).min(self.scratch.len() - 1);
+            worst_sum += self.scratch[k];
+            bones += 1;
+        }
+        let bone_worst = if bones > 0 {
+            worst_sum / bones as f32
+        } else {
+            0.0
+        };
+        let free_space = masked.map_or(0.0, |f| free_space_penalty(model, &poses, f));
+        FitError {
+            mean_distance,
+            bone_worst,
+            free_space,
+            total: bone_worst + free_space,
+        }
+    }
+}
+
+/// Mean over bone centroids and fingertips of how far each lies in front of the observed
+/// surface, or [`OFF_SILHOUETTE_MM`] where it projects off the hand.
+pub fn free_space_penalty(
+    model: &handpose_model::HandModel,
+    poses: &[Isometry3<f32>; BODIES],
+    masked: &DepthFrame,
+) -> f32 {
+    let k: Intrinsics = masked.intrinsics;
+    let mut sum = 0.0;
+    let mut n = 0;
+    let mut probe = |q: Point3<f32>, margin: f32| {
+        n += 1;
+        if q.z <= 1.0 {
+            sum += OFF_SILHOUETTE_MM;
+            return;
+        }
+        let uv = k.project(&q);
+        match masked.get(uv.x.round() as i32, uv.y.round() as i32) {
+            Some(d) if d > 0 => {
+                let front = d as f32 - q.z - margin;
+                if front > 0.0 {
+                    sum += front.min(2.0 * OFF_SILHOUETTE_MM);
+                }
+            }
+            _ => sum += OFF_SILHOUETTE_MM,
+        }
+    };
+    for (b, pose) in poses.iter().enumerate() {
+        // A centroid sits about a bone radius behind the surface; allow a few mm of noise.
+        probe(pose * model.bones[b].centroid, 3.0);
+    }
+    for f in handpose_model::Finger::ALL {
+        probe(model.landmark(handpose_model::Landmark::Tip(f), poses), 3.0);
+    }
+    sum / n as f32
+}
