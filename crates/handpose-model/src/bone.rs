@@ -212,6 +212,12 @@ impl Finger {
     }
 }
 
+impl std::fmt::Display for Finger {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// One of the hand model's 16 articulations. Joint `j` moves bone `j + 1` (its child) relative to
 /// its parent bone.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

@@ -72,7 +72,8 @@ impl HandModel {
     ///
     /// Landmarks the file does not have are derived from it: each tip is the point on the
     /// distal bone's axis at the hull's far end; the palm centre lies halfway from the wrist
-    /// joint to the mean of the four knuckle anchors, NYU's palm point 77 % of the way; the
+    /// joint to the mean of the four knuckle anchors, ICVL's palm point at 102 % and NYU's at 80 %
+    /// of the way (the fractions of the built-in model); the
     /// wrist sides are ±17.5 % of the palm hull's breadth from the wrist joint.
     pub fn from_intel_json(path: impl AsRef<Path>) -> Result<HandModel> {
         let path = path.as_ref();
@@ -164,7 +165,8 @@ fn derive_landmarks(hulls: &[Vec<Point3<f32>>], joints: &[JointSpec]) -> Landmar
     let lerp = |t: f32| Point3::from(wrist.coords + (k.coords - wrist.coords) * t);
     Landmarks {
         palm_centre: lerp(0.5),
-        palm_distal: lerp(0.77),
+        icvl_palm: lerp(1.02),
+        nyu_palm: lerp(0.8),
         wrist_radial: wrist + nalgebra::Vector3::x() * 0.175 * breadth,
         wrist_ulnar: wrist - nalgebra::Vector3::x() * 0.175 * breadth,
         tips,

@@ -6,7 +6,7 @@
 
 use crate::{Bone, Finger, HandModel, Joint};
 use handpose_depth::Dataset;
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 
 /// A named point of the hand model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -15,10 +15,12 @@ pub enum Landmark {
     Joint(Joint),
     /// A digit's tip (on its distal bone).
     Tip(Finger),
-    /// The centre of the palm (ICVL's "palm").
+    /// The centre of the palm, halfway from the wrist to the knuckles.
     PalmCentre,
-    /// NYU's palm point, nearer the knuckles.
-    PalmDistal,
+    /// ICVL's "palm" joint, the middle of the knuckle line.
+    IcvlPalm,
+    /// NYU's palm point (PALM_3), four fifths of the way from the wrist to the knuckles.
+    NyuPalm,
     /// Radial side of the wrist (NYU PALM_2).
     WristRadial,
     /// Ulnar side of the wrist (NYU PALM_1).
@@ -30,7 +32,7 @@ use Landmark::{Joint as J, Tip};
 
 /// ICVL's 16 joints: palm; thumb root, mid, tip; then root, mid, tip of index … pinky.
 pub const ICVL_LANDMARKS: [Landmark; 16] = [
-    Landmark::PalmCentre,
+    Landmark::IcvlPalm,
     J(Joint::ThumbMcp),
     J(Joint::ThumbIp),
     Tip(T),
@@ -83,7 +85,7 @@ pub const NYU_LANDMARKS: [Landmark; 14] = [
     J(Joint::ThumbMcp),
     Landmark::WristUlnar,
     Landmark::WristRadial,
-    Landmark::PalmDistal,
+    Landmark::NyuPalm,
 ];
 
 /// NYU joint names (its `joint_names`), in file order.
@@ -181,7 +183,8 @@ impl HandModel {
             Landmark::Joint(j) => (j.child(), self.joint(j).anchor_child),
             Landmark::Tip(f) => (f.distal_bone(), lm.tips[f.index()]),
             Landmark::PalmCentre => (Bone::Palm, lm.palm_centre),
-            Landmark::PalmDistal => (Bone::Palm, lm.palm_distal),
+            Landmark::IcvlPalm => (Bone::Palm, lm.icvl_palm),
+            Landmark::NyuPalm => (Bone::Palm, lm.nyu_palm),
             Landmark::WristRadial => (Bone::Palm, lm.wrist_radial),
             Landmark::WristUlnar => (Bone::Palm, lm.wrist_ulnar),
         }
@@ -251,44 +254,81 @@ impl HandModel {
     }
 }
 
-/// Estimates the 17 bone centre points from ICVL's 16 joints (mm, any frame), for the paper's
-/// nearest-neighbour labelling of annotated real frames.
-///
-/// With ICVL's finger joints at PIP, DIP and tip (see `docs/model.md`), the middle and distal
-/// bones' centres are the midpoints of root–mid and mid–tip. The proximal phalanx, whose MCP end
-/// ICVL does not give, is centred half a proximal-phalanx length (1.7 × the middle phalanx, the
-/// Buchholz ratio) from the root towards the palm point. The thumb's proximal and distal
-/// centres are midpoints; its metacarpal's centre is halfway between the palm point and the
-/// thumb root. The palm's centre is the palm point moved away from the knuckles by a third of
-/// its distance to them; the forearm's is extrapolated beyond the wrist along the same line.
-pub fn icvl_bone_points(j: &[Point3<f32>; 16]) -> [Point3<f32>; 17] {
-    let mid = |a: Point3<f32>, b: Point3<f32>| Point3::from((a.coords + b.coords) * 0.5);
-    let palm = j[0];
-    let mut out = [Point3::origin(); 17];
-    // Digits: ICVL joints 1 + 3f .. 3 + 3f, bones 2 + 3f .. 4 + 3f.
-    for f in 0..5 {
-        let (root, m, tip) = (j[1 + 3 * f], j[2 + 3 * f], j[3 + 3 * f]);
-        let b = 2 + 3 * f;
-        if f == 0 {
-            out[b] = mid(palm, root);
+impl HandModel {
+    /// Estimates the 17 bone centre points (see [`HandModel::bone_centre_points`]) from ICVL's
+    /// 16 joints (mm, any frame), for the paper's nearest-neighbour labelling of annotated real
+    /// frames.
+    ///
+    /// ICVL gives the finger joints at PIP, DIP and tip and the thumb's at MCP, IP and tip (see
+    /// `docs/model.md`), so the middle and distal centres of the fingers and the proximal and
+    /// distal centres of the thumb are midpoints of ICVL joints. What ICVL does not give (the
+    /// knuckles, the thumb's CMC, the wrist, the forearm) comes from this model's palm placed on
+    /// the ICVL joints: a frame built the same way on both (x along the index–pinky root line,
+    /// y towards the thumb root made perpendicular to x) carries the rest hand, scaled by the
+    /// ratio of index–pinky root distances, onto ICVL's palm point. The proximal phalanges are then centred
+    /// between the placed knuckles and ICVL's roots, the thumb metacarpal between the placed
+    /// CMC and ICVL's thumb root. The placed palm turns with the thumb's CMC joint, so the palm
+    /// and forearm points are the least certain (on curled test poses of the mean hand, within
+    /// 6 and 19 mm; the digits within 6 mm).
+    pub fn icvl_bone_points(&self, j: &[Point3<f32>; 16]) -> [Point3<f32>; 17] {
+        let mid = |a: Point3<f32>, b: Point3<f32>| Point3::from((a.coords + b.coords) * 0.5);
+        let rest = self.bone_poses(&crate::HandPose::rest(Isometry3::identity()));
+        let centres = self.bone_centre_points(&rest);
+        let icvl_rest = self.icvl_joints(&rest);
+        // The same construction on the model's rest joints and on the ICVL joints gives the
+        // rotation and scale that carry the rest hand onto the ICVL hand.
+        let (r_rest, w_rest) = icvl_palm_frame(&icvl_rest);
+        let (r_icvl, w_icvl) = icvl_palm_frame(j);
+        let s = if w_rest > 1e-6 && w_icvl > 1e-6 {
+            w_icvl / w_rest
         } else {
-            let towards_palm = safe_normal(palm - root);
-            let half_proximal = 0.5 * 1.7 * (m - root).norm();
-            out[b] = root + towards_palm * half_proximal;
+            1.0
+        };
+        let rot = r_icvl * r_rest.transpose();
+        let place = |p: Point3<f32>| j[0] + rot * ((p - icvl_rest[0]) * s);
+        let knuckle = |jt: Joint| place(self.joint_centre(jt, &rest));
+        let mut out = [Point3::origin(); 17];
+        out[0] = place(centres[0]);
+        out[1] = place(centres[1]);
+        out[2] = mid(knuckle(Joint::ThumbCmc), j[1]);
+        out[3] = mid(j[1], j[2]);
+        out[4] = mid(j[2], j[3]);
+        for f in 1..5 {
+            let (root, m, tip) = (j[1 + 3 * f], j[2 + 3 * f], j[3 + 3 * f]);
+            let b = 2 + 3 * f;
+            out[b] = mid(knuckle(Finger::ALL[f].joints()[0]), root);
+            out[b + 1] = mid(root, m);
+            out[b + 2] = mid(m, tip);
         }
-        out[b + 1] = mid(root, m);
-        out[b + 2] = mid(m, tip);
+        out
     }
-    // The knuckle line: the mean of the four finger roots' proximal ends.
-    let knuckles = (out[5].coords + out[8].coords + out[11].coords + out[14].coords) / 4.0;
-    let along = palm.coords - knuckles;
-    out[1] = Point3::from(palm.coords + along / 3.0);
-    // The forearm's centre lies about one hand length beyond the palm centre.
-    out[0] = Point3::from(palm.coords + safe_normal(along) * 2.0 * along.norm().max(1.0) * 1.8);
-    out
 }
 
-fn safe_normal(v: Vector3<f32>) -> Vector3<f32> {
-    let n = v.norm();
-    if n > 1e-6 { v / n } else { Vector3::zeros() }
+/// A frame on ICVL-ordered joints: x along the index–pinky root line; y towards the thumb root
+/// (made perpendicular to x), z = x × y; and the index–pinky root distance. The thumb root is
+/// used, not the finger roots, because it moves least with a curling hand (only the CMC joint
+/// moves it, by tens of degrees; the fingers' roots swing with the MCPs by up to 100°). If the
+/// thumb root lies on the x axis, the mean finger root takes its place.
+fn icvl_palm_frame(j: &[Point3<f32>; 16]) -> (Matrix3<f32>, f32) {
+    let across = j[4] - j[13];
+    let x = if across.norm() > 1e-6 {
+        across.normalize()
+    } else {
+        Vector3::x()
+    };
+    let perp = |v: Vector3<f32>| v - x * x.dot(&v);
+    let thumb = perp(j[1] - j[0]);
+    let roots = perp((j[4].coords + j[7].coords + j[10].coords + j[13].coords) / 4.0 - j[0].coords);
+    let w = [thumb, roots, perp(Vector3::y()), perp(Vector3::z())]
+        .into_iter()
+        .find(|v| v.norm() > 1e-3)
+        .map(|v| v.normalize())
+        .unwrap_or_else(Vector3::y);
+    (Matrix3::from_columns(&[x, w, x.cross(&w)]), across.norm())
+}
+
+/// [`HandModel::icvl_bone_points`] with the mean hand ([`HandModel::mean`]).
+pub fn icvl_bone_points(j: &[Point3<f32>; 16]) -> [Point3<f32>; 17] {
+    static MEAN: std::sync::OnceLock<HandModel> = std::sync::OnceLock::new();
+    MEAN.get_or_init(HandModel::mean).icvl_bone_points(j)
 }

@@ -104,10 +104,12 @@ impl JointSpec {
 /// Points of the hand that are not joint centres, each in the frame of the bone it rides on.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Landmarks {
-    /// The centre of the palm (palm frame), ICVL's "palm" joint.
+    /// The centre of the palm (palm frame): halfway from the wrist to the knuckles.
     pub palm_centre: Point3<f32>,
-    /// NYU's palm point (PALM_3, palm frame): nearer the knuckles than the palm centre.
-    pub palm_distal: Point3<f32>,
+    /// ICVL's "palm" joint (palm frame): the middle of the knuckle line.
+    pub icvl_palm: Point3<f32>,
+    /// NYU's palm point PALM_3 (palm frame): four fifths of the way to the knuckles.
+    pub nyu_palm: Point3<f32>,
     /// Radial (thumb) side of the wrist (palm frame), NYU's PALM_2.
     pub wrist_radial: Point3<f32>,
     /// Ulnar (little-finger) side of the wrist (palm frame), NYU's PALM_1.
@@ -219,7 +221,8 @@ impl HandModel {
         if b == Bone::Palm {
             for p in [
                 &mut l.palm_centre,
-                &mut l.palm_distal,
+                &mut l.icvl_palm,
+                &mut l.nyu_palm,
                 &mut l.wrist_radial,
                 &mut l.wrist_ulnar,
             ] {
@@ -376,7 +379,8 @@ fn check_joints(joints: &[JointSpec]) -> Result<()> {
 fn check_landmarks(l: &Landmarks) -> Result<()> {
     let mut named = vec![
         ("palm_centre", l.palm_centre),
-        ("palm_distal", l.palm_distal),
+        ("icvl_palm", l.icvl_palm),
+        ("nyu_palm", l.nyu_palm),
         ("wrist_radial", l.wrist_radial),
         ("wrist_ulnar", l.wrist_ulnar),
     ];
