@@ -13,7 +13,11 @@ use handpose_voxel::{ExtractorParams, HandExtractor};
 use image::{Rgb, RgbImage};
 use std::path::PathBuf;
 
-fn picture(frame: &DepthFrame, name: &str) -> Result<(), Box<dyn std::error::Error>> {
+fn picture(
+    frame: &DepthFrame,
+    name: &str,
+    dir: &std::path::Path,
+) -> Result<(), Box<dyn std::error::Error>> {
     let mut ex =
         HandExtractor::new(ExtractorParams::for_size(frame.width(), frame.height()).check()?);
     let (lo, hi) = frame.depth_range().unwrap_or((0, 1));
@@ -60,18 +64,27 @@ fn picture(frame: &DepthFrame, name: &str) -> Result<(), Box<dyn std::error::Err
             );
         }
     }
-    let out = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/img"))
-        .join(format!("segmentation-{name}.png"));
-    std::fs::create_dir_all(out.parent().unwrap())?;
+    let out = dir.join(format!("segmentation-{name}.png"));
+    std::fs::create_dir_all(dir)?;
     img.save(&out)?;
     Ok(())
 }
 
+/// With a folder as argument, also draws every SR305 frame there (for inspection).
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    picture(&frames::nyu(), "nyu")?;
-    picture(&frames::bighand(), "bighand")?;
+    let docs = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/img"));
+    picture(&frames::nyu(), "nyu", &docs)?;
+    picture(&frames::bighand(), "bighand", &docs)?;
     let sr = frames::sr305();
-    picture(&sr[0].1, "sr305")?;
-    picture(&scene::icvl_with_wall(1).depth, "synthetic")?;
+    picture(&sr[0].1, "sr305", &docs)?;
+    picture(&scene::icvl_with_wall(1).depth, "synthetic", &docs)?;
+    if let Some(dir) = std::env::args().nth(1) {
+        for (name, f) in &sr {
+            let name = name
+                .trim_start_matches("sr305_ondris/")
+                .replace(['/', '.'], "_");
+            picture(f, &name, std::path::Path::new(&dir))?;
+        }
+    }
     Ok(())
 }

@@ -235,7 +235,6 @@ impl HandExtractor {
         self.frame_start = self.generation.wrapping_add(1);
         let (w, h) = (self.width as usize, self.height as usize);
         let depth = frame.depth();
-        let f_mean = (k.fx * k.fy).sqrt();
 
         let hint_xyz = match hint {
             Some(Hint::Previous(c)) => Some(c),
@@ -256,9 +255,12 @@ impl HandExtractor {
             None => (0, 0, w, h),
         };
 
-        // Seeds: the nearest unvisited reading (near the hint, if any); an object smaller than
-        // a speck is noise, so the next nearest is tried.
-        let mut found = false;
+        // Objects, nearest first (near the hint, if any): an object smaller than a speck is
+        // noise and one that is not a hand (a table nearer than the hand, a wall) is passed
+        // over, up to `max_objects`; the first rejection is what the frame reports.
+        let mut first_rejection = None;
+        let mut objects = 0;
+        let mut found = None;
         for _ in 0..p.max_seed_attempts {
             let Some(seed) =
                 self.nearest_seed(depth, lo, hi, window, hint_xyz, &k, p.hand_radius_mm)
@@ -267,15 +269,88 @@ impl HandExtractor {
             };
             let centre = hint_xyz.unwrap_or_else(|| self.xyz_of(depth, &k, seed));
             let area = self.grow(depth, &k, seed, lo, hi, &centre, p.grow_radius_mm, &p);
-            if area >= p.speck_area_mm2 {
-                found = true;
-                break;
+            if area < p.speck_area_mm2 {
+                continue;
+            }
+            objects += 1;
+            match self.evaluate(&k, hint, hint_xyz, &p) {
+                Ok(f) => {
+                    found = Some(f);
+                    break;
+                }
+                Err(why) => {
+                    self.clear_object_mask();
+                    first_rejection.get_or_insert(why);
+                    if objects >= p.max_objects {
+                        break;
+                    }
+                }
             }
         }
-        if !found {
-            return Ok(self.reject(Rejection::Empty));
-        }
+        let Some(Found {
+            centre,
+            bounds,
+            area,
+            cut_mm,
+        }) = found
+        else {
+            return Ok(self.reject(first_rejection.unwrap_or(Rejection::Empty)));
+        };
 
+        // Contour and masked depth.
+        self.contour.clear();
+        {
+            let masked = self.masked.depth_mut();
+            for &(x, y) in &self.cloud_pixels {
+                let (xi, yi) = (x as i32, y as i32);
+                let i = y as usize * w + x as usize;
+                masked[i] = depth[i];
+                let edge = NEIGHBOURS[..4].iter().any(|&(dx, dy)| {
+                    let (nx, ny) = (xi + dx, yi + dy);
+                    nx < 0
+                        || ny < 0
+                        || nx as usize >= w
+                        || ny as usize >= h
+                        || !self.mask[ny as usize * w + nx as usize]
+                });
+                if edge {
+                    self.contour.push((x, y));
+                }
+            }
+        }
+        self.masked.intrinsics = k;
+        self.masked.index = frame.index;
+        self.masked.timestamp_us = frame.timestamp_us;
+
+        Ok(Some(Hand {
+            width: self.width,
+            height: self.height,
+            mask: &self.mask,
+            contour: &self.contour,
+            masked_depth: &self.masked,
+            centre,
+            bounds,
+            cloud: &self.cloud,
+            cloud_pixels: &self.cloud_pixels,
+            points: &self.points,
+            pixels: &self.pixels,
+            counts: &self.counts,
+            area_mm2: area,
+            cut_mm,
+        }))
+    }
+
+    /// Centre, sphere cut, outlier removal, checks and voxel grid of the object just grown.
+    /// Leaves the hand's pixels in `mask`, `cloud`, `cloud_pixels` and the voxels.
+    fn evaluate(
+        &mut self,
+        k: &Intrinsics,
+        hint: Option<Hint>,
+        hint_xyz: Option<Point3<f32>>,
+        p: &ExtractorParams,
+    ) -> std::result::Result<Found, Rejection> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let f_mean = (k.fx * k.fy).sqrt();
         // The hand centre.
         let r2 = p.hand_radius_mm * p.hand_radius_mm;
         let mut centre = match (hint, hint_xyz) {
@@ -384,68 +459,41 @@ impl HandExtractor {
         }
 
         if area < p.min_area_mm2 {
-            return Ok(self.reject(Rejection::TooSmall { area_mm2: area }));
+            return Err(Rejection::TooSmall { area_mm2: area });
         }
         if area > p.max_area_mm2 {
-            return Ok(self.reject(Rejection::TooLarge { area_mm2: area }));
+            return Err(Rejection::TooLarge { area_mm2: area });
         }
         if cut_mm > p.max_cut_mm {
-            return Ok(self.reject(Rejection::Surface { cut_mm }));
+            return Err(Rejection::Surface { cut_mm });
         }
         let extent = (hi_b - lo_b).norm();
         if extent < p.min_extent_mm {
-            return Ok(self.reject(Rejection::SmallExtent { extent_mm: extent }));
+            return Err(Rejection::SmallExtent { extent_mm: extent });
         }
         self.voxelise(&centre, p.hand_radius_mm, p.voxel_mm);
         if self.points.len() < p.min_voxels {
             let voxels = self.points.len();
-            return Ok(self.reject(Rejection::FewVoxels { voxels }));
+            return Err(Rejection::FewVoxels { voxels });
         }
 
-        // Contour and masked depth.
-        self.contour.clear();
-        {
-            let masked = self.masked.depth_mut();
-            for &(x, y) in &self.cloud_pixels {
-                let (xi, yi) = (x as i32, y as i32);
-                let i = y as usize * w + x as usize;
-                masked[i] = depth[i];
-                let edge = NEIGHBOURS[..4].iter().any(|&(dx, dy)| {
-                    let (nx, ny) = (xi + dx, yi + dy);
-                    nx < 0
-                        || ny < 0
-                        || nx as usize >= w
-                        || ny as usize >= h
-                        || !self.mask[ny as usize * w + nx as usize]
-                });
-                if edge {
-                    self.contour.push((x, y));
-                }
-            }
-        }
-        self.masked.intrinsics = k;
-        self.masked.index = frame.index;
-        self.masked.timestamp_us = frame.timestamp_us;
-
-        Ok(Some(Hand {
-            width: self.width,
-            height: self.height,
-            mask: &self.mask,
-            contour: &self.contour,
-            masked_depth: &self.masked,
+        Ok(Found {
             centre,
             bounds: Aabb {
                 min: lo_b,
                 max: hi_b,
             },
-            cloud: &self.cloud,
-            cloud_pixels: &self.cloud_pixels,
-            points: &self.points,
-            pixels: &self.pixels,
-            counts: &self.counts,
-            area_mm2: area,
+            area,
             cut_mm,
-        }))
+        })
+    }
+
+    /// Clears the mask bits a rejected object's cut set.
+    fn clear_object_mask(&mut self) {
+        for &i in &self.kept {
+            self.mask[i as usize] = false;
+        }
+        self.kept.clear();
     }
 
     /// Sizes the buffers for `frame` and clears what the previous frame left behind.
@@ -732,6 +780,15 @@ impl HandExtractor {
             start = end;
         }
     }
+}
+
+/// What [`HandExtractor::evaluate`] found.
+#[derive(Clone, Copy, Debug)]
+struct Found {
+    centre: Point3<f32>,
+    bounds: Aabb,
+    area: f32,
+    cut_mm: f32,
 }
 
 /// Where a breadth-first sweep starts.

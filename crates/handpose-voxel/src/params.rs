@@ -40,8 +40,11 @@ pub struct ExtractorParams {
     /// A connected object smaller than this (in mm² of surface) is sensor noise: skipped, and
     /// the next nearest object is tried.
     pub speck_area_mm2: f32,
-    /// How many specks are skipped before the frame is declared empty.
+    /// How many objects (specks included) are tried before the frame is declared empty.
     pub max_seed_attempts: u32,
+    /// How many objects larger than a speck that are not a hand (a table reaching nearer to
+    /// the camera than the hand, a wall) are passed over before the frame has no hand.
+    pub max_objects: u32,
     /// The kept hand must cover at least this surface (mm²); less is "no hand".
     pub min_area_mm2: f32,
     /// The kept hand must cover at most this surface (mm²): a wall or table fills the whole
@@ -89,7 +92,8 @@ impl ExtractorParams {
             centre_iterations: 0,
             speck_area_mm2: 300.0,
             max_seed_attempts: 32,
-            min_area_mm2: 3000.0,
+            max_objects: 4,
+            min_area_mm2: 5000.0,
             max_area_mm2: 45000.0,
             max_cut_mm: 300.0,
             min_extent_mm: 60.0,
@@ -183,6 +187,12 @@ impl ExtractorParams {
                     "must be below max_area_mm2 ({}), found {}",
                     p.max_area_mm2, p.min_area_mm2
                 ),
+            });
+        }
+        if p.max_objects == 0 {
+            return Err(Error::Param {
+                name: "max_objects",
+                message: "must be at least 1".into(),
             });
         }
         if p.max_seed_attempts == 0 {

@@ -74,7 +74,7 @@ fn capsule(
 }
 
 /// The hand's balls, palm centre at `c`, palm facing the camera, fingers up (−y).
-fn hand_balls(c: Point3<f32>, spread: f32) -> Vec<Ball> {
+fn hand_balls(c: Point3<f32>, spread: f32, arm: Vector3<f32>) -> Vec<Ball> {
     let mut b = Vec::new();
     // Palm: 84 × 96 × 28 mm.
     for ix in -5..=5 {
@@ -90,7 +90,7 @@ fn hand_balls(c: Point3<f32>, spread: f32) -> Vec<Ball> {
     capsule(
         &mut b,
         c + Vector3::new(0.0, 48.0, 4.0),
-        Vector3::new(0.0, 0.15, 1.0),
+        arm,
         250.0,
         27.0,
         33.0,
@@ -132,20 +132,28 @@ fn hand_balls(c: Point3<f32>, spread: f32) -> Vec<Ball> {
     b
 }
 
-/// Renders the hand with palm centre `c` (mm, y down) in a `width × height` frame.
+/// The forearm pointing away from the camera, slightly down: mostly hidden behind the palm.
+pub const ARM_BACK: Vector3<f32> = Vector3::new(0.0, 0.15, 1.0);
+/// The forearm hanging down in the image, its whole length in view.
+pub const ARM_DOWN: Vector3<f32> = Vector3::new(0.0, 1.0, 0.35);
+
+/// Renders the hand with palm centre `c` (mm, y down) in a `width × height` frame, the
+/// forearm along `arm`.
+#[allow(clippy::too_many_arguments)]
 pub fn render(
     width: u32,
     height: u32,
     k: Intrinsics,
     c: Point3<f32>,
     spread: f32,
+    arm: Vector3<f32>,
     bg: Background,
     noise: Option<Noise>,
 ) -> Scene {
     let (w, h) = (width as usize, height as usize);
     let mut z = vec![f32::INFINITY; w * h];
     let mut lab = vec![LabelImage::NONE; w * h];
-    for ball in hand_balls(c, spread) {
+    for ball in hand_balls(c, spread, arm) {
         let s = ball.c.coords;
         let zn = s.z - ball.r;
         let (u, v) = (k.fx * s.x / s.z + k.cx, k.fy * s.y / s.z + k.cy);
@@ -246,6 +254,7 @@ pub fn icvl_with_wall(seed: u64) -> Scene {
         Intrinsics::ICVL,
         Point3::new(10.0, -10.0, 400.0),
         0.12,
+        ARM_BACK,
         Background::Wall(650.0),
         Some(Noise {
             seed,
