@@ -6,6 +6,8 @@
 //! [`LabelledSource::depth_only`] turns any of them into a plain depth source.
 
 mod files;
+#[cfg(feature = "openni2")]
+pub mod openni;
 mod recording;
 mod sequences;
 
