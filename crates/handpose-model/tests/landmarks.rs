@@ -127,7 +127,7 @@ fn icvl_palm_sits_where_the_ground_truth_puts_it() {
     let m = HandModel::mean();
     let rest = m.icvl_joints(&m.bone_poses(&HandPose::rest(Isometry3::identity())));
     // Distances palm -> finger roots with straight fingers. Measured: ICVL 56.9 53.7 45.3 42.5
-    // mm (medians); the mean model 59.6 51.6 43.9 44.5 mm.
+    // mm (medians); the mean model 59.9 51.7 43.9 44.5 mm.
     for r in [4, 7, 10, 13] {
         let icvl = median(gt.iter().map(|j| (j[r] - j[0]).norm()).collect());
         let ours = (rest[r] - rest[0]).norm();
