@@ -20,6 +20,15 @@ pub enum Error {
     /// From the depth layer.
     #[error(transparent)]
     Depth(#[from] handpose_depth::Error),
+    /// From the segmentation.
+    #[error(transparent)]
+    Voxel(#[from] handpose_voxel::Error),
+    /// From the forest.
+    #[error(transparent)]
+    Forest(#[from] handpose_forest::Error),
+    /// From the hand model.
+    #[error(transparent)]
+    HandModel(#[from] handpose_model::Error),
 }
 
 /// The crate's result type.

@@ -1,0 +1,769 @@
+//! The tracker: segmentation → voxels → forest labels → rigid-body fit, frame after frame.
+
+use crate::align::kabsch;
+use crate::fit::{Binding, FitError, FitParams, Fitter};
+use crate::world::{BODIES, HandSpec, HandWorld, WorldParams};
+use crate::{Error, Result};
+use handpose_depth::{DepthFrame, LabelImage};
+use handpose_forest::Forest;
+use handpose_model::{Bone, HandModel, HandPose};
+use handpose_voxel::{ExtractorParams, HandExtractor, Hint, Rejection};
+use nalgebra::{Isometry3, Point3};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Which estimator the tracker runs; all three share the segmentation and the machinery.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// The paper: forest labels bind voxels to bodies, the rigid-body fit converges on them.
+    Combined,
+    /// Forest only: each joint from its bones' label centroids, no physics.
+    ForestOnly,
+    /// Model only (Melax): each voxel bound to its nearest body, no forest after the start.
+    ModelOnly,
+}
+
+impl Method {
+    /// All three, paper first.
+    pub const ALL: [Method; 3] = [Method::Combined, Method::ForestOnly, Method::ModelOnly];
+
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Combined => "combined",
+            Method::ForestOnly => "forest-only",
+            Method::ModelOnly => "model-only",
+        }
+    }
+}
+
+/// Tracker settings, unchecked; [`TrackerParams::check`] validates them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackerParams {
+    /// The estimator.
+    pub method: Method,
+    /// Constraints and convergence loop.
+    pub fit: FitParams,
+    /// The simulation.
+    pub world: WorldParams,
+    /// Segmentation; `None` picks `ExtractorParams::for_size` of the first frame.
+    pub extractor: Option<ExtractorParams>,
+    /// Scale of the model (1 = the model as given): the user's hand size when known, else the
+    /// starting point of the online estimate.
+    pub hand_scale: f32,
+    /// Estimate the hand's scale online from the fit error.
+    pub estimate_scale: bool,
+    /// Smallest and largest scale the estimate may reach.
+    pub scale_range: (f32, f32),
+    /// Frames after the first initialisation during which the scale is searched every
+    /// third frame; afterwards it is re-checked every `scale_recheck_frames` frames.
+    pub calibration_frames: usize,
+    /// Frames between scale re-checks after calibration (0 = never).
+    pub scale_recheck_frames: usize,
+    /// A fit error (`FitError::total`, mm) above this tries a re-initialisation.
+    pub recover_error_mm: f32,
+    /// The palm's labels this far (mm) from the model's palm count as a jump: re-initialise.
+    pub jump_mm: f32,
+    /// Fewer labelled voxels than this is "no hand".
+    pub min_voxels: usize,
+}
+
+impl Default for TrackerParams {
+    fn default() -> Self {
+        TrackerParams {
+            method: Method::Combined,
+            fit: FitParams::default(),
+            world: WorldParams::default(),
+            extractor: None,
+            hand_scale: 1.0,
+            estimate_scale: true,
+            scale_range: (0.75, 1.3),
+            calibration_frames: 30,
+            scale_recheck_frames: 30,
+            recover_error_mm: 14.0,
+            jump_mm: 50.0,
+            min_voxels: 30,
+        }
+    }
+}
+
+impl TrackerParams {
+    /// The same settings with another method.
+    pub fn with_method(mut self, method: Method) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// Validates every parameter; the error names the first that is out of range.
+    pub fn check(self) -> Result<ValidTrackerParams> {
+        let bad = |name: &'static str, message: String| Err(Error::Param { name, message });
+        let f = &self.fit;
+        let pos = |x: f32| x.is_finite() && x > 0.0;
+        if !pos(f.gain) || f.gain > 2.0 {
+            return bad("fit.gain", format!("{} is not in (0, 2]", f.gain));
+        }
+        for (name, x) in [
+            ("fit.nominal_points", f.nominal_points),
+            ("fit.point_cap_mm", f.point_cap_mm),
+            ("fit.body_cap_mm", f.body_cap_mm),
+            ("fit.settle_mm", f.settle_mm),
+            ("world.dt", self.world.dt),
+            ("hand_scale", self.hand_scale),
+            ("recover_error_mm", self.recover_error_mm),
+            ("jump_mm", self.jump_mm),
+        ] {
+            if !pos(x) {
+                return bad(name, format!("{x} is not a positive number"));
+            }
+        }
+        if f.iterations == 0 || f.min_iterations > f.iterations || f.init_iterations == 0 {
+            return bad(
+                "fit.iterations",
+                format!(
+                    "need 1 <= min_iterations ({}) <= iterations ({}) and init_iterations ({}) >= 1",
+                    f.min_iterations, f.iterations, f.init_iterations
+                ),
+            );
+        }
+        if f.max_points_per_body == 0 {
+            return bad("fit.max_points_per_body", "must be at least 1".into());
+        }
+        let (lo, hi) = self.scale_range;
+        if !(pos(lo) && pos(hi) && lo <= self.hand_scale && self.hand_scale <= hi) {
+            return bad(
+                "scale_range",
+                format!(
+                    "({lo}, {hi}) must be positive and hold hand_scale {}",
+                    self.hand_scale
+                ),
+            );
+        }
+        if let Some(e) = &self.extractor {
+            e.check().map_err(|e| Error::Param {
+                name: "extractor",
+                message: e.to_string(),
+            })?;
+        }
+        Ok(ValidTrackerParams(self))
+    }
+}
+
+/// Checked [`TrackerParams`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidTrackerParams(TrackerParams);
+
+impl ValidTrackerParams {
+    /// The parameters.
+    pub fn get(&self) -> &TrackerParams {
+        &self.0
+    }
+}
+
+/// What happened on a frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Status {
+    /// The model followed the hand from the previous frame.
+    Tracked,
+    /// The model was placed from the labels (first frame, or after a lost hand).
+    Initialised,
+    /// The fit had failed or the hand jumped; the model was placed again from the labels.
+    Recovered,
+    /// No hand in the frame; the pose fields hold the last estimate.
+    NoHand,
+}
+
+/// Wall-clock time of each stage of one frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimings {
+    /// Segmentation, back-projection and voxel grid.
+    pub segmentation: Duration,
+    /// Forest labelling of the voxels.
+    pub forest: Duration,
+    /// Fit (constraints, simulation, fit error) or, forest-only, the centroids.
+    pub fit: Duration,
+}
+
+impl StageTimings {
+    /// Sum of the stages.
+    pub fn total(&self) -> Duration {
+        self.segmentation + self.forest + self.fit
+    }
+}
+
+/// The tracker's answer for one frame.
+#[derive(Clone, Debug)]
+pub struct TrackedHand {
+    /// What happened.
+    pub status: Status,
+    /// Why there was no hand (with [`Status::NoHand`] from the segmentation).
+    pub rejection: Option<Rejection>,
+    /// World (camera) pose of each of the 17 bones, mm.
+    pub bone_poses: [Isometry3<f32>; 17],
+    /// The same as a hand pose (palm root and joint rotations).
+    pub pose: HandPose,
+    /// Bone centroids (the paper's output points), mm.
+    pub centroids: [Point3<f32>; 17],
+    /// ICVL's 16 joints, camera frame, mm.
+    pub joints: [Point3<f32>; 16],
+    /// The same joints as (u, v, d): pixels, pixels, mm.
+    pub joints_uvd: [Point3<f32>; 16],
+    /// The fit's error against this frame's labelled voxels.
+    pub fit_error: FitError,
+    /// The model scale in use (the hand-size estimate).
+    pub scale: f32,
+    /// Voxels of the segmented hand.
+    pub voxels: usize,
+    /// Constraint points used by the fit.
+    pub constraints: usize,
+    /// Simulation steps run.
+    pub steps: usize,
+    /// Per-stage wall-clock times.
+    pub timings: StageTimings,
+}
+
+/// Where the voxels' labels come from.
+enum Labels<'a> {
+    Forest,
+    Oracle(&'a LabelImage),
+}
+
+/// Geometry derived from the model at one scale.
+struct ModelGeometry {
+    model: HandModel,
+    rest: [Isometry3<f32>; BODIES],
+    rest_centroids: [Point3<f32>; BODIES],
+    /// About half a bone's thickness: how far a volume centroid lies behind its visible surface.
+    radius: [f32; BODIES],
+    /// Each ICVL joint as `c_a + t·(c_b − c_a)` of two bone centroids, at rest.
+    icvl_pairs: [(usize, usize, f32); 16],
+}
+
+impl ModelGeometry {
+    fn new(model: HandModel) -> ModelGeometry {
+        let rest = model.bone_poses(&HandPose::rest(Isometry3::identity()));
+        let rest_centroids = model.bone_centroids(&rest);
+        let radius = std::array::from_fn(|b| {
+            let h = &model.bones[b].hull;
+            let ext = |k: usize| {
+                let (lo, hi) = h
+                    .iter()
+                    .fold((f32::MAX, f32::MIN), |(l, u), p| (l.min(p[k]), u.max(p[k])));
+                hi - lo
+            };
+            0.25 * (ext(0) + ext(1)).min(60.0)
+        });
+        let joints = model.icvl_joints(&rest);
+        let pair = |j: usize| -> (usize, usize) {
+            match j {
+                0 => (1, 8),
+                1 => (2, 3),
+                2 | 3 => (3, 4),
+                _ => {
+                    let f = (j - 1) / 3; // finger 1..=4
+                    let b = 2 + 3 * f;
+                    if (j - 1) % 3 == 0 {
+                        (b, b + 1)
+                    } else {
+                        (b + 1, b + 2)
+                    }
+                }
+            }
+        };
+        let icvl_pairs = std::array::from_fn(|j| {
+            let (a, b) = pair(j);
+            let (ca, cb) = (rest_centroids[a], rest_centroids[b]);
+            let d = cb - ca;
+            let t = (joints[j] - ca).dot(&d) / d.norm_squared().max(1e-6);
+            (a, b, t)
+        });
+        ModelGeometry {
+            model,
+            rest,
+            rest_centroids,
+            radius,
+            icvl_pairs,
+        }
+    }
+}
+
+/// The tracker. Owns the forest, the model, the world and every buffer (no allocation per
+/// frame once it has seen a frame, except when the hand-size search rebuilds the world).
+pub struct Tracker {
+    forest: Arc<Forest>,
+    base_model: HandModel,
+    params: TrackerParams,
+    geo: ModelGeometry,
+    fitter: Fitter,
+    extractor: Option<HandExtractor>,
+    dist: Vec<f32>,
+    points: Vec<Point3<f32>>,
+    labels: Vec<u8>,
+    weights: Vec<f32>,
+    label_centroids: [Option<(Point3<f32>, f32)>; BODIES],
+    initialised: bool,
+    frames_since_init: usize,
+    scale: f32,
+    scale_step: f32,
+    hint: Option<Point3<f32>>,
+    masked: Option<DepthFrame>,
+    last: Option<TrackedHand>,
+}
+
+impl Tracker {
+    /// A tracker for `model` (at `params.hand_scale`) labelling with `forest`.
+    pub fn new(
+        forest: impl Into<Arc<Forest>>,
+        model: HandModel,
+        params: ValidTrackerParams,
+    ) -> Result<Tracker> {
+        let params = params.0;
+        let scaled = scaled_model(&model, params.hand_scale)?;
+        let geo = ModelGeometry::new(scaled);
+        let fitter = build_fitter(&geo.model, &params)?;
+        let extractor = match &params.extractor {
+            Some(e) => Some(HandExtractor::new(e.check().map_err(|e| Error::Param {
+                name: "extractor",
+                message: e.to_string(),
+            })?)),
+            None => None,
+        };
+        Ok(Tracker {
+            forest: forest.into(),
+            base_model: model,
+            scale: params.hand_scale,
+            scale_step: 0.08,
+            params,
+            geo,
+            fitter,
+            extractor,
+            dist: Vec::new(),
+            points: Vec::new(),
+            labels: Vec::new(),
+            weights: Vec::new(),
+            label_centroids: [None; BODIES],
+            initialised: false,
+            frames_since_init: 0,
+            hint: None,
+            masked: None,
+            last: None,
+        })
+    }
+
+    /// The model at the current scale estimate.
+    pub fn model(&self) -> &HandModel {
+        &self.geo.model
+    }
+
+    /// The current hand-size estimate (model scale).
+    pub fn scale(&self) -> f32 {
+        self.scale
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &TrackerParams {
+        &self.params
+    }
+
+    /// The forest.
+    pub fn forest(&self) -> &Forest {
+        &self.forest
+    }
+
+    /// Labels of the last frame's voxels (bone, or 255 for none), in voxel order.
+    pub fn last_labels(&self) -> &[u8] {
+        &self.labels
+    }
+
+    /// The last frame's voxels (mm), in voxel order.
+    pub fn last_points(&self) -> &[Point3<f32>] {
+        &self.points
+    }
+
+    /// Forgets the track: the next frame initialises from its labels (the scale is kept).
+    pub fn reset(&mut self) {
+        self.initialised = false;
+        self.frames_since_init = 0;
+        self.hint = None;
+        self.last = None;
+        self.fitter.world.stop();
+    }
+
+    /// Tracks one frame, labelling the voxels with the forest.
+    pub fn track(&mut self, frame: &DepthFrame) -> Result<TrackedHand> {
+        self.track_impl(frame, Labels::Forest)
+    }
+
+    /// Tracks one frame with given per-pixel labels instead of the forest's (an oracle, e.g.
+    /// a renderer's label image): measures the fit alone. The label image must match the
+    /// frame's size.
+    pub fn track_labelled(
+        &mut self,
+        frame: &DepthFrame,
+        labels: &LabelImage,
+    ) -> Result<TrackedHand> {
+        if labels.width() != frame.width() || labels.height() != frame.height() {
+            return Err(Error::Frame(format!(
+                "label image {}x{} does not match the {}x{} frame",
+                labels.width(),
+                labels.height(),
+                frame.width(),
+                frame.height()
+            )));
+        }
+        self.track_impl(frame, Labels::Oracle(labels))
+    }
+
+    fn track_impl(&mut self, frame: &DepthFrame, source: Labels<'_>) -> Result<TrackedHand> {
+        let t0 = Instant::now();
+        if self.extractor.is_none() {
+            let p = ExtractorParams::for_size(frame.width(), frame.height());
+            self.extractor = Some(HandExtractor::new(p.check().map_err(|e| Error::Param {
+                name: "extractor",
+                message: e.to_string(),
+            })?));
+        }
+        let Tracker {
+            extractor,
+            forest,
+            dist,
+            points,
+            labels,
+            weights,
+            hint,
+            masked,
+            ..
+        } = self;
+        let extractor = extractor.as_mut().expect("created above");
+        let hand = extractor.extract(frame, hint.map(Hint::Previous), None)?;
+        let Some(hand) = hand else {
+            let rejection = extractor.last_rejection();
+            let t_seg = t0.elapsed();
+            self.initialised = false;
+            self.hint = None;
+            return Ok(self.no_hand(rejection, t_seg));
+        };
+        let t_seg = t0.elapsed();
+        *hint = Some(hand.centre);
+        points.clear();
+        points.extend_from_slice(hand.points);
+        labels.clear();
+        weights.clear();
+        let t1 = Instant::now();
+        match source {
+            Labels::Forest => {
+                let c = forest.num_classes();
+                dist.resize(hand.pixels.len() * c, 0.0);
+                forest.predict_pixels(hand.masked_depth, hand.pixels, dist);
+                for d in dist.chunks_exact(c) {
+                    let (best, p) = d.iter().enumerate().fold((0usize, f32::MIN), |b, (i, &x)| {
+                        if x > b.1 { (i, x) } else { b }
+                    });
+                    if best < BODIES && p > 0.0 {
+                        labels.push(best as u8);
+                        weights.push(p);
+                    } else {
+                        labels.push(LabelImage::NONE);
+                        weights.push(0.0);
+                    }
+                }
+            }
+            Labels::Oracle(img) => {
+                for &(u, v) in hand.pixels {
+                    let l = img.get(u as i32, v as i32).unwrap_or(LabelImage::NONE);
+                    let ok = (l as usize) < BODIES;
+                    labels.push(if ok { l } else { LabelImage::NONE });
+                    weights.push(if ok { 1.0 } else { 0.0 });
+                }
+            }
+        }
+        let t_forest = t1.elapsed();
+        // The masked depth lives in the extractor; the fit error reads it below, so copy it
+        // into a buffer of our own (allocated once per frame size).
+        match masked {
+            Some(m) if m.width() == frame.width() && m.height() == frame.height() => {
+                m.depth_mut().copy_from_slice(hand.masked_depth.depth());
+                m.intrinsics = frame.intrinsics;
+            }
+            _ => *masked = Some(hand.masked_depth.clone()),
+        }
+        let voxels = points.len();
+        let labelled = labels.iter().filter(|&&l| (l as usize) < BODIES).count();
+        if labelled < self.params.min_voxels {
+            self.initialised = false;
+            return Ok(self.no_hand(
+                Some(Rejection::FewVoxels { voxels: labelled }),
+                t_seg + t_forest,
+            ));
+        }
+        let t2 = Instant::now();
+        let masked = self.masked.take().expect("filled above");
+        let out = self.fit_frame(frame, &masked);
+        self.masked = Some(masked);
+        let mut out = out?;
+        out.voxels = voxels;
+        out.timings = StageTimings {
+            segmentation: t_seg,
+            forest: t_forest,
+            fit: t2.elapsed(),
+        };
+        self.last = Some(out.clone());
+        Ok(out)
+    }
+
+    fn no_hand(&mut self, rejection: Option<Rejection>, t: Duration) -> TrackedHand {
+        let mut out = match &self.last {
+            Some(l) => l.clone(),
+            None => self.output(&self.geo.rest.clone(), FitError::default(), 0, None),
+        };
+        out.status = Status::NoHand;
+        out.rejection = rejection;
+        out.voxels = 0;
+        out.constraints = 0;
+        out.steps = 0;
+        out.timings = StageTimings {
+            segmentation: t,
+            ..StageTimings::default()
+        };
+        out
+    }
+
+    /// Per-bone weighted centroids of the labelled voxels, pushed back along the camera ray by
+    /// about a bone radius (the labels see the surface, the model's centroids are inside).
+    fn compute_label_centroids(&mut self) {
+        let mut acc = [(nalgebra::Vector3::<f32>::zeros(), 0.0f32, 0usize); BODIES];
+        for ((p, &l), &w) in self.points.iter().zip(&self.labels).zip(&self.weights) {
+            if (l as usize) < BODIES {
+                let a = &mut acc[l as usize];
+                a.0 += p.coords * w;
+                a.1 += w;
+                a.2 += 1;
+            }
+        }
+        for b in 0..BODIES {
+            let (s, w, n) = acc[b];
+            self.label_centroids[b] = (n >= 3 && w > 0.0).then(|| {
+                let c = Point3::from(s / w);
+                let dir = c.coords / c.coords.norm().max(1e-3);
+                (c + dir * self.geo.radius[b], w.min(30.0))
+            });
+        }
+    }
+
+    /// The rest model placed by the rigid transform aligning its bone centroids to the labels'.
+    fn aligned_rest(&self) -> Option<[Isometry3<f32>; BODIES]> {
+        let mut a = Vec::with_capacity(BODIES);
+        let mut b = Vec::with_capacity(BODIES);
+        let mut w = Vec::with_capacity(BODIES);
+        for bone in 0..BODIES {
+            if let Some((c, wt)) = self.label_centroids[bone] {
+                // The palm and forearm fix the hand's frame; finger bones may be bent.
+                let boost = match bone {
+                    0 => 2.0,
+                    1 => 4.0,
+                    _ => 1.0,
+                };
+                a.push(self.geo.rest_centroids[bone]);
+                b.push(c);
+                w.push(wt * boost);
+            }
+        }
+        let t = kabsch(&a, &b, &w).or_else(|| {
+            // Too few bones for a rotation: translate the hand facing the camera.
+            let (c, _) = self.label_centroids[Bone::Palm.index()].or(self
+                .label_centroids
+                .iter()
+                .flatten()
+                .next()
+                .copied())?;
+            let r = HandPose::facing_camera_rotation();
+            let rc = self.geo.rest_centroids[Bone::Palm.index()];
+            Some(Isometry3::from_parts(
+                nalgebra::Translation3::from(c.coords - r * rc.coords),
+                r,
+            ))
+        })?;
+        Some(std::array::from_fn(|i| t * self.geo.rest[i]))
+    }
+
+    fn fit_frame(&mut self, frame: &DepthFrame, masked: &DepthFrame) -> Result<TrackedHand> {
+        self.compute_label_centroids();
+        let method = self.params.method;
+        if method == Method::ForestOnly {
+            return Ok(self.forest_only(frame));
+        }
+        let fp = self.params.fit.clone();
+        let mut status = Status::Tracked;
+        let mut steps = 0;
+        if !self.initialised {
+            let Some(start) = self.aligned_rest() else {
+                return Ok(self.no_hand(None, Duration::ZERO));
+            };
+            self.fitter.world.set_bone_poses(&start);
+            status = Status::Initialised;
+            self.initialised = true;
+            self.frames_since_init = 0;
+        } else if method == Method::Combined {
+            // A jump: the palm's labels are far from the model's palm.
+            if let Some((c, _)) = self.label_centroids[Bone::Palm.index()]
+                && (self.fitter.world.centroid(Bone::Palm.index()) - c).norm() > self.params.jump_mm
+                && let Some(start) = self.aligned_rest()
+            {
+                self.fitter.world.set_bone_poses(&start);
+                status = Status::Recovered;
+            }
+        }
+        let binding = match method {
+            Method::ModelOnly if status == Status::Tracked => Binding::Nearest,
+            _ => Binding::Labelled,
+        };
+        self.fitter
+            .set_points(&self.points, &self.labels, &self.weights, binding);
+        let iters = if status == Status::Tracked {
+            fp.iterations
+        } else {
+            fp.init_iterations
+        };
+        steps += self.fitter.converge(iters);
+        let mut err = self.fitter.fit_error(&self.geo.model, Some(masked));
+
+        // Recovery: a poor fit tries the labels' placement and keeps whichever explains more.
+        if method == Method::Combined
+            && status == Status::Tracked
+            && err.total > self.params.recover_error_mm
+            && let Some(start) = self.aligned_rest()
+        {
+            let kept = self.fitter.world.bone_poses();
+            self.fitter.world.set_bone_poses(&start);
+            steps += self.fitter.converge(fp.init_iterations);
+            let e2 = self.fitter.fit_error(&self.geo.model, Some(masked));
+            if e2.total < err.total {
+                err = e2;
+                status = Status::Recovered;
+            } else {
+                self.fitter.world.set_bone_poses(&kept);
+            }
+        }
+
+        if method == Method::Combined && self.params.estimate_scale {
+            self.search_scale(masked, &mut err)?;
+        }
+        self.frames_since_init += 1;
+        let poses = self.fitter.world.bone_poses();
+        let mut out = self.output(&poses, err, steps, Some(frame));
+        out.status = status;
+        out.constraints = self.fitter.constraint_count();
+        Ok(out)
+    }
+
+    /// The online hand-size estimate: on some frames, the model at a slightly smaller and a
+    /// slightly larger scale is posed like the current fit, converged on the same constraints,
+    /// and kept if its fit error is lower.
+    fn search_scale(&mut self, masked: &DepthFrame, err: &mut FitError) -> Result<()> {
+        let n = self.frames_since_init;
+        let calibrating = n < self.params.calibration_frames;
+        let due = if calibrating {
+            n % 3 == 2
+        } else {
+            self.params.scale_recheck_frames > 0 && n % self.params.scale_recheck_frames == 0
+        };
+        if !due {
+            return Ok(());
+        }
+        let step = if calibrating { self.scale_step } else { 0.02 };
+        let pose = self
+            .geo
+            .model
+            .pose_from_bone_poses(&self.fitter.world.bone_poses());
+        let (lo, hi) = self.params.scale_range;
+        let mut best: Option<(f32, FitError, ModelGeometry, Fitter)> = None;
+        for s in [self.scale * (1.0 - step), self.scale * (1.0 + step)] {
+            if s < lo || s > hi {
+                continue;
+            }
+            let geo = ModelGeometry::new(scaled_model(&self.base_model, s)?);
+            let mut f = build_fitter(&geo.model, &self.params)?;
+            f.world.set_bone_poses(&geo.model.bone_poses(&pose));
+            f.set_points(&self.points, &self.labels, &self.weights, Binding::Labelled);
+            f.converge(self.params.fit.init_iterations / 2);
+            let e = f.fit_error(&geo.model, Some(masked));
+            if best.as_ref().is_none_or(|b| e.total < b.1.total) {
+                best = Some((s, e, geo, f));
+            }
+        }
+        match best {
+            // A margin keeps noise from walking the scale about.
+            Some((s, e, geo, f)) if e.total < err.total * 0.98 => {
+                self.scale = s;
+                self.geo = geo;
+                self.fitter = f;
+                *err = e;
+            }
+            _ if calibrating => self.scale_step = (self.scale_step * 0.5).max(0.01),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// The forest-only estimate: joints interpolated between the bones' label centroids; bones
+    /// without labels take the centroid of the rigidly aligned rest model.
+    fn forest_only(&mut self, frame: &DepthFrame) -> TrackedHand {
+        let placed = self.aligned_rest().unwrap_or(self.geo.rest);
+        let model_c = self.geo.model.bone_centroids(&placed);
+        let c: [Point3<f32>; BODIES] =
+            std::array::from_fn(|b| self.label_centroids[b].map_or(model_c[b], |(p, _)| p));
+        let joints: [Point3<f32>; 16] = std::array::from_fn(|j| {
+            let (a, b, t) = self.geo.icvl_pairs[j];
+            c[a] + (c[b] - c[a]) * t
+        });
+        let mut out = self.output(&placed, FitError::default(), 0, Some(frame));
+        out.centroids = c;
+        out.joints = joints;
+        out.joints_uvd = joints.map(|p| frame.intrinsics.xyz_to_uvd(&p));
+        out.status = Status::Tracked;
+        out
+    }
+
+    fn output(
+        &self,
+        poses: &[Isometry3<f32>; BODIES],
+        fit_error: FitError,
+        steps: usize,
+        frame: Option<&DepthFrame>,
+    ) -> TrackedHand {
+        let model = &self.geo.model;
+        let joints = model.icvl_joints(poses);
+        let joints_uvd = match frame {
+            Some(f) => joints.map(|p| f.intrinsics.xyz_to_uvd(&p)),
+            None => joints,
+        };
+        TrackedHand {
+            status: Status::Tracked,
+            rejection: None,
+            bone_poses: *poses,
+            pose: model.pose_from_bone_poses(poses),
+            centroids: model.bone_centroids(poses),
+            joints,
+            joints_uvd,
+            fit_error,
+            scale: self.scale,
+            voxels: 0,
+            constraints: 0,
+            steps,
+            timings: StageTimings::default(),
+        }
+    }
+}
+
+fn scaled_model(model: &HandModel, s: f32) -> Result<HandModel> {
+    if (s - 1.0).abs() < 1e-6 {
+        return Ok(model.clone());
+    }
+    model
+        .scaled(s, s)
+        .map_err(|e| Error::Model(format!("scaling the hand by {s}: {e}")))
+}
+
+fn build_fitter(model: &HandModel, params: &TrackerParams) -> Result<Fitter> {
+    let world = HandWorld::new(&HandSpec::from_model(model), &params.world)?;
+    Ok(Fitter::new(world, params.fit.clone()))
+}
