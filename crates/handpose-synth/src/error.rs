@@ -6,6 +6,9 @@ pub enum Error {
     /// Reading or writing a frame, a label image or a joint file failed.
     #[error(transparent)]
     Depth(#[from] handpose_depth::Error),
+    /// The hand model is invalid or could not be built.
+    #[error(transparent)]
+    Model(#[from] handpose_model::Error),
     /// A set of points does not span a convex body with volume.
     #[error("hull {index}: {message}")]
     DegenerateHull {
@@ -74,7 +77,6 @@ impl Error {
         }
     }
 
-    #[allow(dead_code)] // used by the dataset writer
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),

@@ -4,12 +4,17 @@
 //! - [`render`]: the ray-casting renderer and its brute-force reference.
 #![warn(missing_docs)]
 
+pub mod dataset;
 mod error;
+pub mod hand;
 pub mod hull;
 pub mod nearest;
 pub mod render;
+pub mod sampler;
 pub mod sensor;
+pub mod vis;
 
 pub use error::{Error, Result};
+pub use hand::{HandRenderer, render};
 pub use hull::{ConvexHull, Plane};
 pub use render::{BACKGROUND, NO_DEPTH, Renderer};

@@ -1,0 +1,175 @@
+//! Rendering a posed [`HandModel`]: the model's bone hulls through the ray-casting [`Renderer`].
+
+use crate::Result;
+use crate::hull::{ConvexHull, Plane};
+use crate::render::Renderer;
+use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
+use handpose_model::{Bone, HandModel, HandPose};
+use nalgebra::{Isometry3, Point3, Vector3};
+
+/// A renderer for one hand model: its 17 hulls as plane sets plus the image buffers.
+#[derive(Clone, Debug)]
+pub struct HandRenderer {
+    hulls: Vec<ConvexHull>,
+    renderer: Renderer,
+}
+
+impl HandRenderer {
+    /// A renderer of `model` into `width` × `height` images seen through `intrinsics`.
+    pub fn new(model: &HandModel, intrinsics: Intrinsics, width: u32, height: u32) -> Result<Self> {
+        Ok(HandRenderer {
+            hulls: model_hulls(model)?,
+            renderer: Renderer::new(width, height, intrinsics),
+        })
+    }
+
+    /// Switches to another model (another hand shape), keeping the buffers.
+    pub fn set_model(&mut self, model: &HandModel) -> Result<()> {
+        self.hulls = model_hulls(model)?;
+        Ok(())
+    }
+
+    /// The hulls in bone order.
+    pub fn hulls(&self) -> &[ConvexHull] {
+        &self.hulls
+    }
+
+    /// The underlying renderer (buffers, size, intrinsics).
+    pub fn renderer(&self) -> &Renderer {
+        &self.renderer
+    }
+
+    /// The underlying renderer, writable (for the sensor model).
+    pub fn renderer_mut(&mut self) -> &mut Renderer {
+        &mut self.renderer
+    }
+
+    /// Renders the bones at `bone_poses` (bone frame → camera frame, mm) in front of
+    /// `background`; the result stays in the buffers ([`Renderer::depth`], [`Renderer::labels`]).
+    pub fn render_bone_poses(
+        &mut self,
+        bone_poses: &[Isometry3<f32>; 17],
+        background: Option<&Plane>,
+        max_range_mm: f32,
+    ) {
+        self.renderer.clear(background, max_range_mm);
+        self.renderer.draw_all(&self.hulls, bone_poses);
+    }
+
+    /// Renders and copies out into `depth` and `labels` (which must have the renderer's size).
+    pub fn render_into(
+        &mut self,
+        bone_poses: &[Isometry3<f32>; 17],
+        background: Option<&Plane>,
+        max_range_mm: f32,
+        depth: &mut DepthFrame,
+        labels: &mut LabelImage,
+    ) {
+        self.render_bone_poses(bone_poses, background, max_range_mm);
+        self.renderer.write_to(depth, labels);
+    }
+}
+
+/// The model's bone hulls as [`ConvexHull`]s, in bone order.
+pub fn model_hulls(model: &HandModel) -> Result<Vec<ConvexHull>> {
+    Bone::ALL
+        .iter()
+        .map(|b| ConvexHull::from_points(&model.bone(*b).hull, b.index()))
+        .collect()
+}
+
+/// Renders `pose` of `model` without background or sensor effects: depth in mm (0 = nothing)
+/// and labels (bone 0..=16, [`NO_DEPTH`](crate::NO_DEPTH) elsewhere).
+///
+/// Builds the hulls on every call; use a [`HandRenderer`] to render many frames.
+pub fn render(
+    model: &HandModel,
+    pose: &HandPose,
+    intrinsics: &Intrinsics,
+    width: u32,
+    height: u32,
+) -> Result<(DepthFrame, LabelImage)> {
+    let mut r = HandRenderer::new(model, *intrinsics, width, height)?;
+    r.render_bone_poses(&model.bone_poses(pose), None, f32::INFINITY);
+    Ok(r.renderer.to_images())
+}
+
+/// The smallest value of `normal · v` over every hull vertex of the posed hand: how far the
+/// hand reaches along `-normal`, for placing a wall or table just beyond it.
+pub fn support_min(
+    hulls: &[ConvexHull],
+    bone_poses: &[Isometry3<f32>; 17],
+    normal: &Vector3<f32>,
+) -> f32 {
+    hulls
+        .iter()
+        .zip(bone_poses)
+        .flat_map(|(h, p)| h.vertices().iter().map(move |v| p * v))
+        .map(|v: Point3<f32>| normal.dot(&v.coords))
+        .fold(f32::INFINITY, f32::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::{BACKGROUND, NO_DEPTH, render_reference};
+
+    #[test]
+    fn the_mean_hand_facing_the_camera_renders_every_bone_with_the_fingers_up() {
+        let model = HandModel::mean();
+        let pose = HandPose::facing_camera(Point3::new(0.0, 60.0, 380.0));
+        let (d, l) = render(&model, &pose, &Intrinsics::ICVL, 320, 240).unwrap();
+        let mut count = [0usize; 18];
+        let mut rows = [(i32::MAX, i32::MIN); 17];
+        for y in 0..240 {
+            for x in 0..320 {
+                let lab = l.get(x, y).unwrap();
+                if lab < BACKGROUND {
+                    count[lab as usize] += 1;
+                    let r = &mut rows[lab as usize];
+                    *r = (r.0.min(y), r.1.max(y));
+                    assert!(d.get(x, y).unwrap() > 300);
+                } else {
+                    assert_eq!(lab, NO_DEPTH);
+                }
+            }
+        }
+        for (b, c) in count.iter().take(17).enumerate() {
+            assert!(*c > 10, "bone {b}: {c} pixels");
+        }
+        // Fingers up (image y down): the middle finger's distal bone is above its proximal
+        // bone, which is above the palm, which is above the forearm.
+        let top = |b: usize| rows[b].0;
+        assert!(top(10) < top(8) && top(8) < top(1) && top(1) < top(0));
+    }
+
+    #[test]
+    fn the_hand_render_matches_the_brute_force_reference() {
+        let model = HandModel::mean();
+        let mut pose = HandPose::facing_camera(Point3::new(10.0, 50.0, 350.0));
+        pose.root = Isometry3::rotation(Vector3::new(0.3, -0.5, 0.8)) * pose.root;
+        pose.root.translation.vector = Vector3::new(10.0, 50.0, 350.0);
+        for j in [4usize, 5, 6, 10, 11, 12] {
+            pose.set_angles(handpose_model::Joint::ALL[j], 0.9, 0.0, 0.0);
+        }
+        let k = Intrinsics::ICVL;
+        let mut r = HandRenderer::new(&model, k, 320, 240).unwrap();
+        let poses = model.bone_poses(&pose);
+        r.render_bone_poses(&poses, None, 2000.0);
+        let (ref_d, ref_l) = render_reference(r.hulls(), &poses, None, 2000.0, &k, 320, 240);
+        let fast = r.renderer();
+        let mut diff = 0;
+        let mut hand = 0;
+        for i in 0..ref_l.len() {
+            hand += (ref_l[i] < BACKGROUND) as usize;
+            if fast.labels()[i] != ref_l[i] {
+                diff += 1;
+            } else if ref_d[i].is_finite() {
+                assert!((fast.depth()[i] - ref_d[i]).abs() < 1e-2);
+            }
+        }
+        assert!(hand > 3000, "{hand}");
+        // Exact methods: only pixel centres on a shared edge may go either way.
+        assert!(diff <= 5, "{diff} of {hand} pixels differ");
+    }
+}
