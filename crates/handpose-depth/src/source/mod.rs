@@ -10,6 +10,8 @@ mod files;
 pub mod openni;
 mod recording;
 mod sequences;
+#[cfg(feature = "v4l2")]
+pub mod v4l2;
 
 pub use files::{FrameFiles, FrameFormat};
 pub use recording::{
