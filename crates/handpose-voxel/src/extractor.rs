@@ -89,8 +89,8 @@ pub struct Hand<'a> {
     pub cloud: &'a [Point3<f32>],
     /// The pixel of each `cloud` point.
     pub cloud_pixels: &'a [(u16, u16)],
-    /// The voxel grid: one point per occupied voxel, the centroid of its points, ordered by
-    /// voxel index (y, then x, then z, each increasing).
+    /// The voxel grid: one point per occupied voxel, the centroid of its points, in the
+    /// raster order of each voxel's first pixel.
     pub points: &'a [Point3<f32>],
     /// For each voxel, the hand pixel whose point is nearest its centroid.
     pub pixels: &'a [(u16, u16)],
@@ -132,6 +132,8 @@ impl Hand<'_> {
 #[derive(Debug)]
 pub struct HandExtractor {
     params: ValidExtractorParams,
+    /// Pixel index to (column, row) without a hardware division in the hot loops.
+    div: RowDiv,
     width: u32,
     height: u32,
     /// Per pixel, the attempt that visited it (see `generation`).
@@ -157,12 +159,23 @@ pub struct HandExtractor {
     cloud: Vec<Point3<f32>>,
     cloud_pixels: Vec<(u16, u16)>,
     contour: Vec<(u16, u16)>,
-    keys: Vec<(u64, u32)>,
+    /// Voxel hash table: (voxel index, voxel) pairs, `EMPTY_KEY` where free.
+    table: Vec<(u64, u32)>,
+    /// Each cloud point's voxel.
+    slot_of: Vec<u32>,
+    /// Each voxel's nearest point to its centroid so far: (squared distance, point).
+    best: Vec<(f32, u32)>,
     points: Vec<Point3<f32>>,
     pixels: Vec<(u16, u16)>,
     counts: Vec<u32>,
     rejection: Option<Rejection>,
 }
+
+/// The largest frame, in pixels (see [`RowDiv`]).
+const MAX_PIXELS: usize = 1 << 22;
+
+/// A free slot of the voxel table (voxel indices use 42 bits).
+const EMPTY_KEY: u64 = u64::MAX;
 
 /// The 8 neighbour offsets (dx, dy).
 const NEIGHBOURS: [(i32, i32); 8] = [
@@ -181,6 +194,7 @@ impl HandExtractor {
     pub fn new(params: ValidExtractorParams) -> Self {
         HandExtractor {
             params,
+            div: RowDiv::new(1),
             width: 0,
             height: 0,
             stamp: Vec::new(),
@@ -198,7 +212,9 @@ impl HandExtractor {
             cloud: Vec::new(),
             cloud_pixels: Vec::new(),
             contour: Vec::new(),
-            keys: Vec::new(),
+            table: Vec::new(),
+            slot_of: Vec::new(),
+            best: Vec::new(),
             points: Vec::new(),
             pixels: Vec::new(),
             counts: Vec::new(),
@@ -219,7 +235,7 @@ impl HandExtractor {
     /// Segments one frame. `hint` says where the hand was or is; `band` (inclusive, mm)
     /// replaces the parameters' depth range for this frame. `Ok(None)` means no hand (see
     /// [`last_rejection`](Self::last_rejection)); errors are for frames that cannot be read
-    /// (a side over 65,535 pixels, intrinsics that are not finite and positive).
+    /// (a side over 65,535 pixels or over 2²² pixels in all, intrinsics that are not finite and positive).
     pub fn extract(
         &mut self,
         frame: &DepthFrame,
@@ -262,9 +278,16 @@ impl HandExtractor {
         let mut objects = 0;
         let mut found = None;
         for _ in 0..p.max_seed_attempts {
-            let Some(seed) =
-                self.nearest_seed(depth, lo, hi, window, hint_xyz, &k, p.hand_radius_mm)
-            else {
+            let Some(seed) = self.nearest_seed(
+                depth,
+                lo,
+                hi,
+                window,
+                hint_xyz,
+                &k,
+                p.hand_radius_mm,
+                p.max_step_mm,
+            ) else {
                 break;
             };
             let centre = hint_xyz.unwrap_or_else(|| self.xyz_of(depth, &k, seed));
@@ -385,10 +408,13 @@ impl HandExtractor {
 
         // Cut to the sphere; measure the object's surface inside it and the cut's length.
         self.kept.clear();
+        let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
         for &i in &self.object {
             if (self.xyz[i as usize] - centre).norm_squared() <= r2 {
                 self.kept.push(i);
                 self.mask[i as usize] = true;
+                let (x, y) = self.div.xy(i as usize);
+                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
             }
         }
         let mut cut_mm = 0.0f32;
@@ -397,7 +423,8 @@ impl HandExtractor {
             if self.mask[i] {
                 continue;
             }
-            let (x, y) = ((i % w) as i32, (i / w) as i32);
+            let (x, y) = self.div.xy(i);
+            let (x, y) = (x as i32, y as i32);
             let touches = NEIGHBOURS[..4].iter().any(|&(dx, dy)| {
                 let (nx, ny) = (x + dx, y + dy);
                 nx >= 0
@@ -417,7 +444,8 @@ impl HandExtractor {
         self.keep_flag.clear();
         for &i in &self.kept {
             let i = i as usize;
-            let (x, y) = ((i % w) as i32, (i / w) as i32);
+            let (x, y) = self.div.xy(i);
+            let (x, y) = (x as i32, y as i32);
             let q = self.xyz[i];
             let mut n = 0u32;
             'win: for ny in (y - win).max(0)..=(y + win).min(h as i32 - 1) {
@@ -438,24 +466,27 @@ impl HandExtractor {
                 self.mask[i as usize] = false;
             }
         }
-        // Raster order makes every later output independent of the growing order.
-        self.kept.sort_unstable();
+        // Scanning the kept pixels' box gives raster order (every later output is then
+        // independent of the growing order) without a sort.
         let mut area = 0.0f32;
         let mut lo_b = Point3::new(f32::INFINITY, f32::INFINITY, f32::INFINITY);
         let mut hi_b = Point3::new(f32::NEG_INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
         self.cloud.clear();
         self.cloud_pixels.clear();
-        for &i in &self.kept {
-            let i = i as usize;
-            if !self.mask[i] {
-                continue;
+        let rows = if self.kept.is_empty() { 1..=0 } else { y0..=y1 };
+        for y in rows {
+            for x in x0..=x1 {
+                let i = y * w + x;
+                if !self.mask[i] {
+                    continue;
+                }
+                let q = self.xyz[i];
+                area += q.z * q.z / (k.fx * k.fy);
+                lo_b = lo_b.inf(&q);
+                hi_b = hi_b.sup(&q);
+                self.cloud.push(q);
+                self.cloud_pixels.push((x as u16, y as u16));
             }
-            let q = self.xyz[i];
-            area += q.z * q.z / (k.fx * k.fy);
-            lo_b = lo_b.inf(&q);
-            hi_b = hi_b.sup(&q);
-            self.cloud.push(q);
-            self.cloud_pixels.push(((i % w) as u16, (i / w) as u16));
         }
 
         if area < p.min_area_mm2 {
@@ -513,9 +544,16 @@ impl HandExtractor {
             ));
         }
         let n = frame.width() as usize * frame.height() as usize;
+        if n > MAX_PIXELS {
+            return Err(self.frame_error(
+                frame,
+                format!("more than {MAX_PIXELS} pixels (the row division is exact up to 2^22)"),
+            ));
+        }
         if (frame.width(), frame.height()) != (self.width, self.height) {
             self.width = frame.width();
             self.height = frame.height();
+            self.div = RowDiv::new(self.width);
             self.stamp = vec![0; n];
             self.generation = 0;
             self.xyz = vec![Point3::origin(); n];
@@ -575,8 +613,8 @@ impl HandExtractor {
 
     #[inline]
     fn xyz_of(&self, depth: &[u16], k: &Intrinsics, i: usize) -> Point3<f32> {
-        let w = self.width as usize;
-        k.back_project((i % w) as f32, (i / w) as f32, depth[i] as f32)
+        let (x, y) = self.div.xy(i);
+        k.back_project(x as f32, y as f32, depth[i] as f32)
     }
 
     /// The nearest reading in `[lo, hi]` not visited this frame, inside `window`, and within
@@ -591,19 +629,19 @@ impl HandExtractor {
         hint: Option<Point3<f32>>,
         k: &Intrinsics,
         radius: f32,
+        step: f32,
     ) -> Option<usize> {
         let w = self.width as usize;
         let (x0, y0, x1, y1) = window;
         let mut best: Option<(u16, usize)> = None;
+        // `bound` is the best depth so far (exclusive) so most pixels cost one comparison.
+        let mut bound = hi as u32 + 1;
         for y in y0..y1 {
             let row = y * w;
             for x in x0..x1 {
                 let i = row + x;
                 let d = depth[i];
-                if d < lo || d > hi || self.stamp[i] >= self.frame_start {
-                    continue;
-                }
-                if best.is_some_and(|(bd, _)| d >= bd) {
+                if d as u32 >= bound || d < lo || self.stamp[i] >= self.frame_start {
                     continue;
                 }
                 if let Some(c) = hint
@@ -612,7 +650,25 @@ impl HandExtractor {
                 {
                     continue;
                 }
+                // A seed needs three of its four neighbours on the same surface: single
+                // flying pixels never become seeds, so they cost no growing attempt.
+                let support = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+                    .iter()
+                    .filter(|&&(dx, dy)| {
+                        let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                        nx >= 0
+                            && ny >= 0
+                            && (nx as usize) < w
+                            && (ny as usize) < self.height as usize
+                            && (depth[ny as usize * w + nx as usize] as f32 - d as f32).abs()
+                                <= step
+                    })
+                    .count();
+                if support < 3 {
+                    continue;
+                }
                 best = Some((d, i));
+                bound = d as u32;
             }
         }
         best.map(|(_, i)| i)
@@ -643,6 +699,7 @@ impl HandExtractor {
         self.object.push(seed as u32);
         self.stamp[seed] = g;
         self.xyz[seed] = self.xyz_of(depth, k, seed);
+        let offsets = NEIGHBOURS.map(|(dx, dy)| dy as isize * w as isize + dx as isize);
         let mut head = 0;
         let mut area = 0.0;
         while head < self.object.len() {
@@ -651,29 +708,38 @@ impl HandExtractor {
             let d = depth[i] as f32;
             area += d * d * inv_area;
             let step = p.max_step_mm + p.step_per_spacing * d / f_mean;
-            let (x, y) = ((i % w) as i32, (i / w) as i32);
+            let (x, y) = self.div.xy(i);
+            let (x, y) = (x as i32, y as i32);
             if x == 0 || y == 0 || x as usize == w - 1 || y as usize == h - 1 {
                 self.roots.push(i as u32);
             }
-            for &(dx, dy) in &NEIGHBOURS {
+            let interior = x >= 2 && y >= 2 && x as usize + 2 < w && y as usize + 2 < h;
+            for (&(dx, dy), &off) in NEIGHBOURS.iter().zip(&offsets) {
                 // A missing reading next door is jumped once, with twice the step allowed,
                 // so that a line of dropped pixels does not split a finger.
-                for (reach, tol) in [(1, step), (2, 2.0 * step)] {
+                let mut j = i as isize;
+                for reach in 1..=2 {
+                    let tol = step * reach as f32;
                     let (nx, ny) = (x + reach * dx, y + reach * dy);
-                    if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+                    if !interior && (nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h) {
                         break;
                     }
-                    let j = ny as usize * w + nx as usize;
-                    let dj = depth[j];
+                    j += off;
+                    let ju = j as usize;
+                    // Already in the object: the commonest case, so tested first.
+                    if self.stamp[ju] == g {
+                        break;
+                    }
+                    let dj = depth[ju];
                     if dj == 0 {
                         continue;
                     }
-                    if self.stamp[j] != g && dj >= lo && dj <= hi && (dj as f32 - d).abs() <= tol {
+                    if dj >= lo && dj <= hi && (dj as f32 - d).abs() <= tol {
                         let q = k.back_project(nx as f32, ny as f32, dj as f32);
                         if (q - centre).norm_squared() <= r2 {
-                            self.stamp[j] = g;
-                            self.xyz[j] = q;
-                            self.object.push(j as u32);
+                            self.stamp[ju] = g;
+                            self.xyz[ju] = q;
+                            self.object.push(ju as u32);
                         } else if self.roots.last() != Some(&(i as u32)) {
                             self.roots.push(i as u32);
                         }
@@ -708,18 +774,24 @@ impl HandExtractor {
                 self.queue.push(i as u32);
             }
         }
+        let offsets = NEIGHBOURS.map(|(dx, dy)| dy as isize * w as isize + dx as isize);
         let mut head = 0;
         while head < self.queue.len() {
             let i = self.queue[head] as usize;
             head += 1;
             let next = self.hops[i] + 1;
-            let (x, y) = ((i % w) as i32, (i / w) as i32);
-            for &(dx, dy) in &NEIGHBOURS {
-                let (nx, ny) = (x + dx, y + dy);
-                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
-                    continue;
+            let (x, y) = self.div.xy(i);
+            let (x, y) = (x as i32, y as i32);
+            // Four neighbours: city-block hops are geodesic enough to find an end.
+            let interior = x >= 1 && y >= 1 && x as usize + 1 < w && y as usize + 1 < h;
+            for (&(dx, dy), &off) in NEIGHBOURS[..4].iter().zip(&offsets) {
+                if !interior {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+                        continue;
+                    }
                 }
-                let j = ny as usize * w + nx as usize;
+                let j = (i as isize + off) as usize;
                 if self.stamp[j] == g && self.hops[j] == u32::MAX {
                     self.hops[j] = next;
                     self.queue.push(j as u32);
@@ -741,44 +813,85 @@ impl HandExtractor {
         if b < a { b } else { a }
     }
 
-    /// Fills `points`, `pixels` and `counts` from `cloud`.
+    /// Fills `points`, `pixels` and `counts` from `cloud`: an open-addressing table from voxel
+    /// index to voxel, so each point costs a hash and usually one probe; voxels come out in
+    /// the raster order of their first pixel, and each centroid sums its points in raster order.
     fn voxelise(&mut self, centre: &Point3<f32>, radius: f32, voxel: f32) {
         let origin = centre - Vector3::repeat(radius);
         let inv = 1.0 / voxel;
-        let max = (1u64 << 21) - 1;
-        self.keys.clear();
-        for (n, q) in self.cloud.iter().enumerate() {
-            let v = (q - origin) * inv;
-            let c = |t: f32| (t.max(0.0) as u64).min(max);
-            let key = (c(v.y) << 42) | (c(v.x) << 21) | c(v.z);
-            self.keys.push((key, n as u32));
-        }
-        self.keys.sort_unstable();
+        let max = (1u64 << 14) - 1;
+        let cap = (2 * self.cloud.len()).next_power_of_two().max(16);
+        let bits = cap.trailing_zeros();
+        self.table.clear();
+        self.table.resize(cap, (EMPTY_KEY, 0));
+        self.slot_of.clear();
         self.points.clear();
         self.pixels.clear();
         self.counts.clear();
-        let mut start = 0;
-        while start < self.keys.len() {
-            let key = self.keys[start].0;
-            let mut end = start;
-            let mut sum = Vector3::zeros();
-            while end < self.keys.len() && self.keys[end].0 == key {
-                sum += self.cloud[self.keys[end].1 as usize].coords;
-                end += 1;
-            }
-            let mean = Point3::from(sum / (end - start) as f32);
-            let mut best = (f32::INFINITY, 0u32);
-            for &(_, n) in &self.keys[start..end] {
-                let d = (self.cloud[n as usize] - mean).norm_squared();
-                if d < best.0 {
-                    best = (d, n);
+        for q in &self.cloud {
+            let v = (q - origin) * inv;
+            // Through i32: one conversion instruction, where f32 → u64 takes a dozen.
+            let c = |t: f32| (t as i32).clamp(0, max as i32) as u64;
+            let key = (c(v.y) << 28) | (c(v.x) << 14) | c(v.z);
+            let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize;
+            let slot = loop {
+                let (k, s) = self.table[h];
+                if k == key {
+                    self.points[s as usize] += q.coords;
+                    self.counts[s as usize] += 1;
+                    break s;
                 }
-            }
-            self.points.push(mean);
-            self.pixels.push(self.cloud_pixels[best.1 as usize]);
-            self.counts.push((end - start) as u32);
-            start = end;
+                if k == EMPTY_KEY {
+                    let s = self.points.len() as u32;
+                    self.table[h] = (key, s);
+                    self.points.push(*q);
+                    self.counts.push(1);
+                    break s;
+                }
+                h = (h + 1) & (cap - 1);
+            };
+            self.slot_of.push(slot);
         }
+        self.best.clear();
+        for (p, &c) in self.points.iter_mut().zip(&self.counts) {
+            *p = Point3::from(p.coords / c as f32);
+            self.best.push((f32::INFINITY, 0));
+        }
+        for (n, (q, &s)) in self.cloud.iter().zip(&self.slot_of).enumerate() {
+            let d = (q - self.points[s as usize]).norm_squared();
+            let b = &mut self.best[s as usize];
+            if d < b.0 {
+                *b = (d, n as u32);
+            }
+        }
+        for &(_, n) in &self.best {
+            self.pixels.push(self.cloud_pixels[n as usize]);
+        }
+    }
+}
+
+/// Division by the row length as a multiplication: with `m = ⌈2⁴⁰ / w⌉`, `⌊i·m / 2⁴⁰⌋ = ⌊i / w⌋`
+/// exactly for every `i < 2²²` and `w < 2¹⁶` (the error `m·w − 2⁴⁰ < w ≤ 2¹⁸ = 2⁴⁰⁻²²`).
+#[derive(Clone, Copy, Debug)]
+struct RowDiv {
+    w: u64,
+    m: u64,
+}
+
+impl RowDiv {
+    fn new(w: u32) -> Self {
+        let w = w.max(1) as u64;
+        RowDiv {
+            w,
+            m: (1u64 << 40).div_ceil(w),
+        }
+    }
+
+    /// (column, row) of pixel index `i`.
+    #[inline(always)]
+    fn xy(&self, i: usize) -> (usize, usize) {
+        let y = ((i as u64 * self.m) >> 40) as usize;
+        (i - y * self.w as usize, y)
     }
 }
 
@@ -808,6 +921,25 @@ fn centroid(points: impl Iterator<Item = Point3<f32>>) -> Option<Point3<f32>> {
         n += 1;
     }
     (n > 0).then(|| Point3::from(sum / n as f32))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RowDiv;
+
+    #[test]
+    fn row_division_is_exact_for_every_supported_size() {
+        for w in [1u32, 3, 320, 640, 641, 1000, 2047, 65535] {
+            let d = RowDiv::new(w);
+            let n = (1usize << 22) - 1;
+            for i in (0..n)
+                .step_by(997)
+                .chain([n, w as usize - 1, w as usize, n - 1])
+            {
+                assert_eq!(d.xy(i), (i % w as usize, i / w as usize), "w {w} i {i}");
+            }
+        }
+    }
 }
 
 /// The pixel window `(x0, y0, x1, y1)` (end exclusive) that holds the projection of a sphere.

@@ -217,12 +217,12 @@ impl ExtractorParams {
                 ),
             });
         }
-        // The voxel key packs each axis into 21 bits.
-        if 2.0 * p.hand_radius_mm / p.voxel_mm > 1_000_000.0 {
+        // The voxel key packs each axis into 14 bits.
+        if 2.0 * p.hand_radius_mm / p.voxel_mm > 16_000.0 {
             return Err(Error::Param {
                 name: "voxel_mm",
                 message: format!(
-                    "too small for hand_radius_mm {}: at most 10^6 voxels an axis",
+                    "too small for hand_radius_mm {}: at most 16,000 voxels an axis",
                     p.hand_radius_mm
                 ),
             });

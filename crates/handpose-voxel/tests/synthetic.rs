@@ -362,12 +362,34 @@ fn results_are_deterministic_and_independent_of_history() {
     assert_eq!(h.pixels, &want.1[..]);
     assert_eq!(h.mask, &want.2[..]);
     assert_eq!(h.contour, &want.3[..]);
-    // Voxels come in increasing (y, x, z) voxel order.
+    // Voxels come in the raster order of their first pixel, and each is the centroid of the
+    // cloud points that share its voxel index.
     let key = |p: &Point3<f32>| {
         let v = (p - (h.centre - nalgebra::Vector3::repeat(150.0))) / 4.0;
         (v.y.floor() as i64, v.x.floor() as i64, v.z.floor() as i64)
     };
-    assert!(h.points.windows(2).all(|w| key(&w[0]) < key(&w[1])));
+    let mut first_seen = Vec::new();
+    for p in h.cloud {
+        if !first_seen.contains(&key(p)) {
+            first_seen.push(key(p));
+        }
+    }
+    assert_eq!(first_seen.len(), h.points.len());
+    for (k, p) in first_seen.iter().zip(h.points) {
+        let members: Vec<_> = h.cloud.iter().filter(|q| key(q) == *k).collect();
+        let mean = members
+            .iter()
+            .map(|q| q.coords)
+            .sum::<nalgebra::Vector3<f32>>()
+            / members.len() as f32;
+        assert!((mean - p.coords).norm() < 1e-3, "{mean:?} {p:?}");
+    }
+    // The cloud is in raster order.
+    assert!(
+        h.cloud_pixels
+            .windows(2)
+            .all(|w| (w[0].1, w[0].0) < (w[1].1, w[1].0))
+    );
 }
 
 #[test]
