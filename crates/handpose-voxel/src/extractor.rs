@@ -473,8 +473,8 @@ impl HandExtractor {
         let mut hi_b = Point3::new(f32::NEG_INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
         self.cloud.clear();
         self.cloud_pixels.clear();
-        let rows = if self.kept.is_empty() { 1..=0 } else { y0..=y1 };
-        for y in rows {
+        let rows = if self.kept.is_empty() { 0 } else { y1 + 1 - y0 };
+        for y in (0..rows).map(|r| y0 + r) {
             for x in x0..=x1 {
                 let i = y * w + x;
                 if !self.mask[i] {
@@ -923,25 +923,6 @@ fn centroid(points: impl Iterator<Item = Point3<f32>>) -> Option<Point3<f32>> {
     (n > 0).then(|| Point3::from(sum / n as f32))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::RowDiv;
-
-    #[test]
-    fn row_division_is_exact_for_every_supported_size() {
-        for w in [1u32, 3, 320, 640, 641, 1000, 2047, 65535] {
-            let d = RowDiv::new(w);
-            let n = (1usize << 22) - 1;
-            for i in (0..n)
-                .step_by(997)
-                .chain([n, w as usize - 1, w as usize, n - 1])
-            {
-                assert_eq!(d.xy(i), (i % w as usize, i / w as usize), "w {w} i {i}");
-            }
-        }
-    }
-}
-
 /// The pixel window `(x0, y0, x1, y1)` (end exclusive) that holds the projection of a sphere.
 fn sphere_window(
     k: &Intrinsics,
@@ -963,4 +944,23 @@ fn sphere_window(
         clamp((uv.x + ru).ceil() + 1.0, w),
         clamp((uv.y + rv).ceil() + 1.0, h),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RowDiv;
+
+    #[test]
+    fn row_division_is_exact_for_every_supported_size() {
+        for w in [1u32, 3, 320, 640, 641, 1000, 2047, 65535] {
+            let d = RowDiv::new(w);
+            let n = (1usize << 22) - 1;
+            for i in (0..n)
+                .step_by(997)
+                .chain([n, w as usize - 1, w as usize, n - 1])
+            {
+                assert_eq!(d.xy(i), (i % w as usize, i / w as usize), "w {w} i {i}");
+            }
+        }
+    }
 }
