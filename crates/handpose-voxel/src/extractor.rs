@@ -638,10 +638,12 @@ impl HandExtractor {
         let mut bound = hi as u32 + 1;
         for y in y0..y1 {
             let row = y * w;
-            for x in x0..x1 {
+            for (x, &d) in (x0..x1).zip(&depth[row + x0..row + x1]) {
+                if d as u32 >= bound || d < lo {
+                    continue;
+                }
                 let i = row + x;
-                let d = depth[i];
-                if d as u32 >= bound || d < lo || self.stamp[i] >= self.frame_start {
+                if self.stamp[i] >= self.frame_start {
                     continue;
                 }
                 if let Some(c) = hint
@@ -769,10 +771,6 @@ impl HandExtractor {
                     }
                 }
             }
-            Sources::One(i) => {
-                self.hops[i] = 0;
-                self.queue.push(i as u32);
-            }
         }
         let offsets = NEIGHBOURS.map(|(dx, dy)| dy as isize * w as isize + dx as isize);
         let mut head = 0;
@@ -801,16 +799,32 @@ impl HandExtractor {
         *self.queue.last().expect("sources are object pixels") as usize
     }
 
-    /// The object's free end: farthest from its roots; an object with no root (wholly in
-    /// view and in the sphere) has two ends, found by two sweeps, and the upper one in the
+    /// The object's free end: geodesically farthest from its roots. An object with no root
+    /// (wholly in view and inside the growing sphere) has two ends, the pixel farthest from
+    /// the seed and the one farthest from that (straight-line distances: such an object is
+    /// small and a hand or hand and forearm, so no bend fools them), and the upper one in the
     /// image is taken (a raised hand above its elbow).
     fn free_end(&mut self) -> usize {
         if !self.roots.is_empty() {
             return self.bfs_farthest(Sources::Roots);
         }
-        let a = self.bfs_farthest(Sources::One(self.object[0] as usize));
-        let b = self.bfs_farthest(Sources::One(a));
+        let a = self.farthest_from(self.object[0] as usize);
+        let b = self.farthest_from(a);
         if b < a { b } else { a }
+    }
+
+    /// The object pixel farthest (3D) from pixel `i`'s point; the first in growing order
+    /// among equals.
+    fn farthest_from(&self, i: usize) -> usize {
+        let c = self.xyz[i];
+        let mut best = (-1.0f32, i);
+        for &j in &self.object {
+            let d = (self.xyz[j as usize] - c).norm_squared();
+            if d > best.0 {
+                best = (d, j as usize);
+            }
+        }
+        best.1
     }
 
     /// Fills `points`, `pixels` and `counts` from `cloud`: an open-addressing table from voxel
@@ -909,8 +923,6 @@ struct Found {
 enum Sources {
     /// From every root.
     Roots,
-    /// From one pixel.
-    One(usize),
 }
 
 fn centroid(points: impl Iterator<Item = Point3<f32>>) -> Option<Point3<f32>> {
