@@ -21,9 +21,10 @@ fn the_mean_model_builds_with_plausible_masses() {
         );
     }
     // Hand (without forearm) of an adult: about 0.6 % of body mass, 400 g for 70 kg
-    // (Clauser et al. 1969); a convex, blocky hull overestimates somewhat.
+    // (Clauser et al. 1969). Measured 271 g: the palm hull is thin. The band catches a unit
+    // slip (kg, mm³ vs cm³), which would be off by a factor of 1000.
     let hand: f32 = m.bones[1..].iter().map(|b| b.mass).sum();
-    assert!((250.0..650.0).contains(&hand), "hand mass {hand} g");
+    assert!((240.0..450.0).contains(&hand), "hand mass {hand} g");
 }
 
 #[test]
