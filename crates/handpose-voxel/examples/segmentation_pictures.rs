@@ -9,6 +9,7 @@ mod frames;
 mod scene;
 
 use handpose_depth::DepthFrame;
+use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
 use handpose_voxel::{ExtractorParams, HandExtractor};
 use image::{Rgb, RgbImage};
 use std::path::PathBuf;
@@ -79,6 +80,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     picture(&sr[0].1, "sr305", &docs)?;
     picture(&scene::icvl_with_wall(1).depth, "synthetic", &docs)?;
     if let Some(dir) = std::env::args().nth(1) {
+        let config = SynthParams::icvl(2015, 12, 3).check()?;
+        for s in 0..12 {
+            let plan = plan_sequence(&config, s)?;
+            let mut maker = FrameMaker::new(&config, &plan.model)?;
+            let frame = maker.make(&plan, s, 0);
+            picture(
+                &frame.depth,
+                &format!("synth-{s}"),
+                std::path::Path::new(&dir),
+            )?;
+        }
         for (name, f) in &sr {
             let name = name
                 .trim_start_matches("sr305_ondris/")

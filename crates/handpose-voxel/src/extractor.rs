@@ -146,8 +146,10 @@ pub struct HandExtractor {
     xyz: Vec<Point3<f32>>,
     /// The current object's pixels, in the order they were reached.
     object: Vec<u32>,
-    /// Object pixels where it leaves the image or the growing sphere (where the arm goes on).
+    /// Object pixels where it leaves the growing sphere (where the arm goes on to the body).
     roots: Vec<u32>,
+    /// Object pixels on the image border (an arm, or fingers, leaving the image).
+    border_roots: Vec<u32>,
     /// Per pixel, hops from the roots (valid on the object's pixels only).
     hops: Vec<u32>,
     queue: Vec<u32>,
@@ -203,6 +205,7 @@ impl HandExtractor {
             xyz: Vec::new(),
             object: Vec::new(),
             roots: Vec::new(),
+            border_roots: Vec::new(),
             hops: Vec::new(),
             queue: Vec::new(),
             kept: Vec::new(),
@@ -380,7 +383,7 @@ impl HandExtractor {
             (Some(Hint::CentreUvd(_)), Some(c)) => c,
             (Some(Hint::Previous(_)), Some(c)) => c,
             _ => {
-                let end = self.free_end();
+                let end = self.free_end(p.end_radius_mm, k);
                 let e = self.xyz[end];
                 let re2 = p.end_radius_mm * p.end_radius_mm;
                 centroid(
@@ -698,6 +701,7 @@ impl HandExtractor {
         let r2 = radius * radius;
         self.object.clear();
         self.roots.clear();
+        self.border_roots.clear();
         self.object.push(seed as u32);
         self.stamp[seed] = g;
         self.xyz[seed] = self.xyz_of(depth, k, seed);
@@ -713,7 +717,7 @@ impl HandExtractor {
             let (x, y) = self.div.xy(i);
             let (x, y) = (x as i32, y as i32);
             if x == 0 || y == 0 || x as usize == w - 1 || y as usize == h - 1 {
-                self.roots.push(i as u32);
+                self.border_roots.push(i as u32);
             }
             let interior = x >= 2 && y >= 2 && x as usize + 2 < w && y as usize + 2 < h;
             for (&(dx, dy), &off) in NEIGHBOURS.iter().zip(&offsets) {
@@ -764,7 +768,7 @@ impl HandExtractor {
         self.queue.clear();
         match sources {
             Sources::Roots => {
-                for &i in &self.roots {
+                for &i in self.roots.iter().chain(&self.border_roots) {
                     if self.hops[i as usize] == u32::MAX {
                         self.hops[i as usize] = 0;
                         self.queue.push(i);
@@ -799,18 +803,45 @@ impl HandExtractor {
         *self.queue.last().expect("sources are object pixels") as usize
     }
 
-    /// The object's free end: geodesically farthest from its roots. An object with no root
-    /// (wholly in view and inside the growing sphere) has two ends, the pixel farthest from
-    /// the seed and the one farthest from that (straight-line distances: such an object is
-    /// small and a hand or hand and forearm, so no bend fools them), and the upper one in the
-    /// image is taken (a raised hand above its elbow).
-    fn free_end(&mut self) -> usize {
-        if !self.roots.is_empty() {
+    /// The object's free end, where the hand is.
+    ///
+    /// - An object that runs out of the growing sphere (on to the body) or the image: the
+    ///   pixel geodesically farthest from those roots.
+    /// - An object with no root (a hand and forearm held up in the air) has two ends, the
+    ///   pixel farthest from the seed and the one farthest from that (straight-line
+    ///   distances: such an object is small, so no bend fools them); the one with 10 % more
+    ///   surface within `radius` wins (palm and fingers against a forearm's width), else the
+    ///   upper one in the image (a raised hand above its elbow).
+    ///
+    /// Comparing surfaces at border roots as well was tried: on `handpose-synth` frames it
+    /// lost more hands (whose fingers leave the image) than it found.
+    fn free_end(&mut self, radius: f32, k: &Intrinsics) -> usize {
+        if !self.roots.is_empty() || !self.border_roots.is_empty() {
             return self.bfs_farthest(Sources::Roots);
         }
         let a = self.farthest_from(self.object[0] as usize);
         let b = self.farthest_from(a);
-        if b < a { b } else { a }
+        let (area_a, area_b) = (self.area_near(a, radius, k), self.area_near(b, radius, k));
+        if area_a > 1.1 * area_b {
+            a
+        } else if area_b > 1.1 * area_a {
+            b
+        } else {
+            a.min(b)
+        }
+    }
+
+    /// The object's surface (mm²) within `radius` of pixel `i`'s point.
+    fn area_near(&self, i: usize, radius: f32, k: &Intrinsics) -> f32 {
+        let c = self.xyz[i];
+        let r2 = radius * radius;
+        let inv = 1.0 / (k.fx * k.fy);
+        self.object
+            .iter()
+            .map(|&j| self.xyz[j as usize])
+            .filter(|q| (q - c).norm_squared() <= r2)
+            .map(|q| q.z * q.z * inv)
+            .sum()
     }
 
     /// The object pixel farthest (3D) from pixel `i`'s point; the first in growing order

@@ -93,7 +93,7 @@ impl ExtractorParams {
             speck_area_mm2: 300.0,
             max_seed_attempts: 32,
             max_objects: 4,
-            min_area_mm2: 5000.0,
+            min_area_mm2: 4000.0,
             max_area_mm2: 45000.0,
             max_cut_mm: 300.0,
             min_extent_mm: 60.0,
