@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 mod inspect;
+mod score;
 
 #[derive(Parser)]
 #[command(
@@ -19,12 +20,15 @@ struct Cli {
 enum Command {
     /// Print a frame's size, valid pixels, depth range and intrinsics.
     Inspect(inspect::Args),
+    /// Score benchmark prediction files against ground truth; optionally plot the figures.
+    Score(score::Args),
 }
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(a) => inspect::run(a),
+        Command::Score(a) => score::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
