@@ -3,6 +3,8 @@
 use clap::{Parser, Subcommand};
 
 mod inspect;
+mod sheet;
+mod synth;
 mod score;
 
 #[derive(Parser)]
@@ -28,6 +30,8 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(a) => inspect::run(a),
+        Command::Synth(a) => synth::run(a),
+        Command::Sheet(a) => sheet::run(a),
         Command::Score(a) => score::run(a),
     };
     match result {
