@@ -52,13 +52,22 @@ pub(crate) struct DepthView<'a> {
 }
 
 impl DepthView<'_> {
+    /// The depth a probe reads. Written without branches (selects), because whether a probe
+    /// lands on the hand is close to a coin toss for many offsets and a mispredicted branch
+    /// costs more than the load.
     #[inline(always)]
     pub fn read(&self, x: i32, y: i32) -> i32 {
         let lx = x.wrapping_sub(self.x0) as u32;
         let ly = y.wrapping_sub(self.y0) as u32;
-        if lx < self.w && ly < self.h {
-            let d = self.data[(ly * self.w + lx) as usize];
-            if d == 0 { BACKGROUND_MM } else { d as i32 }
+        let inside = (lx < self.w) & (ly < self.h);
+        let idx = if inside {
+            (ly * self.w + lx) as usize
+        } else {
+            0
+        };
+        let d = self.data.get(idx).copied().unwrap_or(0);
+        if inside & (d != 0) {
+            d as i32
         } else {
             BACKGROUND_MM
         }

@@ -11,6 +11,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicU64, Ordering};
 
+/// Pixels walked down a tree together by [`Forest::predict_pixels`].
+const LANES: usize = 8;
+
 /// Marks a leaf in [`Node::next`].
 pub(crate) const LEAF: u32 = 1 << 31;
 
@@ -244,8 +247,8 @@ impl Forest {
             "predict_pixels: out must hold pixels.len() * num_classes() values"
         );
         let view = frame_view(frame);
-        for (&px, o) in pixels.iter().zip(out.chunks_exact_mut(c)) {
-            self.predict_one(&view, px, o);
+        for (ps, os) in pixels.chunks(LANES).zip(out.chunks_mut(LANES * c)) {
+            self.predict_group(&view, ps, os);
         }
     }
 
@@ -263,10 +266,58 @@ impl Forest {
             .par_chunks(CHUNK)
             .zip(out.par_chunks_mut(CHUNK * c))
             .for_each(|(ps, os)| {
-                for (&px, o) in ps.iter().zip(os.chunks_exact_mut(c)) {
-                    self.predict_one(&view, px, o);
+                for (ps, os) in ps.chunks(LANES).zip(os.chunks_mut(LANES * c)) {
+                    self.predict_group(&view, ps, os);
                 }
             });
+    }
+
+    /// Up to [`LANES`] pixels walked down each tree in lockstep: their node fetches are
+    /// independent, so the processor overlaps the cache misses instead of waiting for each.
+    #[inline]
+    fn predict_group(&self, view: &DepthView, pixels: &[(u16, u16)], out: &mut [f32]) {
+        let c = self.num_classes();
+        let n = pixels.len();
+        debug_assert!(n <= LANES && out.len() == n * c);
+        out.fill(0.0);
+        let mut xs = [0.0f32; LANES];
+        let mut ys = [0.0f32; LANES];
+        let mut inv = [0.0f32; LANES];
+        let mut valid = [false; LANES];
+        for (j, &(x, y)) in pixels.iter().enumerate() {
+            let d = view.raw(x as i32, y as i32);
+            xs[j] = x as f32;
+            ys[j] = y as f32;
+            valid[j] = d != 0;
+            inv[j] = if d != 0 { inv_metres(d) } else { 0.0 };
+        }
+        let scale = 1.0 / self.trees.len() as f32;
+        for t in &self.trees {
+            let nodes = &t.nodes[..];
+            let mut idx = [0usize; LANES];
+            loop {
+                let mut open = false;
+                for j in 0..n {
+                    let node = &nodes[idx[j]];
+                    if node.next & LEAF == 0 {
+                        let f = evaluate(view, xs[j], ys[j], inv[j], &node.offsets);
+                        idx[j] = node.next as usize + usize::from(f >= node.threshold);
+                        open = true;
+                    }
+                }
+                if !open {
+                    break;
+                }
+            }
+            for j in 0..n {
+                if valid[j] {
+                    let l = (nodes[idx[j]].next & !LEAF) as usize * c;
+                    for (o, &p) in out[j * c..(j + 1) * c].iter_mut().zip(&t.leaves[l..l + c]) {
+                        *o += p * scale;
+                    }
+                }
+            }
+        }
     }
 
     #[inline]

@@ -1,0 +1,461 @@
+//! `cargo xtask train`: trains a forest on synthetic datasets in the ICVL layout
+//! (`Depth/<seq>/image_NNNN.png`, `Labels/<seq>/image_NNNN.png`), holds out whole sequences,
+//! and reports per-pixel accuracy on them.
+
+use anyhow::{Context, Result, bail};
+use handpose_depth::io::{read_depth_png, read_label_png};
+use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
+use handpose_forest::{ClassBalance, Forest, ForestParams, TrainingSet};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The 17 bones in label order (Intel's), for reports.
+pub const BONE_NAMES: [&str; 17] = [
+    "forearm", "palm", "thumb1", "thumb2", "thumb3", "index1", "index2", "index3", "middle1",
+    "middle2", "middle3", "ring1", "ring2", "ring3", "pinky1", "pinky2", "pinky3",
+];
+
+/// Training presets.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum Preset {
+    /// Trains in minutes on two cores.
+    Default,
+    /// Section IV-A of the paper (long).
+    Paper,
+    /// Seconds, for CI.
+    Ci,
+}
+
+/// How label frequencies are balanced.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum Balance {
+    /// Uniform pixel sampling.
+    Uniform,
+    /// Pixels per image shared equally among labels.
+    Sampling,
+    /// Uniform sampling, inverse-frequency weights.
+    Weighting,
+}
+
+/// Arguments of `train`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Dataset folders (each with Depth/<seq>/ and Labels/<seq>/).
+    #[arg(long, num_args = 1.., required = true)]
+    pub data: Vec<PathBuf>,
+    /// Parameter preset.
+    #[arg(long, value_enum, default_value = "default")]
+    pub preset: Preset,
+    /// Where to write the model.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Rotated duplicates per training frame.
+    #[arg(long)]
+    pub rotations: Option<usize>,
+    /// Fraction of the sequences held out for testing (whole sequences).
+    #[arg(long, default_value_t = 0.2)]
+    pub holdout: f64,
+    /// Seed of training and of the hold-out choice.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Class balancing (default: the preset's).
+    #[arg(long, value_enum)]
+    pub balance: Option<Balance>,
+    /// Override the preset's pixels per image.
+    #[arg(long)]
+    pub pixels_per_image: Option<usize>,
+    /// Override the preset's maximal depth.
+    #[arg(long)]
+    pub max_depth: Option<usize>,
+    /// Override the preset's trees.
+    #[arg(long)]
+    pub trees: Option<usize>,
+    /// Override the preset's offset radius (pixel·metres).
+    #[arg(long)]
+    pub radius: Option<f32>,
+    /// Use at most this many training frames (the first ones of each sequence, spread evenly).
+    #[arg(long)]
+    pub max_frames: Option<usize>,
+    /// Also learn the background label 17 (frames then keep the background's depth).
+    #[arg(long)]
+    pub background: bool,
+    /// Write the held-out figures as JSON here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+}
+
+/// One sequence: its depth and label files.
+struct Sequence {
+    name: String,
+    frames: Vec<(PathBuf, PathBuf)>,
+}
+
+fn find_sequences(dir: &Path) -> Result<Vec<Sequence>> {
+    let depth_root = dir.join("Depth");
+    let label_root = dir.join("Labels");
+    let mut names: Vec<String> = std::fs::read_dir(&depth_root)
+        .with_context(|| format!("{}: expected a Depth/ folder", dir.display()))?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let mut out = Vec::new();
+    for name in names {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(depth_root.join(&name))?
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "png"))
+            .collect();
+        files.sort();
+        let mut frames = Vec::with_capacity(files.len());
+        for f in files {
+            let l = label_root
+                .join(&name)
+                .join(f.file_name().unwrap_or_default());
+            if !l.exists() {
+                bail!("{}: no label image {}", f.display(), l.display());
+            }
+            frames.push((f, l));
+        }
+        if !frames.is_empty() {
+            out.push(Sequence {
+                name: format!("{}:{name}", dir.display()),
+                frames,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Reads a frame and keeps only the depth of hand pixels (labels 0..=16, or 0..=17 with
+/// `background`), as the segmentation would.
+pub fn read_masked(
+    depth: &Path,
+    labels: &Path,
+    background: bool,
+) -> Result<(DepthFrame, LabelImage)> {
+    let mut d = read_depth_png(depth, &Intrinsics::ICVL)?;
+    let l = read_label_png(labels)?;
+    if (d.width(), d.height()) != (l.width(), l.height()) {
+        bail!(
+            "{}: {}x{} but its labels {} are {}x{}",
+            depth.display(),
+            d.width(),
+            d.height(),
+            labels.display(),
+            l.width(),
+            l.height()
+        );
+    }
+    let max = if background { 17 } else { 16 };
+    for (v, &lab) in d.depth_mut().iter_mut().zip(l.labels()) {
+        if lab > max {
+            *v = 0;
+        }
+    }
+    Ok((d, l))
+}
+
+/// Per-pixel confusion counts, `[truth][prediction]`.
+pub struct Confusion {
+    /// Classes.
+    pub n: usize,
+    /// Row-major counts.
+    pub counts: Vec<u64>,
+}
+
+impl Confusion {
+    fn new(n: usize) -> Self {
+        Confusion {
+            n,
+            counts: vec![0; n * n],
+        }
+    }
+
+    fn add(&mut self, truth: &LabelImage, pred: &LabelImage) {
+        for (&t, &p) in truth.labels().iter().zip(pred.labels()) {
+            if (t as usize) < self.n && (p as usize) < self.n {
+                self.counts[t as usize * self.n + p as usize] += 1;
+            }
+        }
+    }
+
+    fn row(&self, t: usize) -> u64 {
+        self.counts[t * self.n..(t + 1) * self.n].iter().sum()
+    }
+
+    fn overall(&self) -> f64 {
+        let diag: u64 = (0..self.n).map(|i| self.counts[i * self.n + i]).sum();
+        diag as f64 / self.counts.iter().sum::<u64>().max(1) as f64
+    }
+
+    fn recall(&self, t: usize) -> f64 {
+        self.counts[t * self.n + t] as f64 / self.row(t).max(1) as f64
+    }
+
+    /// The mean of the per-class recalls over classes present.
+    fn balanced(&self) -> f64 {
+        let present: Vec<usize> = (0..self.n).filter(|&t| self.row(t) > 0).collect();
+        present.iter().map(|&t| self.recall(t)).sum::<f64>() / present.len().max(1) as f64
+    }
+}
+
+/// Which part a bone belongs to: 0 forearm, 1 palm, 2 thumb, 3 index, 4 middle, 5 ring, 6 pinky.
+fn part(bone: usize) -> usize {
+    match bone {
+        0 => 0,
+        1 => 1,
+        b if b < 17 => 2 + (b - 2) / 3,
+        _ => 7,
+    }
+}
+
+const PARTS: [&str; 7] = [
+    "forearm", "palm", "thumb", "index", "middle", "ring", "pinky",
+];
+
+/// Runs `train`.
+pub fn run(a: Args) -> Result<()> {
+    let mut params = match a.preset {
+        Preset::Default => ForestParams::default(),
+        Preset::Paper => ForestParams::paper(),
+        Preset::Ci => ForestParams::ci(),
+    }
+    .with_seed(a.seed);
+    if let Some(r) = a.rotations {
+        params.rotations = r;
+    }
+    if let Some(b) = a.balance {
+        params.balance = match b {
+            Balance::Uniform => ClassBalance::Uniform,
+            Balance::Sampling => ClassBalance::Sampling,
+            Balance::Weighting => ClassBalance::Weighting,
+        };
+    }
+    if let Some(n) = a.pixels_per_image {
+        params.pixels_per_image = n;
+    }
+    if let Some(d) = a.max_depth {
+        params.max_depth = d;
+    }
+    if let Some(t) = a.trees {
+        params.trees = t;
+    }
+    if let Some(r) = a.radius {
+        params.radius = r;
+    }
+    params.include_background = a.background;
+    let params = params.check()?;
+
+    let mut seqs = Vec::new();
+    for d in &a.data {
+        seqs.extend(find_sequences(d)?);
+    }
+    if seqs.is_empty() {
+        bail!("no sequences under {:?}", a.data);
+    }
+    // Hold out whole sequences, chosen by a seeded shuffle.
+    let mut order: Vec<usize> = (0..seqs.len()).collect();
+    let mut state = a.seed ^ 0x5eed;
+    for i in (1..order.len()).rev() {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        order.swap(i, (state >> 33) as usize % (i + 1));
+    }
+    let held = if a.holdout > 0.0 && seqs.len() > 1 {
+        ((a.holdout * seqs.len() as f64).round() as usize).clamp(1, seqs.len() - 1)
+    } else {
+        0
+    };
+    let (test_idx, train_idx) = order.split_at(held);
+    let mut train_files: Vec<&(PathBuf, PathBuf)> =
+        train_idx.iter().flat_map(|&i| &seqs[i].frames).collect();
+    if let Some(m) = a.max_frames
+        && m < train_files.len()
+    {
+        let step = train_files.len() as f64 / m as f64;
+        train_files = (0..m)
+            .map(|k| train_files[(k as f64 * step) as usize])
+            .collect();
+    }
+    let test_files: Vec<&(PathBuf, PathBuf)> =
+        test_idx.iter().flat_map(|&i| &seqs[i].frames).collect();
+    println!(
+        "{} sequences: {} for training ({} frames), {} held out ({} frames): {}",
+        seqs.len(),
+        train_idx.len(),
+        train_files.len(),
+        held,
+        test_files.len(),
+        test_idx
+            .iter()
+            .map(|&i| seqs[i].name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+
+    let t0 = Instant::now();
+    let mut set = TrainingSet::new(&params);
+    for batch in train_files.chunks(512) {
+        let frames: Vec<(DepthFrame, LabelImage)> = batch
+            .par_iter()
+            .map(|(d, l)| read_masked(d, l, a.background))
+            .collect::<Result<_>>()?;
+        for (d, l) in &frames {
+            set.push(d, l)?;
+        }
+    }
+    set.describe(format!(
+        "{} frames of {} ({} sequences held out), seed {}",
+        set.frames(),
+        a.data
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(" "),
+        held,
+        a.seed
+    ));
+    println!(
+        "read {} frames ({} images with rotated copies, {:.1} MiB stored) in {:.1} s",
+        set.frames(),
+        set.images(),
+        set.bytes() as f64 / (1 << 20) as f64,
+        t0.elapsed().as_secs_f64()
+    );
+
+    let t1 = Instant::now();
+    let (mut forest, stats) = Forest::train_set(&set, true)?;
+    let secs = t1.elapsed().as_secs_f64();
+    drop(set);
+    if forest.num_classes() <= BONE_NAMES.len() + 1 {
+        forest.header.class_names = BONE_NAMES
+            .iter()
+            .map(|s| s.to_string())
+            .chain(std::iter::once("background".to_string()))
+            .take(forest.num_classes())
+            .collect();
+    }
+    forest.save(&a.out)?;
+    let threads = rayon::current_num_threads();
+    println!(
+        "trained {} trees in {secs:.1} s on {threads} threads: {} nodes ({:?} per tree, {:?} leaves), \
+         {} samples per tree, {:.2} G feature evaluations ({:.0} M/s per thread)",
+        forest.trees.len(),
+        forest.num_nodes(),
+        stats.nodes,
+        stats.leaves,
+        stats.samples.first().copied().unwrap_or(0),
+        stats.feature_evaluations as f64 / 1e9,
+        stats.feature_evaluations as f64 / secs / threads as f64 / 1e6
+    );
+    println!("wrote {}", a.out.display());
+
+    if test_files.is_empty() {
+        println!("no held-out sequences: no accuracy");
+        return Ok(());
+    }
+    let t2 = Instant::now();
+    let n = forest.num_classes();
+    let mut conf = Confusion::new(n);
+    let mut pixels = 0usize;
+    for batch in test_files.chunks(256) {
+        let results: Vec<Result<(LabelImage, LabelImage)>> = batch
+            .par_iter()
+            .map(|(d, l)| {
+                let (depth, labels) = read_masked(d, l, a.background)?;
+                Ok((labels, forest.label_frame(&depth)))
+            })
+            .collect();
+        for r in results {
+            let (truth, pred) = r?;
+            conf.add(&truth, &pred);
+        }
+    }
+    for t in 0..n {
+        pixels += conf.row(t) as usize;
+    }
+    let label_secs = t2.elapsed().as_secs_f64();
+    println!(
+        "held out: {} frames, {pixels} pixels labelled in {label_secs:.1} s ({:.2} µs/pixel on {threads} threads)",
+        test_files.len(),
+        label_secs * 1e6 / pixels.max(1) as f64
+    );
+    println!(
+        "per-pixel accuracy: {:.1} % overall, {:.1} % mean over bones",
+        100.0 * conf.overall(),
+        100.0 * conf.balanced()
+    );
+    let names = &forest.header.class_names;
+    println!("per bone (recall, share of held-out pixels):");
+    for t in 0..n {
+        println!(
+            "  {:>2} {:<10} {:5.1} %  ({:4.1} % of pixels)",
+            t,
+            names.get(t).map(String::as_str).unwrap_or("?"),
+            100.0 * conf.recall(t),
+            100.0 * conf.row(t) as f64 / pixels.max(1) as f64
+        );
+    }
+    // Confusion between parts (fingers): rows truth, columns prediction, % of the row.
+    let mut parts = [[0u64; 8]; 8];
+    for t in 0..n {
+        for p in 0..n {
+            parts[part(t)][part(p)] += conf.counts[t * n + p];
+        }
+    }
+    println!(
+        "confusion between parts (% of the true part's pixels; rows truth, columns predicted):"
+    );
+    println!(
+        "  {:<8} {}",
+        "",
+        PARTS.iter().map(|p| format!("{p:>8}")).collect::<String>()
+    );
+    for (r, name) in PARTS.iter().enumerate() {
+        let total: u64 = parts[r].iter().sum();
+        println!(
+            "  {name:<8} {}",
+            (0..PARTS.len())
+                .map(|c| format!("{:>8.1}", 100.0 * parts[r][c] as f64 / total.max(1) as f64))
+                .collect::<String>()
+        );
+    }
+    let neighbours = [(2, 3), (3, 4), (4, 5), (5, 6)];
+    for (x, y) in neighbours {
+        let tx: u64 = parts[x].iter().sum();
+        let ty: u64 = parts[y].iter().sum();
+        println!(
+            "  {} -> {}: {:.1} %, {} -> {}: {:.1} %",
+            PARTS[x],
+            PARTS[y],
+            100.0 * parts[x][y] as f64 / tx.max(1) as f64,
+            PARTS[y],
+            PARTS[x],
+            100.0 * parts[y][x] as f64 / ty.max(1) as f64
+        );
+    }
+    if let Some(path) = &a.report {
+        let report = serde_json::json!({
+            "preset": format!("{:?}", a.preset),
+            "params": forest.header.params,
+            "train_frames": train_files.len(),
+            "test_frames": test_files.len(),
+            "train_seconds": secs,
+            "threads": threads,
+            "nodes": forest.num_nodes(),
+            "feature_evaluations": stats.feature_evaluations,
+            "overall_accuracy": conf.overall(),
+            "mean_bone_accuracy": conf.balanced(),
+            "per_bone_accuracy": (0..n).map(|t| conf.recall(t)).collect::<Vec<_>>(),
+            "part_confusion": parts,
+            "confusion": conf.counts,
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&report)?)
+            .with_context(|| path.display().to_string())?;
+    }
+    Ok(())
+}
