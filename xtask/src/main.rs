@@ -3,11 +3,9 @@
 use clap::{Parser, Subcommand};
 
 mod inspect;
-mod label;
+mod score;
 mod sheet;
 mod synth;
-mod score;
-mod train;
 
 #[derive(Parser)]
 #[command(
@@ -24,10 +22,6 @@ struct Cli {
 enum Command {
     /// Print a frame's size, valid pixels, depth range and intrinsics.
     Inspect(inspect::Args),
-    /// Train a forest on synthetic datasets; report held-out per-pixel accuracy.
-    Train(train::Args),
-    /// Draw the forest's labels of a depth frame as a colour PNG.
-    Label(label::Args),
     /// Score benchmark prediction files against ground truth; optionally plot the figures.
     Score(score::Args),
 }
@@ -36,8 +30,6 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(a) => inspect::run(a),
-        Command::Train(a) => train::run(a),
-        Command::Label(a) => label::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Sheet(a) => sheet::run(a),
         Command::Score(a) => score::run(a),
