@@ -81,10 +81,10 @@ fn nyu_hand_is_found_where_its_ground_truth_joints_are() {
     println!(
         "nyu: {inside}/14 ground-truth joints inside the mask, centre {off:.1} mm from their mean"
     );
-    // Measured: 14/14 inside, centre 24 mm from the joints' mean (the sphere centre sits
+    // Measured: 14/14 inside, centre 11.6 mm from the joints' mean (the sphere centre sits
     // lower than the joints' mean: it includes the wrist, the joints are mostly fingers).
     assert!(inside >= 13, "{inside}/14 joints in the mask");
-    assert!(off < 45.0, "centre {off} mm from the joints' mean");
+    assert!(off < 30.0, "centre {off} mm from the joints' mean");
 
     // With the joints' mean as a dataset centre the same pixels are found, to within a few
     // percent (only the sphere moves).
@@ -117,7 +117,7 @@ fn bighand_hand_not_elbow_is_found() {
     assert_plausible("bighand", &hand);
     // The arm runs from the elbow (row ~450) to the V-sign's fingertips (row ~110), all at
     // 560–600 mm: the nearest pixel is mid-forearm, so only the free-end search finds the
-    // hand. Measured: centre at row 174.
+    // hand. Measured: centre at row 181.
     let v = Intrinsics::BIGHAND.project(&hand.centre).y;
     println!("bighand: centre at row {v:.0}");
     assert!((130.0..240.0).contains(&v), "centre row {v}");

@@ -149,10 +149,11 @@ fn hand_is_kept_and_background_dropped_with_and_without_backgrounds() {
                 hand.area_mm2,
                 hand.cut_mm
             );
-            // Measured: hand_kept 0.986–0.990 for every case (what is lost is the outlier
-            // removal's toll on the 1–2 pixel wide silhouette edge and noisy fingertips),
-            // background_kept and mask_background 0 (the nearest wall is 100 mm behind).
-            assert!(q.hand_kept > 0.97, "{name} {seed}: {q:?}");
+            // Measured: hand_kept 1.000 in every case (the scene's hand is convex blobs with
+            // no depth steps inside), background_kept and mask_background 0 (the nearest
+            // wall is 100 mm behind; the table reaches nearer to the camera than the hand at
+            // the image bottom and is passed over as a surface); forearm_kept 0.96–0.98.
+            assert!(q.hand_kept > 0.98, "{name} {seed}: {q:?}");
             assert!(q.mask_background < 0.005, "{name} {seed}: {q:?}");
             assert!(q.background_kept < 0.002, "{name} {seed}: {q:?}");
             // The forearm is kept up to 150 mm from the palm centre (about 50 mm past the wrist).
@@ -179,6 +180,7 @@ fn forearm_beyond_the_wrist_region_is_cut() {
     check_outputs(&s.depth, &hand, 4.0);
     let q = quality(&s, &hand);
     println!("arm down: {q:?} cut {:.0} mm", hand.cut_mm);
+    // Measured: hand kept 1.000, forearm kept 0.22 (its first 50 mm), cut 49 mm.
     assert!(q.hand_kept > 0.97, "{q:?}");
     assert!(q.forearm_kept < 0.5, "{q:?}");
     assert!(hand.cut_mm > 40.0 && hand.cut_mm < 120.0, "{}", hand.cut_mm);
