@@ -3,9 +3,11 @@
 use clap::{Parser, Subcommand};
 
 mod inspect;
+mod label;
 mod score;
 mod sheet;
 mod synth;
+mod train;
 
 #[derive(Parser)]
 #[command(
@@ -22,17 +24,27 @@ struct Cli {
 enum Command {
     /// Print a frame's size, valid pixels, depth range and intrinsics.
     Inspect(inspect::Args),
+    /// Train a forest on synthetic datasets; report held-out per-pixel accuracy.
+    Train(train::Args),
+    /// Draw the forest's labels of a depth frame as a colour PNG.
+    Label(label::Args),
     /// Score benchmark prediction files against ground truth; optionally plot the figures.
     Score(score::Args),
+    /// Write a synthetic labelled dataset in the ICVL layout.
+    Synth(synth::Args),
+    /// Write a contact sheet of rendered depth and label images.
+    Sheet(sheet::Args),
 }
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(a) => inspect::run(a),
+        Command::Train(a) => train::run(a),
+        Command::Label(a) => label::run(a),
+        Command::Score(a) => score::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Sheet(a) => sheet::run(a),
-        Command::Score(a) => score::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
