@@ -7,13 +7,15 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The operating system refused a read or a write.
-    #[error("{path}: {source}")]
+    ///
+    /// The reason is part of the message (and deliberately not a `source()`, so that error
+    /// chains do not print it twice).
+    #[error("{path}: {error}")]
     Io {
         /// The file or folder.
         path: PathBuf,
         /// The underlying error.
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A text file (labels, predictions, manifest) has a line that does not parse.
     #[error("{path}:{line}: {message}")]
@@ -96,7 +98,7 @@ impl Error {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
-            source,
+            error: source,
         }
     }
 
