@@ -639,41 +639,57 @@ impl HandExtractor {
         let mut best: Option<(u16, usize)> = None;
         // `bound` is the best depth so far (exclusive) so most pixels cost one comparison.
         let mut bound = hi as u32 + 1;
+        const CHUNK: usize = 32;
         for y in y0..y1 {
             let row = y * w;
-            for (x, &d) in (x0..x1).zip(&depth[row + x0..row + x1]) {
-                if d as u32 >= bound || d < lo {
-                    continue;
-                }
-                let i = row + x;
-                if self.stamp[i] >= self.frame_start {
-                    continue;
-                }
-                if let Some(c) = hint
-                    && (k.back_project(x as f32, y as f32, d as f32) - c).norm_squared()
-                        > radius * radius
-                {
-                    continue;
-                }
-                // A seed needs three of its four neighbours on the same surface: single
-                // flying pixels never become seeds, so they cost no growing attempt.
-                let support = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+            let mut cx = x0;
+            while cx < x1 {
+                let cend = (cx + CHUNK).min(x1);
+                // A branch-free minimum (vectorised) skips chunks with nothing nearer.
+                let nearest = depth[row + cx..row + cend]
                     .iter()
-                    .filter(|&&(dx, dy)| {
-                        let (nx, ny) = (x as i32 + dx, y as i32 + dy);
-                        nx >= 0
-                            && ny >= 0
-                            && (nx as usize) < w
-                            && (ny as usize) < self.height as usize
-                            && (depth[ny as usize * w + nx as usize] as f32 - d as f32).abs()
-                                <= step
-                    })
-                    .count();
-                if support < 3 {
+                    .map(|&d| if d >= lo { d } else { u16::MAX })
+                    .min()
+                    .unwrap_or(u16::MAX);
+                let start = cx;
+                cx = cend;
+                if nearest as u32 >= bound {
                     continue;
                 }
-                best = Some((d, i));
-                bound = d as u32;
+                for (x, &d) in (start..cend).zip(&depth[row + start..row + cend]) {
+                    if d as u32 >= bound || d < lo {
+                        continue;
+                    }
+                    let i = row + x;
+                    if self.stamp[i] >= self.frame_start {
+                        continue;
+                    }
+                    if let Some(c) = hint
+                        && (k.back_project(x as f32, y as f32, d as f32) - c).norm_squared()
+                            > radius * radius
+                    {
+                        continue;
+                    }
+                    // A seed needs three of its four neighbours on the same surface: single
+                    // flying pixels never become seeds, so they cost no growing attempt.
+                    let support = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+                        .iter()
+                        .filter(|&&(dx, dy)| {
+                            let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                            nx >= 0
+                                && ny >= 0
+                                && (nx as usize) < w
+                                && (ny as usize) < self.height as usize
+                                && (depth[ny as usize * w + nx as usize] as f32 - d as f32).abs()
+                                    <= step
+                        })
+                        .count();
+                    if support < 3 {
+                        continue;
+                    }
+                    best = Some((d, i));
+                    bound = d as u32;
+                }
             }
         }
         best.map(|(_, i)| i)
@@ -720,37 +736,45 @@ impl HandExtractor {
                 self.border_roots.push(i as u32);
             }
             let interior = x >= 2 && y >= 2 && x as usize + 2 < w && y as usize + 2 < h;
+            let inside =
+                |nx: i32, ny: i32| nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h;
             for (&(dx, dy), &off) in NEIGHBOURS.iter().zip(&offsets) {
+                let (nx, ny) = (x + dx, y + dy);
+                if !interior && !inside(nx, ny) {
+                    continue;
+                }
+                let j1 = (i as isize + off) as usize;
+                // Already in the object: the commonest case, so tested first.
+                if self.stamp[j1] == g {
+                    continue;
+                }
+                let d1 = depth[j1];
                 // A missing reading next door is jumped once, with twice the step allowed,
                 // so that a line of dropped pixels does not split a finger.
-                let mut j = i as isize;
-                for reach in 1..=2 {
-                    let tol = step * reach as f32;
-                    let (nx, ny) = (x + reach * dx, y + reach * dy);
-                    if !interior && (nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h) {
-                        break;
-                    }
-                    j += off;
-                    let ju = j as usize;
-                    // Already in the object: the commonest case, so tested first.
-                    if self.stamp[ju] == g {
-                        break;
-                    }
-                    let dj = depth[ju];
-                    if dj == 0 {
+                let (ju, dj, nx, ny, tol) = if d1 != 0 {
+                    (j1, d1, nx, ny, step)
+                } else {
+                    let (mx, my) = (nx + dx, ny + dy);
+                    if !interior && !inside(mx, my) {
                         continue;
                     }
-                    if dj >= lo && dj <= hi && (dj as f32 - d).abs() <= tol {
-                        let q = k.back_project(nx as f32, ny as f32, dj as f32);
-                        if (q - centre).norm_squared() <= r2 {
-                            self.stamp[ju] = g;
-                            self.xyz[ju] = q;
-                            self.object.push(ju as u32);
-                        } else if self.roots.last() != Some(&(i as u32)) {
-                            self.roots.push(i as u32);
-                        }
+                    let j2 = (j1 as isize + off) as usize;
+                    let d2 = depth[j2];
+                    if d2 == 0 || self.stamp[j2] == g {
+                        continue;
                     }
-                    break;
+                    (j2, d2, mx, my, 2.0 * step)
+                };
+                if dj < lo || dj > hi || (dj as f32 - d).abs() > tol {
+                    continue;
+                }
+                let q = k.back_project(nx as f32, ny as f32, dj as f32);
+                if (q - centre).norm_squared() <= r2 {
+                    self.stamp[ju] = g;
+                    self.xyz[ju] = q;
+                    self.object.push(ju as u32);
+                } else if self.roots.last() != Some(&(i as u32)) {
+                    self.roots.push(i as u32);
                 }
             }
         }
