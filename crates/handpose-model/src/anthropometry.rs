@@ -230,7 +230,7 @@ impl HandModel {
             palm_centre: Point3::new(0.0, 0.0, 0.5 * palm_len),
             // Fitted to the ICVL and NYU ground truth's distances (docs/model.md).
             icvl_palm: Point3::new(0.0, 0.0, 1.02 * palm_len),
-            nyu_palm: Point3::new(0.09 * hb, 0.0, 0.80 * palm_len),
+            palm_distal: Point3::new(0.09 * hb, 0.0, 0.80 * palm_len),
             wrist_radial: Point3::new(0.175 * hb, 0.0, 0.0),
             wrist_ulnar: Point3::new(-0.175 * hb, 0.0, 0.0),
             tips: std::array::from_fn(|f| Point3::new(0.0, 0.0, seg(f, 2))),

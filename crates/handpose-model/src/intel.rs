@@ -166,7 +166,7 @@ fn derive_landmarks(hulls: &[Vec<Point3<f32>>], joints: &[JointSpec]) -> Landmar
     Landmarks {
         palm_centre: lerp(0.5),
         icvl_palm: lerp(1.02),
-        nyu_palm: lerp(0.8),
+        palm_distal: lerp(0.8),
         wrist_radial: wrist + nalgebra::Vector3::x() * 0.175 * breadth,
         wrist_ulnar: wrist - nalgebra::Vector3::x() * 0.175 * breadth,
         tips,

@@ -20,7 +20,7 @@ pub enum Landmark {
     /// ICVL's "palm" joint, the middle of the knuckle line.
     IcvlPalm,
     /// NYU's palm point (PALM_3), four fifths of the way from the wrist to the knuckles.
-    NyuPalm,
+    PalmDistal,
     /// Radial side of the wrist (NYU PALM_2).
     WristRadial,
     /// Ulnar side of the wrist (NYU PALM_1).
@@ -85,7 +85,7 @@ pub const NYU_LANDMARKS: [Landmark; 14] = [
     J(Joint::ThumbMcp),
     Landmark::WristUlnar,
     Landmark::WristRadial,
-    Landmark::NyuPalm,
+    Landmark::PalmDistal,
 ];
 
 /// NYU joint names (its `joint_names`), in file order.
@@ -184,7 +184,7 @@ impl HandModel {
             Landmark::Tip(f) => (f.distal_bone(), lm.tips[f.index()]),
             Landmark::PalmCentre => (Bone::Palm, lm.palm_centre),
             Landmark::IcvlPalm => (Bone::Palm, lm.icvl_palm),
-            Landmark::NyuPalm => (Bone::Palm, lm.nyu_palm),
+            Landmark::PalmDistal => (Bone::Palm, lm.palm_distal),
             Landmark::WristRadial => (Bone::Palm, lm.wrist_radial),
             Landmark::WristUlnar => (Bone::Palm, lm.wrist_ulnar),
         }

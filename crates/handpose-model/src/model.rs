@@ -109,7 +109,7 @@ pub struct Landmarks {
     /// ICVL's "palm" joint (palm frame): the middle of the knuckle line.
     pub icvl_palm: Point3<f32>,
     /// NYU's palm point PALM_3 (palm frame): four fifths of the way to the knuckles.
-    pub nyu_palm: Point3<f32>,
+    pub palm_distal: Point3<f32>,
     /// Radial (thumb) side of the wrist (palm frame), NYU's PALM_2.
     pub wrist_radial: Point3<f32>,
     /// Ulnar (little-finger) side of the wrist (palm frame), NYU's PALM_1.
@@ -222,7 +222,7 @@ impl HandModel {
             for p in [
                 &mut l.palm_centre,
                 &mut l.icvl_palm,
-                &mut l.nyu_palm,
+                &mut l.palm_distal,
                 &mut l.wrist_radial,
                 &mut l.wrist_ulnar,
             ] {
@@ -380,7 +380,7 @@ fn check_landmarks(l: &Landmarks) -> Result<()> {
     let mut named = vec![
         ("palm_centre", l.palm_centre),
         ("icvl_palm", l.icvl_palm),
-        ("nyu_palm", l.nyu_palm),
+        ("palm_distal", l.palm_distal),
         ("wrist_radial", l.wrist_radial),
         ("wrist_ulnar", l.wrist_ulnar),
     ];
