@@ -61,3 +61,12 @@ pub use handpose_model as model;
 pub use handpose_synth as synth;
 #[doc(inline)]
 pub use handpose_voxel as voxel;
+
+mod error;
+pub mod experiment;
+pub mod overlay;
+mod pipeline;
+pub mod record;
+
+pub use error::{Error, Result};
+pub use pipeline::{Pipeline, PipelineBuilder};

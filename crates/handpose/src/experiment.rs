@@ -1,0 +1,147 @@
+//! Synthetic experiments: train a forest on rendered frames, then run the tracker over a held-out
+//! rendered sequence and score it on the benchmarks' terms. `cargo xtask demo`, `cargo xtask bench`
+//! and the CI regression test are all built from these pieces, so they measure the same thing.
+
+use crate::Result;
+use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
+use handpose_eval::{JointErrors, Summary};
+use handpose_fit::{Method, Status, TrackedHand, Tracker, TrackerParams};
+use handpose_forest::{CheckedForestParams, Forest, TrainingSet};
+use handpose_model::HandModel;
+use handpose_synth::dataset::{FrameMaker, SynthConfig, SynthFrame, plan_sequence};
+use nalgebra::Point3;
+use rayon::prelude::*;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// The largest bone label (pinky distal); labels above it are background or no depth.
+const LAST_BONE: u8 = 16;
+
+/// `depth` with every pixel that is not hand (label > 16) set to 0: what the forest sees at
+/// run time once the segmentation has removed the background.
+pub fn hand_only(depth: &DepthFrame, labels: &LabelImage) -> DepthFrame {
+    let mut out = depth.clone();
+    for (d, &l) in out.depth_mut().iter_mut().zip(labels.labels()) {
+        if l > LAST_BONE {
+            *d = 0;
+        }
+    }
+    out
+}
+
+/// Renders sequence `index` of `synth` (deterministic for the seed; frames in parallel).
+pub fn synthetic_sequence(synth: &SynthConfig, index: usize) -> Result<Vec<SynthFrame>> {
+    let plan = plan_sequence(synth, index)?;
+    let frames = plan.poses.len();
+    let maker = FrameMaker::new(synth, &plan.model)?;
+    Ok((0..frames)
+        .into_par_iter()
+        .map_init(|| maker.clone(), |maker, f| maker.make(&plan, index, f))
+        .collect())
+}
+
+/// Renders every sequence of `synth` into a forest training set (hand pixels only, as the
+/// forest sees them at run time). `progress` is called once per finished sequence.
+pub fn synthetic_training_set(
+    params: &CheckedForestParams,
+    synth: &SynthConfig,
+    progress: &dyn Fn(usize),
+) -> Result<TrainingSet> {
+    let mut set = TrainingSet::new(params);
+    let p = synth.params();
+    set.describe(format!(
+        "synthetic: seed {}, {} sequences x {} frames, {}x{}",
+        p.seed, p.sequences, p.frames, p.width, p.height
+    ));
+    for s in 0..p.sequences {
+        for f in synthetic_sequence(synth, s)? {
+            set.push(&hand_only(&f.depth, &f.labels), &f.labels)?;
+        }
+        progress(s + 1);
+    }
+    Ok(set)
+}
+
+/// Trains a forest on the sequences of `synth`.
+pub fn train_synthetic_forest(
+    params: &CheckedForestParams,
+    synth: &SynthConfig,
+    progress: bool,
+) -> Result<Forest> {
+    let set = synthetic_training_set(params, synth, &|_| {})?;
+    let (forest, _stats) = Forest::train_set(&set, progress)?;
+    Ok(forest)
+}
+
+/// One method's run over a sequence: predictions, their scores and the tracker's speed.
+#[derive(Clone, Debug)]
+pub struct MethodRun {
+    /// The estimator.
+    pub method: Method,
+    /// ICVL's 16 joints per frame as `(u, v, d)`.
+    pub predictions_uvd: Vec<Vec<Point3<f32>>>,
+    /// The benchmark's summary (mean error, frames within 40 mm, curves).
+    pub summary: Summary,
+    /// Per-frame mean joint error, mm.
+    pub frame_mean_mm: Vec<f64>,
+    /// Frames per second of the tracker alone (this thread only).
+    pub fps: f64,
+    /// Mean time per frame of segmentation + voxels, forest, fit: milliseconds.
+    pub ms_per_stage: [f64; 3],
+    /// Frames in which the tracker reported no hand.
+    pub no_hand_frames: usize,
+    /// Frames (re-)initialised from the forest.
+    pub initialisations: usize,
+    /// The hand scale the tracker settled on.
+    pub final_scale: f32,
+}
+
+/// Runs a fresh tracker with `method` over `frames` and scores it against their ground truth.
+pub fn run_method(
+    forest: Arc<Forest>,
+    model: &HandModel,
+    params: &TrackerParams,
+    method: Method,
+    frames: &[SynthFrame],
+    intrinsics: &Intrinsics,
+) -> Result<MethodRun> {
+    let mut tracker = Tracker::new(
+        forest,
+        model.clone(),
+        params.clone().with_method(method).check()?,
+    )?;
+    let mut predictions = Vec::with_capacity(frames.len());
+    let mut stage = [Duration::ZERO; 3];
+    let mut total = Duration::ZERO;
+    let (mut no_hand, mut inits) = (0, 0);
+    for f in frames {
+        let t = Instant::now();
+        let hand: TrackedHand = tracker.track(&f.depth)?;
+        total += t.elapsed();
+        stage[0] += hand.timings.segmentation;
+        stage[1] += hand.timings.forest;
+        stage[2] += hand.timings.fit;
+        match hand.status {
+            Status::NoHand => no_hand += 1,
+            Status::Initialised | Status::Recovered => inits += 1,
+            Status::Tracked => {}
+        }
+        predictions.push(hand.joints_uvd.to_vec());
+    }
+    let gt: Vec<Vec<Point3<f32>>> = frames.iter().map(|f| f.joints_uvd.clone()).collect();
+    let errors = JointErrors::from_uvd(&gt, &predictions, intrinsics)?;
+    let summary = Summary::new(method.name(), "", "synthetic", 0, &errors);
+    let n = frames.len().max(1) as f64;
+    let ms = |d: Duration| d.as_secs_f64() * 1e3 / n;
+    Ok(MethodRun {
+        method,
+        frame_mean_mm: errors.per_frame_mean(),
+        predictions_uvd: predictions,
+        summary,
+        fps: n / total.as_secs_f64().max(1e-9),
+        ms_per_stage: [ms(stage[0]), ms(stage[1]), ms(stage[2])],
+        no_hand_frames: no_hand,
+        initialisations: inits,
+        final_scale: tracker.scale(),
+    })
+}

@@ -1,0 +1,148 @@
+//! The short path: a [`Pipeline`] that loads a forest and a model with sensible defaults and
+//! tracks frames from any [`DepthSource`].
+
+use crate::{Error, Result};
+use handpose_depth::{DepthFrame, DepthSource};
+use handpose_fit::{Method, TrackedHand, Tracker, TrackerParams};
+use handpose_forest::Forest;
+use handpose_model::HandModel;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Builds a [`Pipeline`]. Only the forest is required; the model defaults to the mean hand
+/// ([`HandModel::mean`]) with online hand-size estimation, and the method to the paper's
+/// combined forest + rigid-body fit.
+#[derive(Clone, Debug, Default)]
+pub struct PipelineBuilder {
+    forest: Option<ForestChoice>,
+    model: Option<ModelChoice>,
+    params: Option<TrackerParams>,
+    method: Option<Method>,
+    hand_scale: Option<f32>,
+}
+
+#[derive(Clone, Debug)]
+enum ForestChoice {
+    File(PathBuf),
+    Loaded(Arc<Forest>),
+}
+
+#[derive(Clone, Debug)]
+enum ModelChoice {
+    File(PathBuf),
+    Loaded(Box<HandModel>),
+}
+
+impl PipelineBuilder {
+    /// The forest file (`.forest`, written by `cargo xtask train` or [`Forest::save`]).
+    pub fn forest_file(mut self, path: impl AsRef<Path>) -> Self {
+        self.forest = Some(ForestChoice::File(path.as_ref().to_owned()));
+        self
+    }
+
+    /// An already loaded or trained forest.
+    pub fn forest(mut self, forest: impl Into<Arc<Forest>>) -> Self {
+        self.forest = Some(ForestChoice::Loaded(forest.into()));
+        self
+    }
+
+    /// A hand model file (JSON or MessagePack, see [`HandModel::load`]).
+    pub fn model_file(mut self, path: impl AsRef<Path>) -> Self {
+        self.model = Some(ModelChoice::File(path.as_ref().to_owned()));
+        self
+    }
+
+    /// A hand model, e.g. [`HandModel::mean`] or one built for the user's hand.
+    pub fn model(mut self, model: HandModel) -> Self {
+        self.model = Some(ModelChoice::Loaded(Box::new(model)));
+        self
+    }
+
+    /// All tracker parameters at once (the method and scale set here still apply on top).
+    pub fn params(mut self, params: TrackerParams) -> Self {
+        self.params = Some(params);
+        self
+    }
+
+    /// The estimator: combined (default), forest only, or model only.
+    pub fn method(mut self, method: Method) -> Self {
+        self.method = Some(method);
+        self
+    }
+
+    /// The user's hand size relative to the model (1 = the model's size); the online estimate
+    /// starts from it.
+    pub fn hand_scale(mut self, scale: f32) -> Self {
+        self.hand_scale = Some(scale);
+        self
+    }
+
+    /// Loads what was given by path, checks the parameters and builds the tracker.
+    pub fn build(self) -> Result<Pipeline> {
+        let forest = match self
+            .forest
+            .ok_or(Error::Missing("a forest (forest_file or forest)"))?
+        {
+            ForestChoice::File(p) => Arc::new(Forest::load(p)?),
+            ForestChoice::Loaded(f) => f,
+        };
+        let model = match self.model {
+            None => HandModel::mean(),
+            Some(ModelChoice::File(p)) => HandModel::load(p)?,
+            Some(ModelChoice::Loaded(m)) => *m,
+        };
+        let mut params = self.params.unwrap_or_default();
+        if let Some(m) = self.method {
+            params.method = m;
+        }
+        if let Some(s) = self.hand_scale {
+            params.hand_scale = s;
+        }
+        let tracker = Tracker::new(forest, model, params.check()?)?;
+        Ok(Pipeline { tracker })
+    }
+}
+
+/// Depth frames in, hand poses out: segmentation, voxels, forest, rigid-body fit.
+pub struct Pipeline {
+    tracker: Tracker,
+}
+
+impl Pipeline {
+    /// A builder with the defaults.
+    pub fn builder() -> PipelineBuilder {
+        PipelineBuilder::default()
+    }
+
+    /// Tracks one frame. A frame without a hand is not an error: the result's status says so.
+    pub fn track(&mut self, frame: &DepthFrame) -> Result<TrackedHand> {
+        Ok(self.tracker.track(frame)?)
+    }
+
+    /// Tracks every frame of `source`, in order, yielding each frame with its result.
+    pub fn run<'a, S: DepthSource + 'a>(
+        &'a mut self,
+        source: S,
+    ) -> impl Iterator<Item = Result<(DepthFrame, TrackedHand)>> + 'a {
+        source.map(move |frame| {
+            let frame = frame?;
+            let hand = self.tracker.track(&frame)?;
+            Ok((frame, hand))
+        })
+    }
+
+    /// Forgets the previous frames (the next frame initialises from the forest).
+    pub fn reset(&mut self) {
+        self.tracker.reset();
+    }
+
+    /// The tracker underneath, for its model, scale and last labels.
+    pub fn tracker(&self) -> &Tracker {
+        &self.tracker
+    }
+
+    /// The tracker underneath, writable.
+    pub fn tracker_mut(&mut self) -> &mut Tracker {
+        &mut self.tracker
+    }
+}

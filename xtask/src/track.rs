@@ -1,0 +1,284 @@
+//! `cargo xtask track --source SOURCE --forest FILE`: tracks a live camera or a recording, writing
+//! one JSON line per frame, overlays and a recording as asked, and stopping cleanly on Ctrl-C.
+
+use anyhow::{Context, Result, bail};
+use handpose::Pipeline;
+use handpose::depth::io::DepthUnit;
+use handpose::depth::{
+    DepthSource, FrameFiles, FrameFormat, IcvlSequence, Intrinsics, LabelledSource, Recorder,
+    Recording,
+};
+use handpose::fit::{Method, Status};
+use handpose::overlay::Overlay;
+use handpose::record::FrameRecord;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Camera presets for sources that do not carry their intrinsics.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum Camera {
+    /// ICVL (Intel Creative), 320x240.
+    Icvl,
+    /// NYU (Kinect 1), 640x480.
+    Nyu,
+    /// MSRA 2015, 320x240.
+    Msra,
+    /// HANDS2017 / BigHand (SR300), 640x480.
+    Bighand,
+    /// Intel RealSense SR305, 640x480.
+    Sr305,
+}
+
+impl Camera {
+    fn intrinsics(self) -> Intrinsics {
+        match self {
+            Camera::Icvl => Intrinsics::ICVL,
+            Camera::Nyu => Intrinsics::NYU,
+            Camera::Msra => Intrinsics::MSRA,
+            Camera::Bighand => Intrinsics::BIGHAND,
+            Camera::Sr305 => Intrinsics::SR305,
+        }
+    }
+}
+
+/// The estimator to run.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Forest + rigid-body fit (the paper).
+    Combined,
+    /// Forest labels only.
+    Forest,
+    /// Rigid-body fit to the nearest bodies only (Melax).
+    Model,
+}
+
+impl From<MethodArg> for Method {
+    fn from(m: MethodArg) -> Method {
+        match m {
+            MethodArg::Combined => Method::Combined,
+            MethodArg::Forest => Method::ForestOnly,
+            MethodArg::Model => Method::ModelOnly,
+        }
+    }
+}
+
+/// Arguments of `track`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// `openni2` (first device), `oni:FILE`, `v4l2:/dev/videoN`, `dir:PATH` (a recording or a
+    /// folder of PNG/EXR frames) or `icvl:LABELS` (an ICVL-layout labels file).
+    #[arg(long)]
+    pub source: String,
+    /// The forest (from `cargo xtask train` or `cargo xtask demo`).
+    #[arg(long)]
+    pub forest: PathBuf,
+    /// A hand model file (JSON or MessagePack); the mean hand if not given.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// The estimator.
+    #[arg(long, value_enum, default_value = "combined")]
+    pub method: MethodArg,
+    /// The user's hand size relative to the mean hand (the online estimate starts there).
+    #[arg(long)]
+    pub hand_scale: Option<f32>,
+    /// Write one JSON line per frame here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write a `[depth | labels | model]` PNG per frame into this folder.
+    #[arg(long)]
+    pub overlay: Option<PathBuf>,
+    /// With --overlay, only every Nth frame.
+    #[arg(long, default_value_t = 1)]
+    pub overlay_every: usize,
+    /// Record the frames into this folder (our recording format) while tracking.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// Stop after this many frames.
+    #[arg(long)]
+    pub max_frames: Option<usize>,
+    /// Intrinsics for `dir:` frame folders and `v4l2:` cameras.
+    #[arg(long, value_enum)]
+    pub camera: Option<Camera>,
+    /// Millimetres per depth unit for `dir:` PNG folders and `v4l2:` (e.g. 0.125 for the SR305).
+    #[arg(long)]
+    pub depth_unit: Option<f64>,
+}
+
+/// Opens a source named as on the command line.
+pub fn open_source(
+    spec: &str,
+    camera: Option<Camera>,
+    unit: Option<f64>,
+) -> Result<Box<dyn DepthSource>> {
+    let unit = unit.map(DepthUnit::new).transpose()?;
+    let (kind, arg) = spec.split_once(':').unwrap_or((spec, ""));
+    Ok(match kind {
+        "openni2" | "oni" => open_openni(kind, arg)?,
+        "v4l2" => open_v4l2(arg, camera, unit)?,
+        "dir" => {
+            let dir = Path::new(arg);
+            if dir.join("manifest.json").is_file() && !dir.join("Depth").is_dir() {
+                Box::new(Recording::open(dir).with_context(|| format!("opening recording {arg}"))?)
+            } else {
+                let k = camera.map_or(Intrinsics::ICVL, Camera::intrinsics);
+                let mut files = FrameFiles::folder(dir, k)?;
+                if let Some(u) = unit {
+                    files = files.with_format(FrameFormat::Png(u));
+                }
+                Box::new(files)
+            }
+        }
+        "icvl" => Box::new(IcvlSequence::open(arg)?.depth_only()),
+        _ => bail!(
+            "unknown source {spec:?}: expected openni2, oni:FILE, v4l2:/dev/videoN, dir:PATH or icvl:LABELS"
+        ),
+    })
+}
+
+#[cfg(feature = "openni2")]
+fn open_openni(kind: &str, arg: &str) -> Result<Box<dyn DepthSource>> {
+    use handpose::depth::source::openni::OpenNiCamera;
+    Ok(match kind {
+        "openni2" if arg.is_empty() => Box::new(OpenNiCamera::open_default()?),
+        "openni2" => Box::new(OpenNiCamera::open_uri(arg)?),
+        _ => Box::new(OpenNiCamera::open_file(arg)?),
+    })
+}
+
+#[cfg(not(feature = "openni2"))]
+fn open_openni(kind: &str, _arg: &str) -> Result<Box<dyn DepthSource>> {
+    bail!(
+        "source {kind}: this xtask was built without OpenNI2; install libopenni2-dev and run \
+         `cargo xtask-cam track ...` (the same command with the openni2 feature)"
+    )
+}
+
+#[cfg(feature = "v4l2")]
+fn open_v4l2(
+    path: &str,
+    camera: Option<Camera>,
+    unit: Option<DepthUnit>,
+) -> Result<Box<dyn DepthSource>> {
+    use handpose::depth::source::v4l2::V4l2Camera;
+    let k = camera.map_or(Intrinsics::SR305, Camera::intrinsics);
+    let mut cam = V4l2Camera::open(path, k)?;
+    if let Some(u) = unit {
+        cam = cam.with_unit(u);
+    }
+    Ok(Box::new(cam))
+}
+
+#[cfg(not(feature = "v4l2"))]
+fn open_v4l2(path: &str, _: Option<Camera>, _: Option<DepthUnit>) -> Result<Box<dyn DepthSource>> {
+    bail!("source v4l2:{path}: this xtask was built without the v4l2 feature")
+}
+
+/// Runs `track`.
+pub fn run(args: Args) -> Result<()> {
+    let source = open_source(&args.source, args.camera, args.depth_unit)?;
+    let mut builder = Pipeline::builder()
+        .forest_file(&args.forest)
+        .method(args.method.into());
+    if let Some(m) = &args.model {
+        builder = builder.model_file(m);
+    }
+    if let Some(s) = args.hand_scale {
+        builder = builder.hand_scale(s);
+    }
+    let mut pipeline = builder
+        .build()
+        .with_context(|| format!("loading {}", args.forest.display()))?;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst))
+            .context("installing the Ctrl-C handler")?;
+    }
+    let mut out = match &args.out {
+        Some(p) => Some(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
+        )),
+        None => None,
+    };
+    if let Some(d) = &args.overlay {
+        std::fs::create_dir_all(d).with_context(|| format!("creating {}", d.display()))?;
+    }
+    let mut recorder = match &args.record {
+        Some(d) => Some(Recorder::create(d, source.intrinsics())?),
+        None => None,
+    };
+    let mut overlay = Overlay::new();
+    let every = args.overlay_every.max(1);
+
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(ProgressStyle::with_template("{spinner} {elapsed} {msg}")?);
+    let started = Instant::now();
+    let (mut frames, mut found) = (0usize, 0usize);
+    let mut result = Ok(());
+    for frame in source {
+        if stop.load(Ordering::SeqCst) || args.max_frames.is_some_and(|m| frames >= m) {
+            break;
+        }
+        let frame = match frame {
+            Ok(f) => f,
+            Err(e) => {
+                result = Err(anyhow::Error::from(e).context(format!("reading frame {frames}")));
+                break;
+            }
+        };
+        if let Some(r) = recorder.as_mut() {
+            r.write(&frame)?;
+        }
+        let hand = pipeline.track(&frame)?;
+        if hand.status != Status::NoHand {
+            found += 1;
+        }
+        if let Some(w) = out.as_mut() {
+            // One flushed line per frame, so that a stop at any moment leaves whole lines.
+            writeln!(w, "{}", FrameRecord::new(&frame, &hand).to_json_line())?;
+            w.flush()?;
+        }
+        if let Some(dir) = &args.overlay
+            && frames % every == 0
+        {
+            let img = overlay.draw(&frame, &hand, pipeline.tracker())?;
+            let p = dir.join(format!("frame_{:05}.png", frame.index));
+            img.save(&p)
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
+        frames += 1;
+        let fps = frames as f64 / started.elapsed().as_secs_f64().max(1e-9);
+        bar.set_message(format!(
+            "frame {frames}  {fps:.1} fps  {:?}  fit error {:.1} mm  scale {:.2}",
+            hand.status, hand.fit_error.total, hand.scale
+        ));
+        bar.tick();
+    }
+    bar.finish_and_clear();
+    if let Some(r) = recorder {
+        let path = r.finish()?;
+        eprintln!("recording: {}", path.display());
+    }
+    if let Some(w) = out.as_mut() {
+        w.flush()?;
+    }
+    let secs = started.elapsed().as_secs_f64();
+    eprintln!(
+        "{frames} frames in {secs:.1} s ({:.1} fps including I/O), hand found in {found}{}",
+        frames as f64 / secs.max(1e-9),
+        if stop.load(Ordering::SeqCst) {
+            " (stopped by Ctrl-C)"
+        } else {
+            ""
+        }
+    );
+    if let Some(p) = &args.out {
+        eprintln!("poses: {}", p.display());
+    }
+    result
+}
