@@ -7,6 +7,7 @@ mod label;
 mod score;
 mod sheet;
 mod synth;
+mod track;
 mod train;
 
 #[derive(Parser)]
@@ -24,6 +25,8 @@ struct Cli {
 enum Command {
     /// Print a frame's size, valid pixels, depth range and intrinsics.
     Inspect(inspect::Args),
+    /// Track a camera or a recording: JSON lines, overlays, recording; Ctrl-C stops cleanly.
+    Track(track::Args),
     /// Train a forest on synthetic datasets; report held-out per-pixel accuracy.
     Train(train::Args),
     /// Draw the forest's labels of a depth frame as a colour PNG.
@@ -40,6 +43,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(a) => inspect::run(a),
+        Command::Track(a) => track::run(a),
         Command::Train(a) => train::run(a),
         Command::Label(a) => label::run(a),
         Command::Score(a) => score::run(a),
