@@ -738,7 +738,7 @@ impl HandExtractor {
             let interior = x >= 2 && y >= 2 && x as usize + 2 < w && y as usize + 2 < h;
             let inside =
                 |nx: i32, ny: i32| nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h;
-            // Four neighbours (plus the jump): eight cost 8 % more time and, on NYU, gained 4
+            // Four neighbours (plus the jump): eight cost 8 % more instructions and, on NYU, gained 4
             // of 13,353 pixels.
             for (&(dx, dy), &off) in NEIGHBOURS[..4].iter().zip(&offsets) {
                 let (nx, ny) = (x + dx, y + dy);
