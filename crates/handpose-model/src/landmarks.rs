@@ -209,6 +209,21 @@ impl HandModel {
             .collect()
     }
 
+    /// [`HandModel::benchmark_joints`] into a reused buffer (cleared first), for per-frame use.
+    pub fn benchmark_joints_into(
+        &self,
+        poses: &[Isometry3<f32>; 17],
+        d: Dataset,
+        out: &mut Vec<Point3<f32>>,
+    ) {
+        out.clear();
+        out.extend(
+            benchmark_landmarks(d)
+                .iter()
+                .map(|&l| self.landmark(l, poses)),
+        );
+    }
+
     /// ICVL's 16 joints.
     pub fn icvl_joints(&self, poses: &[Isometry3<f32>; 17]) -> [Point3<f32>; 16] {
         ICVL_LANDMARKS.map(|l| self.landmark(l, poses))
