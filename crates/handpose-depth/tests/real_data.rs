@@ -11,6 +11,8 @@ fn data(rel: &str) -> PathBuf {
 
 #[test]
 fn icvl_test_ground_truth_has_702_and_894_frames_in_range() {
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
     for (file, frames, seq) in [
         ("icvl/groundtruth/test_seq_1.txt", 702, "test_seq_1"),
         ("icvl/groundtruth/test_seq_2.txt", 894, "test_seq_2"),
@@ -24,12 +26,23 @@ fn icvl_test_ground_truth_has_702_and_894_frames_in_range() {
             );
             assert_eq!(f.joints.len(), 16);
             for j in &f.joints {
-                // SOURCES.md: u 45-247 px, v 45-210 px, d 190-453 mm (rounded outwards by 1).
-                assert!((44.0..=248.0).contains(&j.x), "{file}:{} u {}", i + 1, j.x);
-                assert!((44.0..=211.0).contains(&j.y), "{file}:{} v {}", i + 1, j.y);
-                assert!((189.0..=454.0).contains(&j.z), "{file}:{} d {}", i + 1, j.z);
+                for (a, v) in [j.x, j.y, j.z].into_iter().enumerate() {
+                    lo[a] = lo[a].min(v);
+                    hi[a] = hi[a].max(v);
+                }
             }
         }
+    }
+    // SOURCES.md: u 45-247 px, v 45-210 px, d 190-453 mm (measured 45.041-247.188,
+    // 45.632-209.516, 189.716-452.784); each end within 1 of the stated value.
+    for (a, (l, h)) in [(45.0, 247.0), (45.0, 210.0), (190.0, 453.0)]
+        .into_iter()
+        .enumerate()
+    {
+        assert!(
+            (lo[a] - l).abs() <= 1.0 && (hi[a] - h).abs() <= 1.0,
+            "axis {a}: {lo:?} {hi:?}"
+        );
     }
     // The name-less combined file is the two sequences back to back.
     let all =
@@ -133,4 +146,29 @@ fn the_nyu_sequence_pairs_frame_1_with_line_1_and_reports_the_missing_rest() {
     // Only frame 1 of the 8252 is stored here.
     let e = seq.next().unwrap().unwrap_err();
     assert!(matches!(e, Error::MissingFrame { index: 1, .. }), "{e}");
+}
+
+#[test]
+fn an_sr305_sequence_replays_and_records_exactly() {
+    use handpose_depth::{DepthSource, FrameFiles, FrameFormat, Recorder, Recording};
+    let dir = data("sr305_ondris/20210326-231615");
+    let src = FrameFiles::folder(&dir, Intrinsics::SR305)
+        .unwrap()
+        .with_format(FrameFormat::Png(DepthUnit::SR305));
+    assert_eq!(src.len(), 11);
+    let frames: Vec<_> = src.clone().map(Result::unwrap).collect();
+    // Natural order: 0, 20, 40, ... not 0, 100, 140, ...
+    let names: Vec<_> = src
+        .paths()
+        .iter()
+        .map(|p| p.file_name().unwrap().to_owned())
+        .collect();
+    assert_eq!(names[1], "20.png");
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("rec");
+    assert_eq!(Recorder::record(src, &out).unwrap(), 11);
+    let rec = Recording::open(&out).unwrap();
+    assert_eq!(rec.intrinsics(), Intrinsics::SR305);
+    let back: Vec<_> = rec.map(Result::unwrap).collect();
+    assert_eq!(back, frames);
 }
