@@ -155,7 +155,6 @@ pub struct HandExtractor {
     queue: Vec<u32>,
     /// Hand pixels before outlier removal.
     kept: Vec<u32>,
-    keep_flag: Vec<bool>,
     mask: Vec<bool>,
     masked: DepthFrame,
     cloud: Vec<Point3<f32>>,
@@ -209,7 +208,6 @@ impl HandExtractor {
             hops: Vec::new(),
             queue: Vec::new(),
             kept: Vec::new(),
-            keep_flag: Vec::new(),
             mask: Vec::new(),
             masked: DepthFrame::empty(0, 0, Intrinsics::ICVL),
             cloud: Vec::new(),
@@ -441,41 +439,17 @@ impl HandExtractor {
             }
         }
 
-        // Isolated outliers: too few hand points close by in the image neighbourhood.
+        // Isolated outliers and the cloud in one scan of the kept pixels' box: raster order
+        // (every later output is then independent of the growing order) without a sort. The
+        // outlier test reads the mask before any removal; removals are applied after the scan.
         let rad2 = p.outlier_radius_mm * p.outlier_radius_mm;
-        let win = p.outlier_window as i32;
-        self.keep_flag.clear();
-        for &i in &self.kept {
-            let i = i as usize;
-            let (x, y) = self.div.xy(i);
-            let (x, y) = (x as i32, y as i32);
-            let q = self.xyz[i];
-            let mut n = 0u32;
-            'win: for ny in (y - win).max(0)..=(y + win).min(h as i32 - 1) {
-                for nx in (x - win).max(0)..=(x + win).min(w as i32 - 1) {
-                    let j = ny as usize * w + nx as usize;
-                    if j != i && self.mask[j] && (self.xyz[j] - q).norm_squared() <= rad2 {
-                        n += 1;
-                        if n >= p.min_neighbours {
-                            break 'win;
-                        }
-                    }
-                }
-            }
-            self.keep_flag.push(n >= p.min_neighbours);
-        }
-        for (&i, &keep) in self.kept.iter().zip(&self.keep_flag) {
-            if !keep {
-                self.mask[i as usize] = false;
-            }
-        }
-        // Scanning the kept pixels' box gives raster order (every later output is then
-        // independent of the growing order) without a sort.
         let mut area = 0.0f32;
         let mut lo_b = Point3::new(f32::INFINITY, f32::INFINITY, f32::INFINITY);
         let mut hi_b = Point3::new(f32::NEG_INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
         self.cloud.clear();
         self.cloud_pixels.clear();
+        self.queue.clear();
+        let ring = NEIGHBOURS.map(|(dx, dy)| dy as isize * w as isize + dx as isize);
         let rows = if self.kept.is_empty() { 0 } else { y1 + 1 - y0 };
         for y in (0..rows).map(|r| y0 + r) {
             for x in x0..=x1 {
@@ -484,12 +458,19 @@ impl HandExtractor {
                     continue;
                 }
                 let q = self.xyz[i];
+                if !self.has_neighbours(i, x, y, &q, rad2, p, &ring) {
+                    self.queue.push(i as u32);
+                    continue;
+                }
                 area += q.z * q.z / (k.fx * k.fy);
                 lo_b = lo_b.inf(&q);
                 hi_b = hi_b.sup(&q);
                 self.cloud.push(q);
                 self.cloud_pixels.push((x as u16, y as u16));
             }
+        }
+        for &i in &self.queue {
+            self.mask[i as usize] = false;
         }
 
         if area < p.min_area_mm2 {
@@ -520,6 +501,52 @@ impl HandExtractor {
             area,
             cut_mm,
         })
+    }
+
+    /// Whether hand pixel `i` at `(x, y)` has `min_neighbours` hand points within the outlier
+    /// radius in its window. The 3×3 ring is tried first: nearly every hand pixel passes there.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn has_neighbours(
+        &self,
+        i: usize,
+        x: usize,
+        y: usize,
+        q: &Point3<f32>,
+        rad2: f32,
+        p: &ExtractorParams,
+        ring: &[isize; 8],
+    ) -> bool {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let near = |j: usize| self.mask[j] && (self.xyz[j] - q).norm_squared() <= rad2;
+        if x >= 1 && y >= 1 && x + 1 < w && y + 1 < h {
+            let mut n = 0u32;
+            for &off in ring {
+                if near((i as isize + off) as usize) {
+                    n += 1;
+                    if n >= p.min_neighbours {
+                        return true;
+                    }
+                }
+            }
+            if p.outlier_window == 1 {
+                return false;
+            }
+        }
+        let win = p.outlier_window as usize;
+        let mut n = 0u32;
+        for ny in y.saturating_sub(win)..=(y + win).min(h - 1) {
+            for nx in x.saturating_sub(win)..=(x + win).min(w - 1) {
+                let j = ny * w + nx;
+                if j != i && near(j) {
+                    n += 1;
+                    if n >= p.min_neighbours {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
     }
 
     /// Clears the mask bits a rejected object's cut set.
