@@ -10,8 +10,9 @@ use handpose_depth::Intrinsics;
 use handpose_model::{HandModel, HandPose};
 use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
 use handpose_synth::hand::HandRenderer;
+use handpose_synth::nearest::label_nyu_frame;
 use handpose_synth::sampler::PoseLatent;
-use handpose_synth::vis::{depth_to_rgb, grid, hand_depth_range, labels_to_rgb};
+use handpose_synth::vis::{depth_to_rgb, grid, hand_depth_range, labels_to_rgb, mark};
 use image::RgbImage;
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use std::path::PathBuf;
@@ -28,6 +29,55 @@ pub struct Args {
     /// Number of sampled poses (after the fixed first row).
     #[arg(long, default_value_t = 16)]
     pub poses: usize,
+    /// Also write the nearest-bone labelling of the real NYU test frame 1 here.
+    #[arg(long, default_value = "docs/img/synth-nyu-labels.png")]
+    pub nyu_out: PathBuf,
+    /// The shared data folder (holds nyu/frames and nyu/groundtruth).
+    #[arg(long, default_value = "../shared/data")]
+    pub data: PathBuf,
+}
+
+/// The NYU frame's depth, its labelling and the labelling with the joints (white) and bone
+/// centres (black) marked, cropped around the hand and enlarged 2x.
+fn nyu_picture(a: &Args) -> Result<RgbImage> {
+    let k = Intrinsics::NYU;
+    let nyu = a.data.join("nyu");
+    let frame = handpose_depth::io::read_nyu_png(nyu.join("frames/depth_1_0000001.png"), &k)?;
+    let gt = handpose_depth::labels::read_joint_file(
+        nyu.join("groundtruth/nyu_test_groundtruth_label.txt"),
+        14,
+    )?;
+    let joints = &gt[0].joints;
+    let (labels, skeleton) = label_nyu_frame(&frame, joints, &HandModel::mean())?;
+    let (near, far) = hand_depth_range(&frame, &labels).unwrap_or((600.0, 1000.0));
+    let depth = depth_to_rgb(&frame, near, far);
+    let lab = labels_to_rgb(&labels, Some((&frame, near, far)));
+    let mut marked = lab.clone();
+    for j in joints {
+        mark(&mut marked, j.x, j.y, [255, 255, 255]);
+    }
+    for c in &skeleton.centres {
+        let uv = k.project(c);
+        mark(&mut marked, uv.x, uv.y, [0, 0, 0]);
+    }
+    // Crop to the joints' box plus a margin.
+    let (mut u0, mut u1, mut v0, mut v1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+    for j in joints {
+        u0 = u0.min(j.x);
+        u1 = u1.max(j.x);
+        v0 = v0.min(j.y);
+        v1 = v1.max(j.y);
+    }
+    let m = 50.0;
+    let x0 = (u0 - m).max(0.0) as u32;
+    let y0 = (v0 - m).max(0.0) as u32;
+    let w = ((u1 + m) as u32).min(frame.width() - 1) - x0;
+    let h = ((v1 + m) as u32).min(frame.height() - 1) - y0;
+    let crop = |img: &RgbImage| {
+        let c = image::imageops::crop_imm(img, x0, y0, w, h).to_image();
+        image::imageops::resize(&c, w * 2, h * 2, image::imageops::FilterType::Nearest)
+    };
+    Ok(grid(&[crop(&depth), crop(&lab), crop(&marked)], 3))
 }
 
 fn pair(d: &handpose_depth::DepthFrame, l: &handpose_depth::LabelImage) -> [RgbImage; 2] {
@@ -86,5 +136,11 @@ pub fn run(a: Args) -> Result<()> {
     }
     grid(&tiles, 8).save(&a.out)?;
     println!("wrote {} ({} renders)", a.out.display(), tiles.len() / 2);
+    let nyu = nyu_picture(&a)?;
+    if let Some(dir) = a.nyu_out.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    nyu.save(&a.nyu_out)?;
+    println!("wrote {}", a.nyu_out.display());
     Ok(())
 }

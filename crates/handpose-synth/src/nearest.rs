@@ -10,113 +10,122 @@
 use crate::render::{BACKGROUND, NO_DEPTH};
 use crate::{Error, Result};
 use handpose_depth::{Dataset, DepthFrame, Intrinsics, LabelImage};
-use nalgebra::Point3;
+use handpose_model::{Bone, Finger, HandModel, Joint, SEGMENT_LENGTHS, icvl_bone_points};
+use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// The 17 bones as segments between joints, with their centre points (camera frame, mm).
+/// The 17 bone centre points and the segments of the hand's skeleton (camera frame, mm).
 ///
 /// Bone order is the project's: 0 forearm, 1 palm, 2–4 thumb, 5–7 index, 8–10 middle,
-/// 11–13 ring, 14–16 pinky.
+/// 11–13 ring, 14–16 pinky. The centres are the points the nearest-neighbour labelling uses
+/// (the model's [`HandModel::bone_centre_points`] for a synthetic hand); the segments only
+/// decide which pixels are hand when no mask is given.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Skeleton {
-    /// The centre of each bone: the points the nearest-neighbour labelling uses.
+    /// The centre of each bone.
     pub centres: [Point3<f32>; 17],
-    /// Each bone's two end points (proximal, distal).
-    pub segments: [(Point3<f32>, Point3<f32>); 17],
+    /// Line segments along the hand's bones, from the forearm to the tips.
+    pub segments: Vec<(Point3<f32>, Point3<f32>)>,
 }
 
 fn lerp(a: &Point3<f32>, b: &Point3<f32>, t: f32) -> Point3<f32> {
     a + (b - a) * t
 }
 
-/// Where the DIP joint lies on the segment PIP → tip: the middle phalanx is about 0.55 of the
-/// PIP-to-tip length for the index to the little finger (Buchholz et al. 1992: middle
-/// 0.143 / 0.141 / 0.135 / 0.111 of hand length, distal 0.097 / 0.102 / 0.107 / 0.098, plus the
-/// pad beyond the bone).
-const DIP_ON_PIP_TIP: f32 = 0.55;
-/// Where the thumb's metacarpal centre lies on the segment wrist → thumb MCP: its CMC end sits
-/// about a fifth of the way from the wrist, so its centre is at 0.6.
-const THUMB_CMC_ON_WRIST_MCP: f32 = 0.2;
-/// How far the forearm reaches beyond the wrist, as a multiple of the wrist–palm-centre
-/// distance; its centre is placed at one such distance so that the nearest-neighbour boundary
-/// between palm and forearm falls on the wrist.
-const FOREARM_REACH: f32 = 2.0;
+fn mid(a: &Point3<f32>, b: &Point3<f32>) -> Point3<f32> {
+    lerp(a, b, 0.5)
+}
 
 impl Skeleton {
-    /// From a wrist, a palm centre and per digit (thumb, index, middle, ring, pinky) the MCP,
-    /// PIP (thumb: IP) and tip.
-    fn from_digits(wrist: Point3<f32>, palm: Point3<f32>, digits: [[Point3<f32>; 3]; 5]) -> Self {
-        let arm_dir = wrist - palm;
-        let arm_end = wrist + arm_dir * FOREARM_REACH;
-        let mut segments = [(palm, palm); 17];
-        segments[0] = (arm_end, wrist);
-        // The palm's own segment, wrist to the middle finger's MCP.
-        segments[1] = (wrist, digits[2][0]);
-        let mut centres = [palm; 17];
-        centres[0] = wrist + arm_dir;
-        centres[1] = palm;
-        let [t_mcp, t_ip, t_tip] = digits[0];
-        let cmc = lerp(&wrist, &t_mcp, THUMB_CMC_ON_WRIST_MCP);
-        segments[2] = (cmc, t_mcp);
-        segments[3] = (t_mcp, t_ip);
-        segments[4] = (t_ip, t_tip);
-        for (f, [mcp, pip, tip]) in digits.iter().enumerate().skip(1) {
-            let b = 5 + 3 * (f - 1);
-            let dip = lerp(pip, tip, DIP_ON_PIP_TIP);
-            segments[b] = (*mcp, *pip);
-            segments[b + 1] = (*pip, dip);
-            segments[b + 2] = (dip, *tip);
-        }
-        for b in 2..17 {
-            centres[b] = lerp(&segments[b].0, &segments[b].1, 0.5);
-        }
-        Skeleton { centres, segments }
-    }
-
-    /// From ICVL's 16 joints (camera frame, mm): palm; thumb root, mid, tip; index root, mid,
-    /// tip; middle …; ring …; pinky …, read as palm centre and per digit MCP, PIP (thumb: IP)
-    /// and tip. ICVL has no wrist: it is placed opposite the middle finger's MCP, as far from
-    /// the palm centre as that MCP.
+    /// From ICVL's 16 joints (camera frame, mm). The centres are the model crate's
+    /// [`icvl_bone_points`] (ICVL's finger joints are PIP, DIP and tip; see `docs/model.md`).
     pub fn from_icvl(joints: &[Point3<f32>]) -> Result<Skeleton> {
         check_count(joints, Dataset::Icvl)?;
-        let palm = joints[0];
-        let wrist = palm + (palm - joints[7]);
-        let d = |k: usize| [joints[k], joints[k + 1], joints[k + 2]];
-        Ok(Skeleton::from_digits(
-            wrist,
-            palm,
-            [d(1), d(4), d(7), d(10), d(13)],
-        ))
+        let j: [Point3<f32>; 16] = std::array::from_fn(|i| joints[i]);
+        let centres = icvl_bone_points(&j);
+        let mut segments = vec![(centres[0], centres[1])];
+        for f in 0..5 {
+            let b = 2 + 3 * f;
+            let (root, m, tip) = (j[1 + 3 * f], j[2 + 3 * f], j[3 + 3 * f]);
+            segments.push((centres[1], centres[b]));
+            segments.push((centres[b], root));
+            segments.push((root, m));
+            segments.push((m, tip));
+        }
+        Ok(Skeleton { centres, segments })
     }
 
-    /// From NYU's 14 evaluation joints (camera frame, mm), in the benchmark's order:
-    /// pinky tip, pinky PIP, ring tip, ring PIP, middle tip, middle PIP, index tip, index PIP,
-    /// thumb tip, thumb IP, thumb MCP, two wrist points, palm centre (F1 is the little finger;
-    /// checked on test frame 1, where F1 is the digit farthest from the thumb).
+    /// From NYU's 14 evaluation joints (camera frame, mm) in the benchmark's order: pinky tip,
+    /// pinky PIP, ring tip, ring PIP, middle tip, middle PIP, index tip, index PIP, thumb tip,
+    /// thumb IP, thumb MCP, wrist (ulnar), wrist (radial), palm (distal); the model crate's
+    /// [`NYU_LANDMARKS`](handpose_model::NYU_LANDMARKS).
     ///
-    /// NYU has no finger MCPs: each is placed halfway between the palm centre and the finger's
-    /// PIP, which is where it is for an extended finger.
-    pub fn from_nyu(joints: &[Point3<f32>]) -> Result<Skeleton> {
+    /// NYU gives no finger MCPs, no DIPs and no thumb CMC. The palm is rigid, so they are placed
+    /// where `model` has them in a palm frame built from the three palm points (origin at the
+    /// wrist, z towards the distal palm point, x towards the radial wrist point), scaled to the
+    /// observed palm's length and breadth; each DIP lies on PIP → tip at the model's
+    /// middle : distal phalanx ratio. The centres then follow the model's definition
+    /// ([`HandModel::bone_centre_points`]).
+    pub fn from_nyu(joints: &[Point3<f32>], model: &HandModel) -> Result<Skeleton> {
         check_count(joints, Dataset::Nyu)?;
-        let palm = joints[13];
-        let wrist = lerp(&joints[11], &joints[12], 0.5);
-        let finger = |tip: usize| {
-            let pip = joints[tip + 1];
-            [lerp(&palm, &pip, 0.5), pip, joints[tip]]
+        let lm = &model.landmarks;
+        let (ulnar, radial, distal) = (joints[11], joints[12], joints[13]);
+        let wrist = mid(&ulnar, &radial);
+        let wrist_local = mid(&lm.wrist_ulnar, &lm.wrist_radial);
+        let z = (distal - wrist).try_normalize(1e-6).unwrap_or(Vector3::z());
+        let across = radial - ulnar;
+        let x = (across - z * across.dot(&z))
+            .try_normalize(1e-6)
+            .unwrap_or_else(|| z.cross(&Vector3::y()).normalize());
+        let y = z.cross(&x);
+        let len_scale = (distal - wrist).norm() / (lm.palm_distal - wrist_local).norm().max(1e-3);
+        let breadth_scale = across.norm() / (lm.wrist_radial - lm.wrist_ulnar).norm().max(1e-3);
+        let palm_point = |p: &Point3<f32>| {
+            let d = p - wrist_local;
+            wrist + x * (d.x * breadth_scale) + y * (d.y * breadth_scale) + z * (d.z * len_scale)
         };
-        let thumb = [joints[10], joints[9], joints[8]];
-        Ok(Skeleton::from_digits(
-            wrist,
-            palm,
-            [thumb, finger(6), finger(4), finger(2), finger(0)],
-        ))
+        let mut centres = [wrist; 17];
+        let mcp = |f: Finger| palm_point(&model.joint(f.joints()[0]).anchor_parent);
+        let middle_mcp = mcp(Finger::Middle);
+        centres[Bone::Palm.index()] = mid(&wrist, &middle_mcp);
+        let forearm_len = model.joint(Joint::Wrist).anchor_parent.z * len_scale;
+        let elbow_side = wrist - z * forearm_len;
+        centres[Bone::Forearm.index()] = mid(&elbow_side, &wrist);
+        let mut segments = vec![(elbow_side, wrist), (wrist, middle_mcp)];
+        // Thumb: CMC from the model; MCP, IP and tip observed.
+        let cmc = palm_point(&model.joint(Joint::ThumbCmc).anchor_parent);
+        let (t_mcp, t_ip, t_tip) = (joints[10], joints[9], joints[8]);
+        centres[2] = mid(&cmc, &t_mcp);
+        centres[3] = mid(&t_mcp, &t_ip);
+        centres[4] = mid(&t_ip, &t_tip);
+        segments.extend([(wrist, cmc), (cmc, t_mcp), (t_mcp, t_ip), (t_ip, t_tip)]);
+        // Fingers: index is NYU's F4 (joints 6, 7) … pinky F1 (joints 0, 1).
+        for (f, tip_index) in [
+            (Finger::Index, 6),
+            (Finger::Middle, 4),
+            (Finger::Ring, 2),
+            (Finger::Pinky, 0),
+        ] {
+            let (tip, pip) = (joints[tip_index], joints[tip_index + 1]);
+            let m = mcp(f);
+            let seg = SEGMENT_LENGTHS[f.index()];
+            let dip = lerp(&pip, &tip, seg[1] / (seg[1] + seg[2]));
+            let [b0, b1, b2] = f.bones().map(|b| b.index());
+            centres[b0] = mid(&m, &pip);
+            centres[b1] = mid(&pip, &dip);
+            centres[b2] = mid(&dip, &tip);
+            segments.extend([(wrist, m), (m, pip), (pip, tip)]);
+        }
+        Ok(Skeleton { centres, segments })
     }
 
-    /// From a benchmark's joints as `(u, v, d)`, back-projected with `intrinsics`.
+    /// From a benchmark's joints as `(u, v, d)`, back-projected with `intrinsics`; `model`
+    /// supplies the palm geometry NYU's annotation lacks.
     pub fn from_uvd(
         joints_uvd: &[Point3<f32>],
         dataset: Dataset,
         intrinsics: &Intrinsics,
+        model: &HandModel,
     ) -> Result<Skeleton> {
         let xyz: Vec<Point3<f32>> = joints_uvd
             .iter()
@@ -124,7 +133,7 @@ impl Skeleton {
             .collect();
         match dataset {
             Dataset::Icvl => Skeleton::from_icvl(&xyz),
-            Dataset::Nyu => Skeleton::from_nyu(&xyz),
+            Dataset::Nyu => Skeleton::from_nyu(&xyz, model),
             Dataset::Msra => Err(Error::param(
                 "dataset",
                 "MSRA annotations are not mapped to bones yet (ICVL and NYU are)",
@@ -132,7 +141,7 @@ impl Skeleton {
         }
     }
 
-    /// Distance from `p` to the nearest bone segment.
+    /// Distance from `p` to the nearest skeleton segment.
     pub fn distance_to_segments(&self, p: &Point3<f32>) -> f32 {
         self.segments
             .iter()
@@ -179,16 +188,18 @@ fn segment_distance_sq(p: &Point3<f32>, a: &Point3<f32>, b: &Point3<f32>) -> f32
 /// Unchecked parameters of the nearest-neighbour labelling.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NearestParams {
-    /// Without a mask, a pixel is hand when its 3D point is within this distance (mm) of a bone
-    /// segment. Fingers are about 9 mm in radius around their axis and the palm reaches about
-    /// 30 mm sideways from the segments between its centre and the knuckles.
+    /// Without a mask, a pixel is hand when its 3D point is within this distance (mm) of a
+    /// skeleton segment. The annotated joints lie inside the hand, up to about 30 mm behind the
+    /// surface the camera sees (NYU frame 1; see SOURCES.md), and the palm's surface reaches
+    /// about 20 mm sideways beyond the segments to the knuckles; the background behind a hand
+    /// is usually 100 mm or more away.
     pub hand_radius_mm: f32,
 }
 
 impl Default for NearestParams {
     fn default() -> Self {
         NearestParams {
-            hand_radius_mm: 25.0,
+            hand_radius_mm: 40.0,
         }
     }
 }
@@ -268,6 +279,33 @@ pub fn label_by_nearest_bone(
     Ok(out)
 }
 
+/// The paper's labelling of an NYU frame from its 14 annotated joints `(u, v, d)`: the
+/// skeleton from [`Skeleton::from_nyu`], hand pixels within the default radius of it.
+pub fn label_nyu_frame(
+    frame: &DepthFrame,
+    joints_uvd: &[Point3<f32>],
+    model: &HandModel,
+) -> Result<(LabelImage, Skeleton)> {
+    let s = Skeleton::from_uvd(joints_uvd, Dataset::Nyu, &frame.intrinsics, model)?;
+    let cfg = NearestParams::default().check()?;
+    Ok((label_by_nearest_bone(frame, &s, None, &cfg)?, s))
+}
+
+/// The same for an ICVL frame from its 16 annotated joints `(u, v, d)`.
+pub fn label_icvl_frame(
+    frame: &DepthFrame,
+    joints_uvd: &[Point3<f32>],
+) -> Result<(LabelImage, Skeleton)> {
+    let s = Skeleton::from_uvd(
+        joints_uvd,
+        Dataset::Icvl,
+        &frame.intrinsics,
+        &HandModel::mean(),
+    )?;
+    let cfg = NearestParams::default().check()?;
+    Ok((label_by_nearest_bone(frame, &s, None, &cfg)?, s))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -291,16 +329,13 @@ mod tests {
     fn icvl_joints_map_to_bone_centres_between_them() {
         let j = icvl_line_1();
         let s = Skeleton::from_icvl(&j).unwrap();
-        assert_eq!(s.centres[1], j[0]);
-        // Index proximal: halfway between root and mid.
-        assert!((s.centres[5] - lerp(&j[4], &j[5], 0.5)).norm() < 1e-4);
+        // ICVL's finger root and mid are PIP and DIP: the middle bone is centred between them.
+        assert!((s.centres[6] - mid(&j[4], &j[5])).norm() < 1e-4);
         // Thumb distal: halfway between mid and tip.
-        assert!((s.centres[4] - lerp(&j[2], &j[3], 0.5)).norm() < 1e-4);
+        assert!((s.centres[4] - mid(&j[2], &j[3])).norm() < 1e-4);
         // The forearm centre lies on the far side of the palm from the fingers.
         let to_fingers = j[7] - j[0];
         assert!((s.centres[0] - j[0]).dot(&to_fingers) < 0.0);
-        // Every joint is the nearest point of its own bone's label: a pixel at a distal bone's
-        // centre labels that bone.
         for b in 0..17 {
             assert_eq!(s.nearest_bone(&s.centres[b]), b as u8);
         }
@@ -309,7 +344,7 @@ mod tests {
     #[test]
     fn wrong_joint_counts_are_errors() {
         let j = icvl_line_1();
-        let e = Skeleton::from_nyu(&j).unwrap_err();
+        let e = Skeleton::from_nyu(&j, &HandModel::mean()).unwrap_err();
         assert!(
             matches!(
                 e,
@@ -322,6 +357,64 @@ mod tests {
             "{e}"
         );
         assert!(Skeleton::from_icvl(&j[..15]).is_err());
+    }
+
+    /// On rendered hands, where the truth is known: the centres estimated from the model's own
+    /// ICVL and NYU joints against the model's bone centres, and the labelling by nearest
+    /// centre against the rendered labels.
+    #[test]
+    fn labelling_from_benchmark_joints_agrees_with_rendered_labels() {
+        use crate::hand::HandRenderer;
+        use crate::sampler::{PoseParams, PoseSampler};
+        use rand::SeedableRng;
+        let model = HandModel::mean();
+        let k = Intrinsics::ICVL;
+        let sampler = PoseSampler::for_camera(PoseParams::default().check().unwrap(), &k, 320, 240);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(4);
+        let mut r = HandRenderer::new(&model, k, 320, 240).unwrap();
+        let cfg = NearestParams::default().check().unwrap();
+        let (mut err_icvl, mut err_nyu, mut n) = (0.0f32, 0.0f32, 0);
+        let (mut agree_icvl, mut agree_nyu, mut hand) = (0usize, 0usize, 0usize);
+        for _ in 0..20 {
+            let pose = sampler.sample_pose(&model, &mut rng);
+            let poses = model.bone_poses(&pose);
+            let truth = model.bone_centre_points(&poses);
+            let si = Skeleton::from_icvl(&model.icvl_joints(&poses)).unwrap();
+            let sn = Skeleton::from_nyu(&model.nyu_joints(&poses), &model).unwrap();
+            // Bones 2..17: the forearm's centre depends on its length, which no benchmark
+            // gives, and the palm's on the knuckle line.
+            for b in 2..17 {
+                err_icvl += (si.centres[b] - truth[b]).norm();
+                err_nyu += (sn.centres[b] - truth[b]).norm();
+                n += 1;
+            }
+            r.render_bone_poses(&poses, None, 2000.0);
+            let (d, l) = r.renderer().to_images();
+            let mask: Vec<bool> = l.labels().iter().map(|&x| x < BACKGROUND).collect();
+            let li = label_by_nearest_bone(&d, &si, Some(&mask), &cfg).unwrap();
+            let ln = label_by_nearest_bone(&d, &sn, Some(&mask), &cfg).unwrap();
+            for i in 0..mask.len() {
+                if mask[i] {
+                    hand += 1;
+                    agree_icvl += (li.labels()[i] == l.labels()[i]) as usize;
+                    agree_nyu += (ln.labels()[i] == l.labels()[i]) as usize;
+                }
+            }
+        }
+        let (ei, en) = (err_icvl / n as f32, err_nyu / n as f32);
+        let (ai, an) = (
+            agree_icvl as f32 / hand as f32,
+            agree_nyu as f32 / hand as f32,
+        );
+        eprintln!(
+            "centre error icvl {ei:.2} mm nyu {en:.2} mm; agreement icvl {ai:.3} nyu {an:.3}"
+        );
+        // Measured (seed 4, 20 poses): centre errors 1.34 mm (ICVL) and 2.96 mm (NYU, whose
+        // MCPs and DIPs are estimated); agreement 0.752 and 0.786. Nearest-centre labels
+        // differ from the bones' true extents near every joint, and most at the palm, whose
+        // centre is far from its edges: that is the paper's labelling, not an error.
+        assert!(ei < 2.5 && en < 4.5, "{ei} {en}");
+        assert!(ai > 0.70 && an > 0.73, "{ai} {an}");
     }
 
     #[test]
@@ -337,5 +430,53 @@ mod tests {
             .check()
             .is_err()
         );
+    }
+
+    /// NYU test frame 1 with its ground truth (line 1): the paper's labelling of real data.
+    #[test]
+    fn the_real_nyu_frame_is_labelled_finger_by_finger() {
+        let data = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/nyu");
+        let k = Intrinsics::NYU;
+        let frame =
+            handpose_depth::io::read_nyu_png(format!("{data}/frames/depth_1_0000001.png"), &k)
+                .unwrap();
+        let gt = handpose_depth::labels::read_joint_file(
+            format!("{data}/groundtruth/nyu_test_groundtruth_label.txt"),
+            14,
+        )
+        .unwrap();
+        let (labels, skeleton) =
+            label_nyu_frame(&frame, &gt[0].joints, &HandModel::mean()).unwrap();
+        let mut count = [0usize; 256];
+        for &l in labels.labels() {
+            count[l as usize] += 1;
+        }
+        let hand: usize = count[..17].iter().sum();
+        // Measured: 17766 hand pixels (hand and wrist, about 150 x 200 px at 750 mm; see
+        // docs/img/synth-nyu-labels.png).
+        assert!((14_000..22_000).contains(&hand), "{hand} hand pixels");
+        for (b, c) in count.iter().enumerate().take(17) {
+            assert!(*c > 0 || b == 0, "bone {b} has no pixel");
+        }
+        // Around each fingertip's pixel the labels are that digit's distal bone.
+        for (tip, bone) in [(0usize, 16u8), (2, 13), (4, 10), (6, 7), (8, 4)] {
+            let uv = gt[0].joints[tip];
+            let (u, v) = (uv.x.round() as i32, uv.y.round() as i32);
+            let mut votes = [0usize; 18];
+            for dy in -3..=3 {
+                for dx in -3..=3 {
+                    if let Some(l) = labels.get(u + dx, v + dy)
+                        && l < 18
+                    {
+                        votes[l as usize] += 1;
+                    }
+                }
+            }
+            let best = (0..18).max_by_key(|&l| votes[l]).unwrap();
+            assert_eq!(best as u8, bone, "tip {tip}: votes {votes:?}");
+        }
+        // The palm centre's pixel is palm.
+        let c = k.project(&skeleton.centres[1]);
+        assert_eq!(labels.get(c.x.round() as i32, c.y.round() as i32), Some(1));
     }
 }
