@@ -383,9 +383,9 @@ mod tests {
             let sn = Skeleton::from_nyu(&model.nyu_joints(&poses), &model).unwrap();
             // Bones 2..17: the forearm's centre depends on its length, which no benchmark
             // gives, and the palm's on the knuckle line.
-            for b in 2..17 {
-                err_icvl += (si.centres[b] - truth[b]).norm();
-                err_nyu += (sn.centres[b] - truth[b]).norm();
+            for (b, t) in truth.iter().enumerate().skip(2) {
+                err_icvl += (si.centres[b] - t).norm();
+                err_nyu += (sn.centres[b] - t).norm();
                 n += 1;
             }
             r.render_bone_poses(&poses, None, 2000.0);
@@ -393,12 +393,10 @@ mod tests {
             let mask: Vec<bool> = l.labels().iter().map(|&x| x < BACKGROUND).collect();
             let li = label_by_nearest_bone(&d, &si, Some(&mask), &cfg).unwrap();
             let ln = label_by_nearest_bone(&d, &sn, Some(&mask), &cfg).unwrap();
-            for i in 0..mask.len() {
-                if mask[i] {
-                    hand += 1;
-                    agree_icvl += (li.labels()[i] == l.labels()[i]) as usize;
-                    agree_nyu += (ln.labels()[i] == l.labels()[i]) as usize;
-                }
+            for (i, _) in mask.iter().enumerate().filter(|(_, m)| **m) {
+                hand += 1;
+                agree_icvl += (li.labels()[i] == l.labels()[i]) as usize;
+                agree_nyu += (ln.labels()[i] == l.labels()[i]) as usize;
             }
         }
         let (ei, en) = (err_icvl / n as f32, err_nyu / n as f32);
