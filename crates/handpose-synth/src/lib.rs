@@ -1,7 +1,19 @@
-//! Synthetic labelled depth rendered from the hand model, with sensor realism.
+//! Synthetic labelled depth rendered from the hand model, with sensor realism, and the paper's
+//! nearest-bone labelling of annotated real frames.
 //!
-//! - [`hull`]: convex hulls from points, as planes and triangles.
-//! - [`render`]: the ray-casting renderer and its brute-force reference.
+//! - [`hull`]: convex hulls from points, as planes (for ray casting) and triangles.
+//! - [`mod@render`]: the exact ray-casting [`Renderer`] and its brute-force reference.
+//! - [`hand`]: a posed [`HandModel`](handpose_model::HandModel) through the renderer
+//!   ([`HandRenderer`], [`render()`]).
+//! - [`sensor`]: noise ∝ depth², quantisation, dropout at discontinuities, holes.
+//! - [`sampler`]: poses over the joint limits with couplings, and smooth 30 fps sequences.
+//! - [`dataset`]: planned sequences (hand shape, background, poses) and
+//!   [`write_dataset`](dataset::write_dataset) in the ICVL layout.
+//! - [`nearest`]: labelling real ICVL / NYU frames by the nearest bone centre.
+//! - [`vis`]: colour maps and contact sheets.
+//!
+//! Labels: 0..=16 the bones (the project's order), [`BACKGROUND`] (17) a reading that is not
+//! the hand, [`NO_DEPTH`] (255) no reading. See `docs/synth.md`.
 #![warn(missing_docs)]
 
 pub mod dataset;
