@@ -8,7 +8,8 @@ use nalgebra::{Point3, Vector3};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Hint {
     /// The hand centre found in the previous frame (mm, camera frame). The hand is looked for
-    /// within `hand_radius_mm` of it and the centre is refined from there.
+    /// within `hand_radius_mm` of it (the seed) and `grow_radius_mm` (the object); its centre
+    /// is then found on the object as without a hint.
     Previous(Point3<f32>),
     /// A hand centre supplied with the data as `(u, v, d)` (pixels, pixels, mm), such as ICVL's
     /// `icvl_center.txt`. It is used as the centre as is.
@@ -377,9 +378,10 @@ impl HandExtractor {
         let f_mean = (k.fx * k.fy).sqrt();
         // The hand centre.
         let r2 = p.hand_radius_mm * p.hand_radius_mm;
+        // A dataset's centre is used as is; a previous frame's only says where to look (the
+        // hand has moved since), so the centre is found on the object as without a hint.
         let mut centre = match (hint, hint_xyz) {
             (Some(Hint::CentreUvd(_)), Some(c)) => c,
-            (Some(Hint::Previous(_)), Some(c)) => c,
             _ => {
                 let end = self.free_end(p.end_radius_mm, k);
                 let e = self.xyz[end];

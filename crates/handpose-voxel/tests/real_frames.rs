@@ -156,3 +156,28 @@ fn real_frames_are_segmented_deterministically() {
     assert_eq!(ha.pixels, hb.pixels);
     assert_eq!(ha.mask, hb.mask);
 }
+
+#[test]
+fn sr305_sequences_track_with_the_previous_centre_as_hint() {
+    let all = frames::sr305();
+    let mut free = extractor(&all[0].1);
+    let mut tracked = extractor(&all[0].1);
+    let mut hint = None;
+    let mut worst = 0.0f32;
+    for (name, f) in &all {
+        let want = free.extract(f, None, None).unwrap().expect("free").centre;
+        let got = tracked
+            .extract(f, hint, None)
+            .unwrap()
+            .unwrap_or_else(|| panic!("{name}: lost"));
+        let off = (got.centre - want).norm();
+        worst = worst.max(off);
+        hint = Some(Hint::Previous(got.centre));
+    }
+    // Measured: worst 7.7 mm. The hint only restricts where the seed and the object are
+    // looked for (the hand moves less than 150 mm between these frames, 20 apart); the
+    // object grown inside the 300 mm sphere around the hint rather than around the nearest
+    // pixel has its roots elsewhere, which moves the free end a little.
+    println!("sr305 tracking: worst centre difference {worst:.1} mm");
+    assert!(worst < 20.0, "{worst} mm");
+}
