@@ -135,3 +135,46 @@ fn pose_from_bone_poses_inverts_forward_kinematics() {
         ));
     }
 }
+
+#[test]
+fn abduction_turns_radially_and_wrist_flexion_swings_the_forearm_palmar() {
+    let m = HandModel::mean();
+    let rest = m.bone_poses(&HandPose::rest(Isometry3::identity()));
+    let mut pose = HandPose::rest(Isometry3::identity());
+    pose.set_angles(Joint::IndexMcp, 0.0, 20f32.to_radians(), 0.0);
+    pose.set_angles(Joint::Wrist, 30f32.to_radians(), 0.0, 0.0);
+    let p = m.bone_poses(&pose);
+    let tip = |poses: &[Isometry3<f32>; 17]| poses[Bone::IndexDistal.index()] * m.landmarks.tips[1];
+    // The index tip swings towards the thumb (+x) about its knuckle, at the same distance.
+    let mcp = m.joint_centre(Joint::IndexMcp, &rest);
+    assert!(tip(&p).x > tip(&rest).x + 20.0);
+    assert!(((tip(&p) - mcp).norm() - (tip(&rest) - mcp).norm()).abs() < 1e-3);
+    // With the palm held still, flexing the wrist by 30 degrees tilts the forearm's far end
+    // palmar (-y) by sin(30) x 150 mm = 75 mm: the concave side of a flexed wrist is palmar.
+    let far = p[Bone::Forearm.index()] * Point3::origin();
+    assert!(
+        (far - Point3::new(0.0, -75.0, -150.0 * 30f32.to_radians().cos())).norm() < 1e-2,
+        "{far}"
+    );
+}
+
+#[test]
+fn the_intel_model_at_rest_keeps_its_anchors_together() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/models/intel_hand_tracking_samples/model_hand.json"
+    );
+    let m = HandModel::from_intel_json(path).unwrap();
+    let poses = m.bone_poses(&HandPose::facing_camera(Point3::new(0.0, 50.0, 400.0)));
+    for j in Joint::ALL {
+        let s = m.joint(j);
+        assert!(close(
+            poses[s.parent] * s.anchor_parent,
+            poses[s.child] * s.anchor_child,
+            1e-3
+        ));
+    }
+    // Its middle fingertip is up the image from its wrist, as in the built-in model.
+    let tip = poses[Bone::MiddleDistal.index()] * m.landmarks.tips[2];
+    assert!(tip.y < 50.0 - 120.0, "{tip}");
+}
