@@ -117,6 +117,71 @@ impl Hand<'_> {
     pub fn pixel_count(&self) -> usize {
         self.cloud.len()
     }
+
+    /// A copy that outlives the extractor's next call (allocates; the per-frame path does not
+    /// need it).
+    pub fn to_owned_hand(&self) -> OwnedHand {
+        OwnedHand {
+            width: self.width,
+            height: self.height,
+            mask: self.mask.to_vec(),
+            contour: self.contour.to_vec(),
+            masked_depth: self.masked_depth.clone(),
+            centre: self.centre,
+            bounds: self.bounds,
+            cloud: self.cloud.to_vec(),
+            cloud_pixels: self.cloud_pixels.to_vec(),
+            points: self.points.to_vec(),
+            pixels: self.pixels.to_vec(),
+            counts: self.counts.to_vec(),
+            area_mm2: self.area_mm2,
+            cut_mm: self.cut_mm,
+        }
+    }
+}
+
+/// A [`Hand`] that owns its data (from [`Hand::to_owned_hand`]); the fields mean the same.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OwnedHand {
+    /// Frame width.
+    pub width: u32,
+    /// Frame height.
+    pub height: u32,
+    /// Row-major, `true` on hand pixels.
+    pub mask: Vec<bool>,
+    /// The mask's boundary pixels, raster order.
+    pub contour: Vec<(u16, u16)>,
+    /// The input frame with every non-hand pixel set to 0.
+    pub masked_depth: DepthFrame,
+    /// The centre of the hand sphere (mm).
+    pub centre: Point3<f32>,
+    /// The box around every kept point.
+    pub bounds: Aabb,
+    /// Every hand pixel back-projected (mm), raster order.
+    pub cloud: Vec<Point3<f32>>,
+    /// The pixel of each `cloud` point.
+    pub cloud_pixels: Vec<(u16, u16)>,
+    /// The voxel centroids (mm).
+    pub points: Vec<Point3<f32>>,
+    /// Each voxel's representative pixel.
+    pub pixels: Vec<(u16, u16)>,
+    /// Each voxel's pixel count.
+    pub counts: Vec<u32>,
+    /// The hand's visible surface (mm²).
+    pub area_mm2: f32,
+    /// Length of the cut beyond the hand sphere (mm).
+    pub cut_mm: f32,
+}
+
+impl OwnedHand {
+    /// Whether pixel `(u, v)` (rounded) is a hand pixel; `false` off the image.
+    pub fn contains(&self, u: f32, v: f32) -> bool {
+        let (x, y) = (u.round(), v.round());
+        if !(x >= 0.0 && y >= 0.0 && x < self.width as f32 && y < self.height as f32) {
+            return false;
+        }
+        self.mask[y as usize * self.width as usize + x as usize]
+    }
 }
 
 /// Finds the hand in depth frames. Owns every buffer, so once it has seen a frame of a given

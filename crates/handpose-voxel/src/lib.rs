@@ -17,5 +17,5 @@ mod extractor;
 mod params;
 
 pub use error::{Error, Result};
-pub use extractor::{Aabb, Hand, HandExtractor, Hint, Rejection};
+pub use extractor::{Aabb, Hand, HandExtractor, Hint, OwnedHand, Rejection};
 pub use params::{ExtractorParams, ValidExtractorParams};

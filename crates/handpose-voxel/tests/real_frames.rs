@@ -143,7 +143,7 @@ fn real_frames_are_segmented_deterministically() {
     let f = frames::nyu();
     let mut a = extractor(&f);
     let mut b = extractor(&f);
-    let ha = a.extract(&f, None, None).unwrap().unwrap();
+    let ha = a.extract(&f, None, None).unwrap().unwrap().to_owned_hand();
     let hb = b
         .extract(&frames::bighand(), None, None)
         .unwrap()
@@ -155,6 +155,9 @@ fn real_frames_are_segmented_deterministically() {
     assert_eq!(ha.points, hb.points);
     assert_eq!(ha.pixels, hb.pixels);
     assert_eq!(ha.mask, hb.mask);
+    assert_eq!(&ha.masked_depth, hb.masked_depth);
+    assert_eq!(ha, hb.to_owned_hand());
+    assert_eq!(ha.contains(330.0, 200.0), hb.contains(330.0, 200.0));
 }
 
 #[test]
