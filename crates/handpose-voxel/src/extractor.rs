@@ -510,6 +510,7 @@ impl HandExtractor {
         // (every later output is then independent of the growing order) without a sort. The
         // outlier test reads the mask before any removal; removals are applied after the scan.
         let rad2 = p.outlier_radius_mm * p.outlier_radius_mm;
+        let inv_area = 1.0 / (k.fx * k.fy);
         let mut area = 0.0f32;
         let mut lo_b = Point3::new(f32::INFINITY, f32::INFINITY, f32::INFINITY);
         let mut hi_b = Point3::new(f32::NEG_INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
@@ -529,7 +530,7 @@ impl HandExtractor {
                     self.queue.push(i as u32);
                     continue;
                 }
-                area += q.z * q.z / (k.fx * k.fy);
+                area += q.z * q.z * inv_area;
                 lo_b = lo_b.inf(&q);
                 hi_b = hi_b.sup(&q);
                 self.cloud.push(q);
@@ -985,7 +986,9 @@ impl HandExtractor {
         let origin = centre - Vector3::repeat(radius);
         let inv = 1.0 / voxel;
         let max = (1u64 << 14) - 1;
-        let cap = (2 * self.cloud.len()).next_power_of_two().max(16);
+        // Voxels are a third of the points or fewer, so this keeps the table at most a third
+        // full: short probe runs, and half the clearing of a 2× table.
+        let cap = self.cloud.len().next_power_of_two().max(16);
         let bits = cap.trailing_zeros();
         self.table.clear();
         self.table.resize(cap, (EMPTY_KEY, 0));
