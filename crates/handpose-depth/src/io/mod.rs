@@ -16,7 +16,10 @@ pub use self::exr::{
 };
 pub use self::msra::{parse_msra_joints, read_msra_bin, read_msra_joints, write_msra_bin};
 pub use self::nyu::{read_nyu_png, write_nyu_png};
-pub use self::oni::{ONI_NODE_DEPTH, OniInfo, OniNode, parse_oni_info, read_oni_info};
+pub use self::oni::{
+    ONI_NODE_DEPTH, OniFrameRecord, OniInfo, OniNode, decode_oni_depth, parse_oni_info,
+    read_oni_info,
+};
 pub use self::png::{
     read_depth_png, read_depth_png_with, read_label_png, write_depth_png, write_label_png,
 };

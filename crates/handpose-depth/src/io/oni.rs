@@ -7,7 +7,14 @@
 //! size (all `u32` little-endian) and an undo position (`u64`). A node-added record's fields
 //! are the node's name (`u32` length, bytes with a trailing NUL), its type (`u32`: 1 device,
 //! 2 depth, 3 image, 4 audio, 5 IR, ...), its codec (four characters), and in newer files its
-//! frame count and timestamp range.
+//! frame count and timestamp range. Property records (`u32` name length, name, then the
+//! value: `u64` for ints, `u32` size + bytes for general ones) give a depth node's resolution
+//! (`xnMapOutputMode`: width, height, fps) and unit (`oniPixelFormat`: 100 = 1 mm, 101 = 100 µm).
+//! New-data records carry a frame: timestamp (`u64` µs) and frame number (`u32`) as fields,
+//! the encoded image as payload: `16zT` (a table of the values used, then the `16z` stream of
+//! table indices), `16z` (a first `u16`, then nibble pairs of differences in -6..=6, escapes
+//! `0xF?`/`0xFF` for a byte difference in -64..=63 or a full big-endian value, and `0xE?`
+//! for runs of unchanged pairs), or `NONE` (raw little-endian `u16`).
 
 use crate::{Error, Result};
 use std::path::Path;
@@ -17,6 +24,9 @@ const RECORD_NODE_ADDED_1_0_0_4: u32 = 0x02;
 const RECORD_END: u32 = 0x0B;
 const RECORD_NODE_ADDED_1_0_0_5: u32 = 0x0C;
 const RECORD_NODE_ADDED: u32 = 0x0D;
+const RECORD_INT_PROPERTY: u32 = 0x03;
+const RECORD_GENERAL_PROPERTY: u32 = 0x06;
+const RECORD_NEW_DATA: u32 = 0x0A;
 
 /// The OpenNI node type of a depth stream.
 pub const ONI_NODE_DEPTH: u32 = 2;
@@ -28,6 +38,23 @@ pub struct OniInfo {
     pub version: (u8, u8, u16, u32),
     /// The recorded nodes (streams), in file order.
     pub nodes: Vec<OniNode>,
+    /// Every recorded frame of every node, in file order.
+    pub frames: Vec<OniFrameRecord>,
+}
+
+/// Where one recorded frame is in an `.oni` file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OniFrameRecord {
+    /// The node (stream) it belongs to.
+    pub node_id: u32,
+    /// Its timestamp in µs.
+    pub timestamp_us: u64,
+    /// The recorder's frame number (from 1).
+    pub frame_number: u32,
+    /// Byte offset of the encoded image.
+    pub offset: usize,
+    /// Length of the encoded image in bytes.
+    pub len: usize,
 }
 
 /// One recorded node (a stream) of an `.oni` file.
@@ -43,6 +70,10 @@ pub struct OniNode {
     pub codec: String,
     /// The number of frames, when the file records it.
     pub frames: Option<u32>,
+    /// Image size (`xnMapOutputMode`), when recorded.
+    pub size: Option<(u32, u32)>,
+    /// OpenNI's pixel format (`oniPixelFormat`: 100 = depth in 1 mm, 101 = in 100 µm).
+    pub pixel_format: Option<u32>,
 }
 
 impl OniNode {
@@ -108,7 +139,8 @@ pub fn parse_oni_info(bytes: &[u8], path: &Path) -> Result<OniInfo> {
         u16::from_le_bytes([bytes[6], bytes[7]]),
         u32_at(bytes, 8).unwrap_or_default(),
     );
-    let mut nodes = Vec::new();
+    let mut nodes: Vec<OniNode> = Vec::new();
+    let mut frames = Vec::new();
     let mut at = 24;
     while at < bytes.len() {
         let truncated = |what: &str| {
@@ -177,11 +209,172 @@ pub fn parse_oni_info(bytes: &[u8], path: &Path) -> Result<OniInfo> {
                 node_type,
                 codec,
                 frames,
+                size: None,
+                pixel_format: None,
+            });
+        } else if matches!(kind, RECORD_INT_PROPERTY | RECORD_GENERAL_PROPERTY) {
+            let f = &bytes[at + RECORD_HEADER..at + fields];
+            let name_len = u32_at(f, 0).unwrap_or(u32::MAX) as usize;
+            let name = f.get(4..4 + name_len.min(f.len())).unwrap_or_default();
+            let value = f.get(4 + name_len..).unwrap_or_default();
+            if let Some(node) = nodes.iter_mut().find(|n| n.id == id) {
+                match (kind, name) {
+                    // General property: u32 size, then XnMapOutputMode { xres, yres, fps }.
+                    (RECORD_GENERAL_PROPERTY, b"xnMapOutputMode\0") => {
+                        if let (Some(w), Some(h)) = (u32_at(value, 4), u32_at(value, 8)) {
+                            node.size = Some((w, h));
+                        }
+                    }
+                    (RECORD_INT_PROPERTY, b"oniPixelFormat\0") => {
+                        node.pixel_format = u32_at(value, 0);
+                    }
+                    _ => {}
+                }
+            }
+        } else if kind == RECORD_NEW_DATA {
+            let f = &bytes[at + RECORD_HEADER..at + fields];
+            let ts = f
+                .get(0..8)
+                .map(|b| u64::from_le_bytes(b.try_into().unwrap_or_default()));
+            let (Some(timestamp_us), Some(frame_number)) = (ts, u32_at(f, 8)) else {
+                return Err(Error::format(
+                    path,
+                    format!("corrupt OpenNI recording: frame record at byte {at} is malformed"),
+                ));
+            };
+            frames.push(OniFrameRecord {
+                node_id: id,
+                timestamp_us,
+                frame_number,
+                offset: at + fields,
+                len: payload,
             });
         }
         at = end;
     }
-    Ok(OniInfo { version, nodes })
+    Ok(OniInfo {
+        version,
+        nodes,
+        frames,
+    })
+}
+
+/// Decodes a `16z` stream (`table` = `None`) or the index stream of `16zT` into `out`;
+/// errors on truncated or overlong data and on indices outside the table.
+fn decode_16z(
+    data: &[u8],
+    table: Option<&[u16]>,
+    out: &mut [u16],
+) -> std::result::Result<(), String> {
+    let lookup = |v: u16| -> std::result::Result<u16, String> {
+        match table {
+            None => Ok(v),
+            Some(t) => t
+                .get(v as usize)
+                .copied()
+                .ok_or_else(|| format!("value index {v} outside the table of {}", t.len())),
+        }
+    };
+    let mut n = 0usize;
+    let mut push = |v: u16, n: &mut usize| -> std::result::Result<(), String> {
+        let slot = out
+            .get_mut(*n)
+            .ok_or_else(|| "more pixels than the image holds".to_string())?;
+        *slot = lookup(v)?;
+        *n += 1;
+        Ok(())
+    };
+    if data.len() < 2 {
+        return Err("no first value".into());
+    }
+    // The first value is little-endian (as the machine wrote it); escaped full values below
+    // are big-endian.
+    let mut last = u16::from_le_bytes([data[0], data[1]]);
+    push(last, &mut n)?;
+    let mut i = 2;
+    let byte = |i: usize| {
+        data.get(i)
+            .copied()
+            .ok_or_else(|| "truncated frame".to_string())
+    };
+    // A byte diff (0x80..=0xFF encodes -64..=63 around 192) or a full value (high byte < 0x80).
+    let escaped = |i: &mut usize, last: &mut u16| -> std::result::Result<(), String> {
+        let b = byte(*i)?;
+        if b & 0x80 != 0 {
+            *last = last.wrapping_sub((i16::from(b) - 192) as u16);
+            *i += 1;
+        } else {
+            *last = u16::from(b) << 8 | u16::from(byte(*i + 1)?);
+            *i += 2;
+        }
+        Ok(())
+    };
+    while i < data.len() {
+        let c = data[i];
+        if c < 0xE0 {
+            last = last.wrapping_sub((i16::from(c >> 4) - 6) as u16);
+            push(last, &mut n)?;
+            let low = c & 0x0F;
+            i += 1;
+            if low == 0x0F {
+                escaped(&mut i, &mut last)?;
+                push(last, &mut n)?;
+            } else if low != 0x0D {
+                last = last.wrapping_sub((i16::from(low) - 6) as u16);
+                push(last, &mut n)?;
+            }
+        } else if c == 0xFF {
+            i += 1;
+            escaped(&mut i, &mut last)?;
+            push(last, &mut n)?;
+        } else {
+            for _ in 0..2 * (c - 0xE0) {
+                push(last, &mut n)?;
+            }
+            i += 1;
+        }
+    }
+    if n != out.len() {
+        return Err(format!("{n} pixels decoded, the image has {}", out.len()));
+    }
+    Ok(())
+}
+
+/// Decodes one recorded depth image of `codec` into `out` (row-major, `width * height`).
+pub fn decode_oni_depth(
+    codec: &str,
+    data: &[u8],
+    out: &mut [u16],
+) -> std::result::Result<(), String> {
+    match codec {
+        "16zT" => {
+            if data.len() < 2 {
+                return Err("no value table".into());
+            }
+            let count = u16::from_le_bytes([data[0], data[1]]) as usize;
+            let end = 2 + 2 * count;
+            let table: Vec<u16> = data
+                .get(2..end)
+                .ok_or_else(|| "truncated value table".to_string())?
+                .chunks_exact(2)
+                .map(|b| u16::from_le_bytes([b[0], b[1]]))
+                .collect();
+            decode_16z(&data[end..], Some(&table), out)
+        }
+        "16z" => decode_16z(data, None, out),
+        "NONE" => {
+            if data.len() != 2 * out.len() {
+                return Err(format!("{} bytes for {} pixels", data.len(), out.len()));
+            }
+            for (o, b) in out.iter_mut().zip(data.chunks_exact(2)) {
+                *o = u16::from_le_bytes([b[0], b[1]]);
+            }
+            Ok(())
+        }
+        other => Err(format!(
+            "codec {other:?} is not a depth codec this reader knows (16zT, 16z, NONE)"
+        )),
+    }
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@
 //! [`LabelledSource::depth_only`] turns any of them into a plain depth source.
 
 mod files;
+mod oni_file;
 #[cfg(feature = "openni2")]
 pub mod openni;
 mod recording;
@@ -14,6 +15,7 @@ mod sequences;
 pub mod v4l2;
 
 pub use files::{FrameFiles, FrameFormat};
+pub use oni_file::OniFile;
 pub use recording::{
     Manifest, ManifestFrame, RECORDING_FORMAT, RECORDING_VERSION, Recorder, Recording,
 };

@@ -419,8 +419,10 @@ mod tests {
         let oni = dir.path().join("dummy.oni");
         cam.record_oni(&oni, false).unwrap();
         let mut last = None;
+        let mut live = Vec::new();
         for _ in 0..4 {
             let f = cam.next().unwrap().unwrap();
+            live.push(f.clone());
             assert_eq!((f.width(), f.height()), (320, 240));
             // The dummy device draws a 2000 mm pattern on an empty background.
             let (_, hi) = f.depth_range().unwrap();
@@ -447,6 +449,49 @@ mod tests {
         let replay = OpenNiCamera::open_file(&oni).unwrap();
         assert_eq!(replay.size(), (320, 240));
         assert_eq!(replay.frame_count(), node.frames.map(u64::from));
+        drop(replay);
+        // OpenNI 2.2.0.33's own player delivers no frame from this file (its seek table is
+        // all zeros), so the round trip is checked with our decoder: every frame read live
+        // is in the file, pixel for pixel (lossless 16zT).
+        let recorded: Vec<DepthFrame> = crate::source::OniFile::open(&oni)
+            .unwrap()
+            .map(Result::unwrap)
+            .collect();
+        // The recorder numbers frames and rebases time from its own first frame, and it
+        // sometimes misses the stream's first frame (seen in about 1 run in 6), so align on
+        // the first live frame it holds, then follow the device's frame indices.
+        let (first, start) = live
+            .iter()
+            .enumerate()
+            .find_map(|(i, f)| {
+                let pos = recorded.iter().position(|r| r.depth() == f.depth());
+                pos.map(|p| (i, p))
+            })
+            .expect("a live frame is in the recording");
+        assert!(first <= 1, "the recording starts at live frame {first}");
+        let mut matched = 0;
+        for f in &live[first..] {
+            let k = start + (f.index - live[first].index) as usize;
+            let Some(r) = recorded.get(k) else { break };
+            let differing = r
+                .depth()
+                .iter()
+                .zip(f.depth())
+                .filter(|(a, b)| a != b)
+                .count();
+            assert_eq!(
+                differing, 0,
+                "live frame {} vs recorded {}",
+                f.index, r.index
+            );
+            let dt_live = f.timestamp_us - live[first].timestamp_us;
+            assert_eq!(r.timestamp_us - recorded[start].timestamp_us, dt_live);
+            matched += 1;
+        }
+        assert!(
+            matched >= 3,
+            "{matched} live frames matched in the recording"
+        );
     }
 
     #[test]
