@@ -5,7 +5,7 @@ use handpose_depth::io::{self, DepthUnit};
 use handpose_depth::labels::read_joint_file;
 use handpose_depth::source::Recording;
 use handpose_depth::{
-    DepthFrame, FrameFiles, FrameFormat, IcvlSequence, Intrinsics, LabelledSource,
+    DepthFrame, FrameFiles, FrameFormat, IcvlSequence, Intrinsics, LabelledSource, OniFile,
 };
 use std::path::{Path, PathBuf};
 
@@ -164,6 +164,14 @@ pub fn run(args: Args) -> Result<()> {
             println!("  streams     {}", info.describe_nodes());
             if info.depth_node().is_none() {
                 bail!("{name}: the recording has no depth stream");
+            }
+            let mut frames = OniFile::open(path)?;
+            if let Some(c) = args.camera {
+                frames = frames.with_intrinsics(c.intrinsics());
+            }
+            println!("  depth       {} frames", frames.len());
+            if let Some(f) = frames.next() {
+                print_frame("  first frame:", &f?);
             }
         }
         Format::Recording => {
