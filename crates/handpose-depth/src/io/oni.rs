@@ -114,10 +114,87 @@ impl OniInfo {
 }
 
 /// Reads the header and node records of an `.oni` recording.
+///
+/// The file is streamed: only record headers and fields are read, frame payloads are skipped,
+/// so a recording of any length costs memory in proportion to its record count.
 pub fn read_oni_info(path: impl AsRef<Path>) -> Result<OniInfo> {
+    use std::io::{Read, Seek, SeekFrom};
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    parse_oni_info(&bytes, path)
+    let io_err = |e| Error::io(path, e);
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    let file_len = file.metadata().map_err(io_err)?.len();
+    let mut r = std::io::BufReader::new(file);
+    // The headers and fields of every record, with payload sizes zeroed, parsed below as if
+    // they were the file; payload positions are kept aside for the frame records.
+    let mut skeleton = Vec::new();
+    let mut payloads = Vec::new();
+    let mut head = [0u8; 24];
+    let n = read_up_to(&mut r, &mut head).map_err(io_err)?;
+    skeleton.extend_from_slice(&head[..n]);
+    let mut at = n as u64;
+    while n == 24 && at < file_len {
+        let truncated = |what: &str| {
+            Error::format(
+                path,
+                format!("truncated OpenNI recording: {what} at byte {at} runs past the end"),
+            )
+        };
+        let mut h = [0u8; RECORD_HEADER];
+        if read_up_to(&mut r, &mut h).map_err(io_err)? < RECORD_HEADER {
+            return Err(truncated("a record header"));
+        }
+        if &h[..4] != b"NIR\0" {
+            return Err(Error::format(
+                path,
+                format!("corrupt OpenNI recording: no record (NIR) at byte {at}"),
+            ));
+        }
+        let kind = u32_at(&h, 4).unwrap_or_default();
+        let fields = u32_at(&h, 12).unwrap_or_default() as u64;
+        let payload = u32_at(&h, 16).unwrap_or_default() as u64;
+        if fields < RECORD_HEADER as u64 {
+            return Err(Error::format(
+                path,
+                format!("corrupt OpenNI recording: record at byte {at} has fields size {fields}"),
+            ));
+        }
+        if at + fields + payload > file_len {
+            return Err(truncated("a record"));
+        }
+        let mut f = vec![0u8; fields as usize - RECORD_HEADER];
+        r.read_exact(&mut f).map_err(io_err)?;
+        h[16..20].copy_from_slice(&0u32.to_le_bytes());
+        skeleton.extend_from_slice(&h);
+        skeleton.extend_from_slice(&f);
+        if kind == RECORD_NEW_DATA {
+            payloads.push((at + fields, payload));
+        }
+        r.seek(SeekFrom::Current(payload as i64)).map_err(io_err)?;
+        at += fields + payload;
+        if kind == RECORD_END {
+            break;
+        }
+    }
+    let mut info = parse_oni_info(&skeleton, path)?;
+    for (frame, &(offset, len)) in info.frames.iter_mut().zip(&payloads) {
+        frame.offset = offset as usize;
+        frame.len = len as usize;
+    }
+    Ok(info)
+}
+
+/// Reads until `buf` is full or the input ends; returns the count read.
+fn read_up_to(r: &mut impl std::io::Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
 }
 
 fn u32_at(b: &[u8], at: usize) -> Option<u32> {
@@ -416,6 +493,30 @@ mod tests {
             (d.name.as_str(), d.codec.as_str(), d.frames),
             ("Depth", "16zT", Some(5))
         );
+    }
+
+    #[test]
+    fn streaming_the_file_agrees_with_parsing_its_bytes() {
+        let p = fixture("dummy_depth_5frames.oni");
+        let streamed = read_oni_info(&p).unwrap();
+        assert_eq!(
+            streamed,
+            parse_oni_info(&std::fs::read(&p).unwrap(), &p).unwrap()
+        );
+        assert_eq!(streamed.frames.len(), 5);
+        let dir = crate::io::test_util::tmp();
+        let bytes = std::fs::read(&p).unwrap();
+        let last = streamed.frames[4];
+        for (name, data, needle) in [
+            ("cut.oni", bytes[..last.offset + 10].to_vec(), "truncated"),
+            ("head.oni", bytes[..30].to_vec(), "truncated"),
+            ("png.oni", b"\x89PNG\r\n\x1a\n".to_vec(), "NI10"),
+        ] {
+            let q = dir.path().join(name);
+            std::fs::write(&q, data).unwrap();
+            let e = read_oni_info(&q).unwrap_err();
+            assert!(e.to_string().contains(needle), "{name}: {e}");
+        }
     }
 
     #[test]
