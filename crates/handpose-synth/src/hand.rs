@@ -172,4 +172,39 @@ mod tests {
         // Exact methods: only pixel centres on a shared edge may go either way.
         assert!(diff <= 5, "{diff} of {hand} pixels differ");
     }
+
+    /// Intel's model (an independent hand, in metres converted to mm) in the pose stored in
+    /// its own file: every bone shows, at the depth of that recording (about 0.5 m).
+    #[test]
+    fn intels_model_renders_in_its_own_pose() {
+        let dir = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../../shared/data/models/intel_hand_tracking_samples"
+        );
+        let json = format!("{dir}/model_hand.json");
+        let model = HandModel::from_intel_json(&json).unwrap();
+        let poses = handpose_model::intel_json_pose(&json, &model).unwrap();
+        // The recording's camera (hand_data_example.json).
+        let k = Intrinsics {
+            fx: 238.434,
+            fy: 238.433,
+            cx: 157.717,
+            cy: 123.03,
+            y_axis: handpose_depth::YAxis::Down,
+        };
+        let mut r = HandRenderer::new(&model, k, 320, 240).unwrap();
+        r.render_bone_poses(&poses, None, 3000.0);
+        let (d, l) = r.renderer().to_images();
+        let mut count = [0usize; 17];
+        for (&z, &lab) in d.depth().iter().zip(l.labels()) {
+            if lab < BACKGROUND {
+                count[lab as usize] += 1;
+                // The stored pose puts the hand at about 0.51 m.
+                assert!((350..700).contains(&z), "{z}");
+            }
+        }
+        for (b, c) in count.iter().enumerate() {
+            assert!(*c > 5, "bone {b}: {c} pixels");
+        }
+    }
 }
