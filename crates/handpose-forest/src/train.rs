@@ -22,6 +22,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
+use std::io::IsTerminal;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -345,6 +346,7 @@ pub(crate) fn train_tree(
     }];
     let mut level = 0;
     while !frontier.is_empty() {
+        let level_start = std::time::Instant::now();
         // Label counts of every open node.
         let totals: Vec<Vec<u32>> = frontier
             .par_iter()
@@ -414,6 +416,16 @@ pub(crate) fn train_tree(
         );
         bar.finish_and_clear();
         evaluations.fetch_add(work, Ordering::Relaxed);
+        if progress && !std::io::stderr().is_terminal() && work > 0 {
+            // No bar drawn in a log: one line a level instead.
+            eprintln!(
+                "tree {tree} level {level:>2}: {} open nodes, {} scored, {:.2} G evals, {:.1} s",
+                frontier.len(),
+                splittable.len(),
+                work as f64 / 1e9,
+                level_start.elapsed().as_secs_f64()
+            );
+        }
 
         // Apply: split nodes get two children, the rest become leaves.
         let mut next_frontier = Vec::new();
