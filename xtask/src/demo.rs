@@ -1,0 +1,301 @@
+//! `cargo xtask demo`: the whole method on a fresh machine in a few minutes. Renders a synthetic
+//! training set and a held-out test sequence, trains (or loads the cached) forest, tracks the
+//! test sequence with the combined method and both baselines, and writes a report with figures,
+//! plots, overlays and the predictions in the benchmark's format.
+
+use anyhow::{Context, Result};
+use handpose::depth::Dataset;
+use handpose::depth::{JointFrame, labels::write_joint_file};
+use handpose::eval::joint_names;
+use handpose::eval::plot::{Series, frame_errors, joint_error_bars, success_curves};
+use handpose::experiment::{
+    ExperimentSpec, MethodRun, run_method, synthetic_sequence, synthetic_training_set,
+};
+use handpose::fit::{Method, Tracker, TrackerParams};
+use handpose::forest::Forest;
+use handpose::model::HandModel;
+use handpose::overlay::Overlay;
+use handpose::synth::dataset::write_dataset;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Arguments of `demo`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Where the demo keeps its data, its cached forest and its report.
+    #[arg(long, default_value = "target/handpose-demo")]
+    pub dir: PathBuf,
+    /// The small CI experiment (well under a minute) instead of the demo's (a few minutes).
+    #[arg(long)]
+    pub quick: bool,
+    /// Train again even if a forest for these settings is cached.
+    #[arg(long)]
+    pub retrain: bool,
+    /// Write an overlay for every Nth test frame.
+    #[arg(long, default_value_t = 10)]
+    pub overlay_every: usize,
+}
+
+/// A short stable name for the experiment's settings, so that a cached forest is only reused
+/// for the settings it was trained with.
+fn settings_key(spec: &ExperimentSpec) -> String {
+    let text = format!("{spec:?}");
+    // FNV-1a: stable across runs and platforms, unlike std's hasher.
+    let h = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    format!("{h:016x}")
+}
+
+/// Runs `demo`.
+pub fn run(args: Args) -> Result<()> {
+    let started = Instant::now();
+    let spec = if args.quick {
+        ExperimentSpec::ci()
+    } else {
+        ExperimentSpec::demo()
+    };
+    let key = settings_key(&spec);
+    let dir = &args.dir;
+    let report = dir.join("report");
+    std::fs::create_dir_all(report.join("overlays"))
+        .with_context(|| format!("creating {}", report.display()))?;
+
+    // The held-out sequence, also on disk in the ICVL layout so that `track` and `eval` can
+    // replay it.
+    let test_cfg = spec.test_config()?;
+    let test_dir = dir.join(format!("test-{key}"));
+    if !test_dir.join("manifest.json").is_file() {
+        eprintln!(
+            "writing the held-out test sequence to {}",
+            test_dir.display()
+        );
+        write_dataset(&test_dir, &test_cfg, &|| {})?;
+    }
+    let frames = synthetic_sequence(&test_cfg, 0)?;
+
+    // The forest: cached per settings.
+    let forest_path = dir.join(format!("forest-{key}.forest"));
+    let (forest, trained_s) = if forest_path.is_file() && !args.retrain {
+        eprintln!("loading the cached forest {}", forest_path.display());
+        (Forest::load(&forest_path)?, None)
+    } else {
+        let params = spec.forest.clone().check()?;
+        let train_cfg = spec.train_config()?;
+        let t = Instant::now();
+        let bar = ProgressBar::new(spec.train_sequences as u64);
+        bar.set_style(ProgressStyle::with_template(
+            "rendering training data {bar:30} {pos}/{len} sequences",
+        )?);
+        let set = synthetic_training_set(&params, &train_cfg, &|n| bar.set_position(n as u64))?;
+        bar.finish_and_clear();
+        eprintln!(
+            "training the forest on {} frames ({} trees, depth {})",
+            set.frames(),
+            spec.forest.trees,
+            spec.forest.max_depth
+        );
+        let (forest, _) = Forest::train_set(&set, true)?;
+        forest.save(&forest_path)?;
+        (forest, Some(t.elapsed().as_secs_f64()))
+    };
+    let forest = Arc::new(forest);
+
+    let model = HandModel::mean();
+    let params = TrackerParams::default();
+    let k = test_cfg.params().intrinsics;
+    let mut runs: Vec<MethodRun> = Vec::new();
+    for method in Method::ALL {
+        eprintln!(
+            "tracking {} frames with the {} method",
+            frames.len(),
+            method.name()
+        );
+        runs.push(run_method(
+            forest.clone(),
+            &model,
+            &params,
+            method,
+            &frames,
+            &k,
+        )?);
+    }
+
+    // Overlays of the combined method (a fresh tracker replays the same run: it is deterministic).
+    let mut tracker = Tracker::new(forest.clone(), model.clone(), params.clone().check()?)?;
+    let mut overlay = Overlay::new();
+    let mut overlays = Vec::new();
+    for (i, f) in frames.iter().enumerate() {
+        let hand = tracker.track(&f.depth)?;
+        if i % args.overlay_every.max(1) == 0 {
+            let p = report.join("overlays").join(format!("frame_{i:04}.png"));
+            overlay.draw(&f.depth, &hand, &tracker)?.save(&p)?;
+            overlays.push(p);
+        }
+    }
+
+    let figures = write_plots(&report, &runs)?;
+    for r in &runs {
+        let lines: Vec<JointFrame> = r
+            .predictions_uvd
+            .iter()
+            .enumerate()
+            .map(|(i, j)| JointFrame {
+                name: Some(format!("synth_000/image_{i:04}.png")),
+                joints: j.clone(),
+            })
+            .collect();
+        write_joint_file(report.join(format!("{}.txt", r.method.name())), &lines)?;
+    }
+    let md = write_report(
+        &report,
+        &spec,
+        &test_dir,
+        &forest_path,
+        trained_s,
+        &runs,
+        &figures,
+        &overlays,
+    )?;
+
+    println!();
+    println!("{}", summary_table(&runs));
+    println!("report: {}", md.display());
+    println!(
+        "replay:  cargo xtask track --source icvl:{} --forest {} --overlay {}",
+        test_dir.join("synth_000.txt").display(),
+        forest_path.display(),
+        dir.join("track-overlays").display()
+    );
+    println!("demo finished in {:.0} s", started.elapsed().as_secs_f64());
+    Ok(())
+}
+
+fn summary_table(runs: &[MethodRun]) -> String {
+    let mut s = String::from(
+        "| method | mean joint error (mm) | frames with worst joint within 40 mm | fps (1 thread) |\n|---|---|---|---|\n",
+    );
+    for r in runs {
+        let _ = writeln!(
+            s,
+            "| {} | {:.2} | {:.1} % | {:.0} |",
+            r.method.name(),
+            r.summary.mean_error_mm,
+            100.0 * r.summary.frames_within_40mm,
+            r.fps
+        );
+    }
+    s
+}
+
+fn write_plots(report: &Path, runs: &[MethodRun]) -> Result<Vec<PathBuf>> {
+    let names: Vec<&str> = runs.iter().map(|r| r.method.name()).collect();
+    let series = |f: &dyn Fn(&MethodRun) -> &[f64]| -> Vec<Series<'_>> {
+        runs.iter()
+            .zip(&names)
+            .map(|(r, n)| Series {
+                name: n,
+                values: f(r),
+            })
+            .collect()
+    };
+    let mut out = success_curves(
+        &report.join("success"),
+        "Synthetic held-out sequence: frames whose worst joint is within D",
+        "Fraction of frames within distance",
+        &series(&|r| &r.summary.max_frame_curve),
+    )?;
+    out.extend(joint_error_bars(
+        &report.join("joints"),
+        "Synthetic held-out sequence: mean error per ICVL joint",
+        joint_names(Dataset::Icvl),
+        &series(&|r| &r.summary.per_joint_mean_mm),
+    )?);
+    out.extend(frame_errors(
+        &report.join("frames"),
+        "Synthetic held-out sequence: per-frame mean joint error and its cumulative moving average",
+        0,
+        &series(&|r| &r.frame_mean_mm),
+    )?);
+    Ok(out)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_report(
+    report: &Path,
+    spec: &ExperimentSpec,
+    test_dir: &Path,
+    forest_path: &Path,
+    trained_s: Option<f64>,
+    runs: &[MethodRun],
+    figures: &[PathBuf],
+    overlays: &[PathBuf],
+) -> Result<PathBuf> {
+    let rel = |p: &Path| p.strip_prefix(report).unwrap_or(p).display().to_string();
+    let mut md = String::from("# handpose demo report\n\n");
+    let _ = writeln!(
+        md,
+        "Forest `{}` ({} trees, depth {}, {} candidate offsets, {} thresholds), trained on {} synthetic \
+         sequences x {} frames (seed {}){}. Held-out test sequence: {} frames, seed {}, noise and \
+         background on, in `{}`.\n",
+        forest_path.display(),
+        spec.forest.trees,
+        spec.forest.max_depth,
+        spec.forest.candidate_offsets,
+        spec.forest.thresholds,
+        spec.train_sequences,
+        spec.train_frames,
+        spec.train_seed,
+        trained_s.map_or(" (loaded from the cache)".to_string(), |s| format!(
+            " in {s:.0} s"
+        )),
+        spec.test_frames,
+        spec.test_seed,
+        test_dir.display()
+    );
+    md.push_str(&summary_table(runs));
+    md.push('\n');
+    let _ = writeln!(
+        md,
+        "| method | per-stage ms (segmentation, forest, fit) | no-hand frames | (re)initialisations | final hand scale |\n|---|---|---|---|---|"
+    );
+    for r in runs {
+        let _ = writeln!(
+            md,
+            "| {} | {:.3}, {:.3}, {:.3} | {} | {} | {:.3} |",
+            r.method.name(),
+            r.ms_per_stage[0],
+            r.ms_per_stage[1],
+            r.ms_per_stage[2],
+            r.no_hand_frames,
+            r.initialisations,
+            r.final_scale
+        );
+    }
+    md.push_str("\n## Figures\n\n");
+    for f in figures
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "png"))
+    {
+        let _ = writeln!(md, "![{}]({})\n", rel(f), rel(f));
+    }
+    md.push_str("## Overlays (depth | forest labels of the voxels | fitted model)\n\n");
+    for f in overlays {
+        let _ = writeln!(md, "![{}]({})\n", rel(f), rel(f));
+    }
+    md.push_str("Predictions in the ICVL format: ");
+    md.push_str(
+        &runs
+            .iter()
+            .map(|r| format!("`{}.txt`", r.method.name()))
+            .collect::<Vec<_>>()
+            .join(", "),
+    );
+    md.push_str(".\n");
+    let path = report.join("README.md");
+    std::fs::write(&path, md).with_context(|| format!("writing {}", path.display()))?;
+    Ok(path)
+}
