@@ -405,31 +405,61 @@ impl FrameMaker {
     /// Renders frame `frame` of sequence `seq_index` (whose plan is `plan`, and whose model
     /// this maker must have been given with [`set_model`](Self::set_model)).
     pub fn make(&mut self, plan: &SequencePlan, seq_index: usize, frame: usize) -> SynthFrame {
+        let r = self.renderer.renderer();
+        let (w, h, k) = (r.width(), r.height(), *r.intrinsics());
+        let mut depth = DepthFrame::empty(w, h, k);
+        let mut labels = LabelImage::filled(w, h, crate::NO_DEPTH);
+        let mut joints_uvd = Vec::with_capacity(16);
+        let bone_poses = self.make_into(
+            plan,
+            seq_index,
+            frame,
+            &mut depth,
+            &mut labels,
+            &mut joints_uvd,
+        );
+        SynthFrame {
+            depth,
+            labels,
+            joints_uvd,
+            bone_poses,
+        }
+    }
+
+    /// Like [`make`](Self::make) but writes depth and labels into caller-owned images (of the
+    /// configured size) and the ICVL joints into `joints_uvd`, allocating nothing once they
+    /// have their capacity; returns the bone poses.
+    pub fn make_into(
+        &mut self,
+        plan: &SequencePlan,
+        seq_index: usize,
+        frame: usize,
+        depth: &mut DepthFrame,
+        labels: &mut LabelImage,
+        joints_uvd: &mut Vec<Point3<f32>>,
+    ) -> [Isometry3<f32>; 17] {
         let model = &plan.model;
         let bone_poses = model.bone_poses(&plan.poses[frame]);
         let k = *self.renderer.renderer().intrinsics();
-        // Render slightly beyond the sensor's range so that noise cannot pull the far edge in.
         self.renderer.render_bone_poses(
             &bone_poses,
             plan.background.as_ref(),
             self.max_range_mm * 1.1,
         );
         let mut rng = Pcg64Mcg::seed_from_u64(mix(self.seed, seq_index as u64, frame as u64));
-        let (depth, labels, width) = self.renderer.renderer_mut().buffers_mut();
-        self.sensor.apply(depth, labels, width, &mut rng);
-        let (mut d, l) = self.renderer.renderer().to_images();
-        d = d.with_time(frame as u64, (frame as u64 * 1_000_000) / 30);
-        let joints_uvd = model
-            .icvl_joints(&bone_poses)
-            .iter()
-            .map(|j| k.xyz_to_uvd(j))
-            .collect();
-        SynthFrame {
-            depth: d,
-            labels: l,
-            joints_uvd,
-            bone_poses,
-        }
+        let (d, l, width) = self.renderer.renderer_mut().buffers_mut();
+        self.sensor.apply(d, l, width, &mut rng);
+        self.renderer.renderer().write_to(depth, labels);
+        depth.index = frame as u64;
+        depth.timestamp_us = (frame as u64 * 1_000_000) / 30;
+        joints_uvd.clear();
+        joints_uvd.extend(
+            model
+                .icvl_joints(&bone_poses)
+                .iter()
+                .map(|j| k.xyz_to_uvd(j)),
+        );
+        bone_poses
     }
 
     /// Switches to another sequence's hand.
