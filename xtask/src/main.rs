@@ -2,6 +2,9 @@
 
 use clap::{Parser, Subcommand};
 
+mod eval;
+mod bench;
+mod demo;
 mod inspect;
 mod label;
 mod score;
@@ -23,6 +26,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Per-stage and whole-pipeline throughput on a fixed synthetic sequence.
+    Bench(bench::Args),
+    /// The whole method in a few minutes: data, forest, tracking, report.
+    Demo(demo::Args),
     /// Print a frame's size, valid pixels, depth range and intrinsics.
     Inspect(inspect::Args),
     /// Track a camera or a recording: JSON lines, overlays, recording; Ctrl-C stops cleanly.
@@ -33,6 +40,8 @@ enum Command {
     Label(label::Args),
     /// Score benchmark prediction files against ground truth; optionally plot the figures.
     Score(score::Args),
+    /// Run the tracker over a labelled sequence, score it, and write a report.
+    Eval(eval::Args),
     /// Write a synthetic labelled dataset in the ICVL layout.
     Synth(synth::Args),
     /// Write a contact sheet of rendered depth and label images.
@@ -42,11 +51,14 @@ enum Command {
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Bench(a) => bench::run(a),
+        Command::Demo(a) => demo::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Track(a) => track::run(a),
         Command::Train(a) => train::run(a),
         Command::Label(a) => label::run(a),
         Command::Score(a) => score::run(a),
+        Command::Eval(a) => eval::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Sheet(a) => sheet::run(a),
     };

@@ -1,0 +1,124 @@
+//! `cargo xtask bench`: per-stage and whole-pipeline throughput on a fixed synthetic sequence,
+//! on one core and on all cores over a batch of frames.
+
+use anyhow::{Context, Result};
+use handpose::experiment::{ExperimentSpec, synthetic_sequence, train_synthetic_forest};
+use handpose::fit::{Tracker, TrackerParams};
+use handpose::forest::Forest;
+use handpose::model::HandModel;
+use handpose::synth::dataset::SynthFrame;
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Arguments of `bench`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The forest to run; without it a `ci` forest is trained first (about half a minute).
+    #[arg(long)]
+    pub forest: Option<PathBuf>,
+    /// Frames of the fixed synthetic sequence.
+    #[arg(long, default_value_t = 300)]
+    pub frames: usize,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Mean per-frame times of one pass.
+struct Pass {
+    fps: f64,
+    stages_ms: [f64; 3],
+    total_ms: f64,
+}
+
+fn one_pass(tracker: &mut Tracker, frames: &[SynthFrame]) -> Result<Pass> {
+    tracker.reset();
+    let mut stage = [Duration::ZERO; 3];
+    let started = Instant::now();
+    for f in frames {
+        let hand = tracker.track(&f.depth)?;
+        stage[0] += hand.timings.segmentation;
+        stage[1] += hand.timings.forest;
+        stage[2] += hand.timings.fit;
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let n = frames.len().max(1) as f64;
+    let ms = |d: Duration| d.as_secs_f64() * 1e3 / n;
+    Ok(Pass {
+        fps: n / wall.max(1e-9),
+        stages_ms: [ms(stage[0]), ms(stage[1]), ms(stage[2])],
+        total_ms: wall * 1e3 / n,
+    })
+}
+
+/// Runs `bench`.
+pub fn run(args: Args) -> Result<()> {
+    // The same fixed experiment as the CI regression, with a longer test sequence.
+    let mut spec = ExperimentSpec::ci();
+    spec.test_frames = args.frames.max(1);
+    let forest = match &args.forest {
+        Some(p) => Forest::load(p).with_context(|| format!("loading {}", p.display()))?,
+        None => {
+            eprintln!("training a ci forest for the benchmark (pass --forest to skip)");
+            train_synthetic_forest(&spec.forest.clone().check()?, &spec.train_config()?, false)?
+        }
+    };
+    let forest = Arc::new(forest);
+    let frames = synthetic_sequence(&spec.test_config()?, 0)?;
+    let params = TrackerParams::default().check()?;
+    let model = HandModel::mean();
+
+    // One core: a one-thread pool, a warm-up pass, then the measured pass.
+    let single = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    let one = single.install(|| -> Result<Pass> {
+        let mut tracker = Tracker::new(forest.clone(), model.clone(), params.clone())?;
+        one_pass(&mut tracker, &frames)?;
+        one_pass(&mut tracker, &frames)
+    })?;
+
+    // All cores: the frames split into one contiguous chunk per thread, a tracker each.
+    let threads = rayon::current_num_threads();
+    let chunk = frames.len().div_ceil(threads);
+    let started = Instant::now();
+    frames
+        .par_chunks(chunk.max(1))
+        .map(|c| -> Result<()> {
+            let mut tracker = Tracker::new(forest.clone(), model.clone(), params.clone())?;
+            one_pass(&mut tracker, c).map(|_| ())
+        })
+        .collect::<Result<Vec<()>>>()?;
+    let all_fps = frames.len() as f64 / started.elapsed().as_secs_f64().max(1e-9);
+
+    if args.json {
+        let v = serde_json::json!({
+            "frames": frames.len(),
+            "fps_single_core": one.fps,
+            "fps_all_cores": all_fps,
+            "threads": threads,
+            "ms_per_stage": {
+                "segmentation": one.stages_ms[0],
+                "forest": one.stages_ms[1],
+                "fit": one.stages_ms[2],
+                "total": one.total_ms,
+            },
+        });
+        println!("{v}");
+    } else {
+        println!(
+            "{} frames of a fixed synthetic sequence (320x240, noise and background)",
+            frames.len()
+        );
+        println!(
+            "one core:  {:.0} fps, {:.3} ms per frame",
+            one.fps, one.total_ms
+        );
+        println!(
+            "  segmentation + voxels {:.3} ms, forest {:.3} ms, fit {:.3} ms",
+            one.stages_ms[0], one.stages_ms[1], one.stages_ms[2]
+        );
+        println!("{threads} threads: {all_fps:.0} fps over the batch");
+    }
+    Ok(())
+}
