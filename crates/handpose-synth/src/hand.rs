@@ -207,4 +207,42 @@ mod tests {
             assert!(*c > 5, "bone {b}: {c} pixels");
         }
     }
+
+    /// With the palm to the camera, curling must bring the fingertips towards the camera (the
+    /// palm's side) and down towards the palm in the image, never behind the hand.
+    #[test]
+    fn curled_fingers_bend_towards_the_palm() {
+        use crate::sampler::PoseLatent;
+        let model = HandModel::mean();
+        let lat = |curl: f32| PoseLatent {
+            curl: [curl; 4],
+            mcp_share: 1.0,
+            spread: 0.3,
+            thumb_cmc: [0.5, 0.5],
+            thumb_curl: 0.2,
+            wrist: [0.5, 0.5],
+            rotation: HandPose::facing_camera_rotation(),
+            palm_centre: Point3::new(0.0, 0.0, 380.0),
+        };
+        let open = model.bone_poses(&lat(0.0).to_pose(&model));
+        let curled = model.bone_poses(&lat(0.8).to_pose(&model));
+        let tips_open = model.icvl_joints(&open);
+        let tips_curled = model.icvl_joints(&curled);
+        for tip in [6, 9, 12, 15] {
+            let (a, b) = (tips_open[tip], tips_curled[tip]);
+            // Nearer the camera by at least 2 cm, and lower in the image (y down) by 3 cm.
+            assert!(b.z < a.z - 20.0, "tip {tip}: z {} -> {}", a.z, b.z);
+            assert!(b.y > a.y + 30.0, "tip {tip}: y {} -> {}", a.y, b.y);
+        }
+        // And the render shows them in front of the palm: the depth at a curled tip's pixel is
+        // nearer than the palm centre's.
+        let mut r = HandRenderer::new(&model, Intrinsics::ICVL, 320, 240).unwrap();
+        r.render_bone_poses(&curled, None, 2000.0);
+        let (d, _) = r.renderer().to_images();
+        let palm = Intrinsics::ICVL.project(&(curled[1] * model.landmarks.palm_centre));
+        let palm_z = d.get(palm.x as i32, palm.y as i32).unwrap();
+        let tip = Intrinsics::ICVL.project(&tips_curled[9]);
+        let tip_z = d.get(tip.x.round() as i32, tip.y.round() as i32).unwrap();
+        assert!(tip_z > 0 && tip_z < palm_z, "tip {tip_z} palm {palm_z}");
+    }
 }
