@@ -145,3 +145,66 @@ pub fn run_method(
         final_scale: tracker.scale(),
     })
 }
+
+/// A whole synthetic experiment: what to train on, what to test on, which forest.
+#[derive(Clone, Debug)]
+pub struct ExperimentSpec {
+    /// Seed of the training sequences.
+    pub train_seed: u64,
+    /// Number of training sequences.
+    pub train_sequences: usize,
+    /// Frames per training sequence.
+    pub train_frames: usize,
+    /// Seed of the held-out test sequence (a different seed: other hands, poses, backgrounds).
+    pub test_seed: u64,
+    /// Frames of the test sequence.
+    pub test_frames: usize,
+    /// The forest's parameters.
+    pub forest: handpose_forest::ForestParams,
+}
+
+impl ExperimentSpec {
+    /// The CI regression: the `ci` forest on 8 × 40 frames, a 150-frame test sequence with
+    /// noise and background; seconds in release.
+    pub fn ci() -> ExperimentSpec {
+        ExperimentSpec {
+            train_seed: 11,
+            train_sequences: 8,
+            train_frames: 40,
+            test_seed: 20_000,
+            test_frames: 150,
+            forest: handpose_forest::ForestParams::ci().with_seed(1),
+        }
+    }
+
+    /// `cargo xtask demo`: the `default` forest on 24 × 50 frames, a 300-frame test sequence;
+    /// a few minutes on two cores.
+    pub fn demo() -> ExperimentSpec {
+        ExperimentSpec {
+            train_seed: 1,
+            train_sequences: 24,
+            train_frames: 50,
+            test_seed: 10_000,
+            test_frames: 300,
+            forest: handpose_forest::ForestParams::default().with_seed(1),
+        }
+    }
+
+    /// The checked synthetic parameters of the training set (ICVL-like, noise and background on).
+    pub fn train_config(&self) -> Result<SynthConfig> {
+        Ok(handpose_synth::dataset::SynthParams::icvl(
+            self.train_seed,
+            self.train_sequences,
+            self.train_frames,
+        )
+        .check()?)
+    }
+
+    /// The checked synthetic parameters of the held-out test sequence.
+    pub fn test_config(&self) -> Result<SynthConfig> {
+        Ok(
+            handpose_synth::dataset::SynthParams::icvl(self.test_seed, 1, self.test_frames)
+                .check()?,
+        )
+    }
+}
