@@ -104,6 +104,10 @@ impl ShapeParams {
 /// What is behind the hand, drawn per sequence.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SceneParams {
+    /// How far the arm continues beyond the model's forearm, mm (0 = the forearm ends in
+    /// mid-air). Real arms leave the hand's neighbourhood; see [`HandRenderer::with_arm`].
+    #[serde(default = "default_arm_mm")]
+    pub arm_mm: f32,
     /// Probability of a wall behind the hand.
     pub wall_prob: f32,
     /// Probability of a table under the hand (if there is no wall).
@@ -118,9 +122,14 @@ pub struct SceneParams {
     pub table_slant_deg: (f32, f32),
 }
 
+fn default_arm_mm() -> f32 {
+    250.0
+}
+
 impl Default for SceneParams {
     fn default() -> Self {
         SceneParams {
+            arm_mm: default_arm_mm(),
             wall_prob: 0.45,
             table_prob: 0.35,
             wall_gap_mm: (80.0, 600.0),
@@ -142,6 +151,12 @@ impl SceneParams {
     }
 
     fn check(&self) -> Result<()> {
+        if !(self.arm_mm.is_finite() && (0.0..=1000.0).contains(&self.arm_mm)) {
+            return Err(Error::param(
+                "scene.arm_mm",
+                format!("{} must be in [0, 1000]", self.arm_mm),
+            ));
+        }
         for (name, v) in [
             ("scene.wall_prob", self.wall_prob),
             ("scene.table_prob", self.table_prob),
@@ -325,11 +340,18 @@ pub fn plan_sequence(config: &SynthConfig, index: usize) -> Result<SequencePlan>
     let latents: Vec<PoseLatent> = sampler.sample_sequence(&model, p.frames, &mut rng);
     let poses: Vec<HandPose> = latents.iter().map(|l| l.to_pose(&model)).collect();
     let hulls = crate::hand::model_hulls(&model)?;
+    let arm = crate::hand::arm_hull(&model, p.scene.arm_mm)?;
     let bone_poses: Vec<[Isometry3<f32>; 17]> = poses.iter().map(|q| model.bone_poses(q)).collect();
+    // The wall or table goes beyond the whole arm, not only the hand, so that it never cuts it.
     let reach = |n: &Vector3<f32>| {
         bone_poses
             .iter()
-            .map(|bp| support_min(&hulls, bp, n))
+            .map(|bp| {
+                let arm_min = arm.as_ref().map_or(f32::INFINITY, |a| {
+                    support_min(std::slice::from_ref(a), bp, n)
+                });
+                support_min(&hulls, bp, n).min(arm_min)
+            })
             .fold(f32::INFINITY, f32::min)
     };
     let u = |rng: &mut Pcg64Mcg, (a, b): (f32, f32)| a + (b - a) * rng.random::<f32>();
@@ -395,7 +417,8 @@ impl FrameMaker {
     pub fn new(config: &SynthConfig, model: &HandModel) -> Result<FrameMaker> {
         let p = &config.params;
         Ok(FrameMaker {
-            renderer: HandRenderer::new(model, p.intrinsics, p.width, p.height)?,
+            renderer: HandRenderer::new(model, p.intrinsics, p.width, p.height)?
+                .with_arm(model, p.scene.arm_mm)?,
             sensor: Sensor::new(config.sensor.clone()),
             seed: p.seed,
             max_range_mm: p.sensor.max_range_mm,

@@ -12,6 +12,8 @@ use nalgebra::{Isometry3, Point3, Vector3};
 pub struct HandRenderer {
     hulls: Vec<ConvexHull>,
     renderer: Renderer,
+    /// The rest of the arm beyond the model's forearm, and its length (mm), if drawn.
+    arm: Option<(ConvexHull, f32)>,
 }
 
 impl HandRenderer {
@@ -20,12 +22,25 @@ impl HandRenderer {
         Ok(HandRenderer {
             hulls: model_hulls(model)?,
             renderer: Renderer::new(width, height, intrinsics),
+            arm: None,
         })
+    }
+
+    /// Also draws the rest of the arm: the forearm's cut end continued `length_mm` towards the
+    /// elbow, labelled as forearm. A real arm leaves the image (or the hand's neighbourhood)
+    /// instead of ending in mid-air; without it the forearm's cut end is a second free end that
+    /// a segmentation may take for the hand. 0 draws no arm.
+    pub fn with_arm(mut self, model: &HandModel, length_mm: f32) -> Result<Self> {
+        self.arm = arm_hull(model, length_mm)?.map(|h| (h, length_mm));
+        Ok(self)
     }
 
     /// Switches to another model (another hand shape), keeping the buffers.
     pub fn set_model(&mut self, model: &HandModel) -> Result<()> {
         self.hulls = model_hulls(model)?;
+        if let Some((_, length)) = self.arm {
+            self.arm = arm_hull(model, length)?.map(|h| (h, length));
+        }
         Ok(())
     }
 
@@ -54,6 +69,13 @@ impl HandRenderer {
     ) {
         self.renderer.clear(background, max_range_mm);
         self.renderer.draw_all(&self.hulls, bone_poses);
+        if let Some((arm, _)) = &self.arm {
+            self.renderer.draw(
+                arm,
+                &bone_poses[Bone::Forearm.index()],
+                Bone::Forearm.index() as u8,
+            );
+        }
     }
 
     /// Renders and copies out into `depth` and `labels` (which must have the renderer's size).
@@ -68,6 +90,27 @@ impl HandRenderer {
         self.render_bone_poses(bone_poses, background, max_range_mm);
         self.renderer.write_to(depth, labels);
     }
+}
+
+/// The forearm's cut end (its vertices within 1 mm of the lowest z of the forearm's frame, whose
+/// +z points to the wrist) extruded `length_mm` further down -z, or `None` for a length of 0.
+pub fn arm_hull(model: &HandModel, length_mm: f32) -> Result<Option<ConvexHull>> {
+    if length_mm <= 0.0 || !length_mm.is_finite() {
+        return Ok(None);
+    }
+    let hull = &model.bone(Bone::Forearm).hull;
+    let z0 = hull.iter().map(|p| p.z).fold(f32::INFINITY, f32::min);
+    let ring: Vec<Point3<f32>> = hull.iter().filter(|p| p.z <= z0 + 1.0).copied().collect();
+    // Overlap the forearm by 1 mm so that no crack shows between the two.
+    let mut points: Vec<Point3<f32>> = ring
+        .iter()
+        .map(|p| Point3::new(p.x, p.y, z0 + 1.0))
+        .collect();
+    points.extend(ring.iter().map(|p| Point3::new(p.x, p.y, z0 - length_mm)));
+    Ok(Some(ConvexHull::from_points(
+        &points,
+        Bone::Forearm.index(),
+    )?))
 }
 
 /// The model's bone hulls as [`ConvexHull`]s, in bone order.
@@ -244,5 +287,34 @@ mod tests {
         let tip = Intrinsics::ICVL.project(&tips_curled[9]);
         let tip_z = d.get(tip.x.round() as i32, tip.y.round() as i32).unwrap();
         assert!(tip_z > 0 && tip_z < palm_z, "tip {tip_z} palm {palm_z}");
+    }
+
+    #[test]
+    fn the_arm_continues_the_forearm_away_from_the_wrist() {
+        let model = HandModel::mean();
+        let pose = HandPose::facing_camera(Point3::new(0.0, -90.0, 450.0));
+        let poses = model.bone_poses(&pose);
+        let k = Intrinsics::ICVL;
+        let count = |arm: f32| {
+            let mut r = HandRenderer::new(&model, k, 320, 240)
+                .unwrap()
+                .with_arm(&model, arm)
+                .unwrap();
+            r.render_bone_poses(&poses, None, f32::INFINITY);
+            let (_, l) = r.renderer().to_images();
+            let forearm = l.labels().iter().filter(|&&x| x == 0).count();
+            let others = l
+                .labels()
+                .iter()
+                .filter(|&&x| (1..=16).contains(&x))
+                .count();
+            (forearm, others)
+        };
+        let (f0, o0) = count(0.0);
+        let (f1, o1) = count(250.0);
+        // Fingers point up the image, so the arm runs down it and adds only forearm pixels.
+        assert!(f1 > f0 + 500, "forearm pixels {f0} -> {f1}");
+        assert_eq!(o0, o1, "the arm must not cover the hand");
+        assert!(arm_hull(&model, 0.0).unwrap().is_none());
     }
 }
