@@ -10,6 +10,7 @@ use crate::{Error, Result, joints::joint_names};
 use handpose_depth::Dataset;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
 
 /// One method's values to plot: a name for the legend and its series.
@@ -136,6 +137,7 @@ where
         .x_desc("Maximum allowed distance to GT (mm)")
         .y_desc(y_label)
         .x_labels(17)
+        .x_label_formatter(&|x| format!("{x:.0}"))
         .y_labels(11)
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
@@ -191,7 +193,9 @@ where
             v
         })
         .collect();
-    let top = with_mean.iter().flatten().copied().fold(0.0, f64::max) * 1.1;
+    // Head room for the hand-drawn legend (up to nine rows per column) above the tallest bar.
+    let legend_rows = series.len().min(9) as f64;
+    let top = with_mean.iter().flatten().copied().fold(0.0, f64::max) * (1.1 + 0.05 * legend_rows);
     let labels: Vec<String> = joint_names
         .iter()
         .map(|s| s.to_string())
@@ -200,51 +204,34 @@ where
     let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 24))
         .margin(18)
-        .x_label_area_size(70)
+        .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d((0..groups).into_segmented(), 0f64..top.max(1.0))?;
+        .build_cartesian_2d(0f64..groups as f64, 0f64..top.max(1.0))?;
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .x_labels(groups)
-        .x_label_formatter(&|v| match v {
-            SegmentValue::CenterOf(i) => labels.get(*i).cloned().unwrap_or_default(),
-            _ => String::new(),
-        })
-        .x_label_style(
-            ("sans-serif", 14)
-                .into_font()
-                .transform(FontTransform::Rotate90),
-        )
+        .x_labels(0)
         .y_desc("Mean error (mm)")
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 17))
         .draw()?;
-    // Bars are drawn in the plotting area's pixels: the segmented axis has no sub-segment
-    // positions, so each group's width is split by hand.
-    let area = chart.plotting_area();
-    let (px, _) = area.get_pixel_range();
-    let (x0, x1) = (px.start as f64, px.end as f64);
-    let group_w = (x1 - x0) / groups as f64;
-    let bar_w = group_w * 0.85 / series.len() as f64;
-    let y_of = |v: f64| area.map_coordinate(&(SegmentValue::Exact(0), v)).1;
-    let y0 = y_of(0.0);
+    // Group g spans [g, g + 1); its bars share 85 % of that width.
+    let bar_w = 0.85 / series.len() as f64;
     for (i, vals) in with_mean.iter().enumerate() {
         let c = colour(i, series.len());
-        let rects: Vec<_> = vals
-            .iter()
-            .enumerate()
-            .map(|(g, &v)| {
-                let left = x0 + group_w * (g as f64 + 0.075) + bar_w * i as f64;
-                [
-                    (left.round() as i32, y_of(v)),
-                    ((left + bar_w).round().max(left.round() + 1.0) as i32, y0),
-                ]
-            })
-            .collect();
-        for r in &rects {
-            root.draw(&Rectangle::new(*r, c.filled()))?;
-        }
+        chart.draw_series(vals.iter().enumerate().map(|(g, &v)| {
+            let left = g as f64 + 0.075 + bar_w * i as f64;
+            Rectangle::new([(left, 0.0), (left + bar_w, v)], c.filled())
+        }))?;
+    }
+    // Group names are placed by hand under the axis: a numeric axis has no category labels.
+    let font_px = if groups > 18 { 11 } else { 13 };
+    for (g, label) in labels.iter().enumerate() {
+        let (x, y) = chart.backend_coord(&(g as f64 + 0.5, 0.0));
+        let style = TextStyle::from(("sans-serif", font_px).into_font())
+            .pos(Pos::new(HPos::Center, VPos::Top))
+            .color(&BLACK);
+        root.draw(&Text::new(label.clone(), (x, y + 8), style))?;
     }
     // The legend is drawn by hand too, since the bars are not chart series.
     let (w, _) = root.dim_in_pixel();
@@ -314,6 +301,7 @@ where
     chart
         .configure_mesh()
         .x_desc("Frame")
+        .x_label_formatter(&|x| format!("{x:.0}"))
         .y_desc(if raw {
             "Mean joint error (mm); thick: cumulative moving average"
         } else {
@@ -341,7 +329,12 @@ where
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        // Averages settle above the start's noise, so the lower right is free when only they show.
+        .position(if raw {
+            SeriesLabelPosition::UpperRight
+        } else {
+            SeriesLabelPosition::LowerRight
+        })
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
