@@ -2,9 +2,9 @@
 
 use clap::{Parser, Subcommand};
 
-mod eval;
 mod bench;
 mod demo;
+mod eval;
 mod inspect;
 mod label;
 mod score;
