@@ -53,7 +53,7 @@ impl TrainingSet {
         TrainingSet {
             params: params.clone(),
             images: Vec::new(),
-            depth: Vec::new(),
+            depth: vec![0],
             labels: Vec::new(),
             frames: 0,
             description: String::new(),
@@ -186,8 +186,12 @@ impl TrainingSet {
                 y1 = y + 1;
             }
         }
+        // The buffer always ends in one padding 0: the vectorised feature reads 4 bytes at a
+        // 2-byte index, so the last pixel's read must stay inside the allocation.
+        self.depth.pop();
         let start = self.depth.len();
         if x0 == usize::MAX {
+            self.depth.push(0);
             self.images.push(StoredImage {
                 x0: 0,
                 y0: 0,
@@ -203,6 +207,7 @@ impl TrainingSet {
             self.labels
                 .extend_from_slice(&labels[y * width + x0..y * width + x1]);
         }
+        self.depth.push(0);
         self.images.push(StoredImage {
             x0: x0 as u16,
             y0: y0 as u16,
@@ -311,7 +316,7 @@ mod tests {
         set.push(&d, &l).unwrap();
         let im = set.images[0];
         assert_eq!((im.x0, im.y0, im.w, im.h), (2, 3, 3, 4));
-        assert_eq!(set.depth.len(), 12);
+        assert_eq!(set.depth.len(), 12 + 1, "the crop and the padding 0");
         // Label 17 (background) is not learnt by default.
         assert_eq!(set.labels.iter().filter(|&&l| l == 1).count(), 8);
         assert_eq!(set.labels.iter().filter(|&&l| l == 255).count(), 4);

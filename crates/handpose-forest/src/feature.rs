@@ -88,11 +88,13 @@ impl DepthView<'_> {
     }
 }
 
+/// Added before the truncating conversion so that it floors (see [`probe`]).
+pub(crate) const BIAS: f32 = 32768.0;
+
 /// The probe's pixel coordinate: `x + round(offset / depth_m)`. The bias makes the truncating
 /// conversion a floor without calling `floorf`; saturation keeps far probes far.
 #[inline(always)]
 fn probe(x: f32, offset: f32, inv_m: f32) -> i32 {
-    const BIAS: f32 = 32768.0;
     ((x + offset * inv_m + (0.5 + BIAS)) as i32).wrapping_sub(BIAS as i32)
 }
 

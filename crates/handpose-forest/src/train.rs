@@ -679,9 +679,27 @@ fn score_dense(
     }
 }
 
-/// Adds the samples' features for the candidates to `hist` (`[candidate][bin][label]`).
-#[inline(never)]
+/// Adds the samples' features for the candidates to `hist` (`[candidate][bin][label]`), with
+/// AVX2 when the processor has it (bit-identical bins: the same float operations in the same
+/// order, see `accumulate_avx2`).
 fn accumulate(
+    set: &TrainingSet,
+    samples: &[Sample],
+    cands: &[Candidate],
+    ctx: &Ctx,
+    hist: &mut [u32],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports AVX2 (checked above).
+        unsafe { accumulate_avx2(set, samples, cands, ctx, hist) };
+        return;
+    }
+    accumulate_scalar(set, samples, cands, ctx, hist);
+}
+
+#[inline(never)]
+fn accumulate_scalar(
     set: &TrainingSet,
     samples: &[Sample],
     cands: &[Candidate],
@@ -698,6 +716,110 @@ fn accumulate(
             let f = evaluate(&v, x, y, inv, &cand.offsets);
             let b = bin(f, cand.lo, shift, k);
             hist[c * cand_len + b * classes + l] += 1;
+        }
+    }
+}
+
+/// Eight candidates at a time: probe coordinates, bounds, gathers of the depth, bins.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn accumulate_avx2(
+    set: &TrainingSet,
+    samples: &[Sample],
+    cands: &[Candidate],
+    ctx: &Ctx,
+    hist: &mut [u32],
+) {
+    use std::arch::x86_64::*;
+    let cand_len = ctx.bins() * ctx.classes;
+    let (shift, k, classes) = (ctx.shift, ctx.thresholds, ctx.classes);
+    let lanes = cands.len() / 8 * 8;
+    // Structure of arrays for the vector part.
+    let soa =
+        |f: &dyn Fn(&Candidate) -> f32| -> Vec<f32> { cands[..lanes].iter().map(f).collect() };
+    let (ux, uy) = (soa(&|c| c.offsets.u[0]), soa(&|c| c.offsets.u[1]));
+    let (vx, vy) = (soa(&|c| c.offsets.v[0]), soa(&|c| c.offsets.v[1]));
+    let lo: Vec<i32> = cands[..lanes].iter().map(|c| c.lo).collect();
+    let base: Vec<i32> = (0..lanes).map(|c| (c * cand_len) as i32).collect();
+    let bias = crate::feature::BIAS;
+    // SAFETY (whole block): loads and stores use in-bounds indices of the vectors above; the
+    // gather reads 4 bytes at a u16 index that is either 0 or inside the image's crop, and the
+    // store keeps a padding 0 after the last image.
+    unsafe {
+        let shift_v = _mm_cvtsi32_si128(shift as i32);
+        let half_bias = _mm256_set1_ps(0.5 + bias);
+        let bias_i = _mm256_set1_epi32(bias as i32);
+        let bg = _mm256_set1_epi32(crate::BACKGROUND_MM);
+        let mask16 = _mm256_set1_epi32(0xffff);
+        let zero = _mm256_setzero_si256();
+        let minus1 = _mm256_set1_epi32(-1);
+        let one = _mm256_set1_epi32(1);
+        let kmax = _mm256_set1_epi32(k as i32);
+        let classes_v = _mm256_set1_epi32(classes as i32);
+        let mut idx_out = [0i32; 8];
+        for s in samples {
+            let im = set.images[s.img as usize];
+            let data = set.depth.as_ptr().add(im.start) as *const i32;
+            let (x, y, inv) = (s.x as f32, s.y as f32, inv_metres(s.depth));
+            let l = s.label as usize;
+            let xv = _mm256_set1_ps(x);
+            let yv = _mm256_set1_ps(y);
+            let invv = _mm256_set1_ps(inv);
+            let x0 = _mm256_set1_epi32(im.x0 as i32);
+            let y0 = _mm256_set1_epi32(im.y0 as i32);
+            let wv = _mm256_set1_epi32(im.w as i32);
+            let hv = _mm256_set1_epi32(im.h as i32);
+            let lv = _mm256_set1_epi32(l as i32);
+            // One probe: the same operations as `feature::probe` and `DepthView::read`.
+            let read = |ox: __m256, oy: __m256| -> __m256i {
+                let px = _mm256_add_ps(_mm256_add_ps(xv, _mm256_mul_ps(ox, invv)), half_bias);
+                let py = _mm256_add_ps(_mm256_add_ps(yv, _mm256_mul_ps(oy, invv)), half_bias);
+                let lx = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_cvttps_epi32(px), bias_i), x0);
+                let ly = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_cvttps_epi32(py), bias_i), y0);
+                let inside = _mm256_and_si256(
+                    _mm256_and_si256(_mm256_cmpgt_epi32(lx, minus1), _mm256_cmpgt_epi32(wv, lx)),
+                    _mm256_and_si256(_mm256_cmpgt_epi32(ly, minus1), _mm256_cmpgt_epi32(hv, ly)),
+                );
+                let idx =
+                    _mm256_and_si256(_mm256_add_epi32(_mm256_mullo_epi32(ly, wv), lx), inside);
+                let d = _mm256_and_si256(_mm256_i32gather_epi32::<2>(data, idx), mask16);
+                let valid = _mm256_andnot_si256(_mm256_cmpeq_epi32(d, zero), inside);
+                _mm256_blendv_epi8(bg, d, valid)
+            };
+            let mut c = 0;
+            while c < lanes {
+                let a = read(
+                    _mm256_loadu_ps(ux.as_ptr().add(c)),
+                    _mm256_loadu_ps(uy.as_ptr().add(c)),
+                );
+                let b = read(
+                    _mm256_loadu_ps(vx.as_ptr().add(c)),
+                    _mm256_loadu_ps(vy.as_ptr().add(c)),
+                );
+                let f = _mm256_sub_epi32(a, b);
+                let lov = _mm256_loadu_si256(lo.as_ptr().add(c) as *const __m256i);
+                let bins =
+                    _mm256_add_epi32(_mm256_sra_epi32(_mm256_sub_epi32(f, lov), shift_v), one);
+                let bins = _mm256_min_epi32(_mm256_max_epi32(bins, zero), kmax);
+                let basev = _mm256_loadu_si256(base.as_ptr().add(c) as *const __m256i);
+                let idx = _mm256_add_epi32(
+                    _mm256_add_epi32(basev, _mm256_mullo_epi32(bins, classes_v)),
+                    lv,
+                );
+                _mm256_storeu_si256(idx_out.as_mut_ptr() as *mut __m256i, idx);
+                for &i in &idx_out {
+                    *hist.get_unchecked_mut(i as usize) += 1;
+                }
+                c += 8;
+            }
+            if lanes < cands.len() {
+                let v = view(set, s.img);
+                for (cc, cand) in cands.iter().enumerate().skip(lanes) {
+                    let f = evaluate(&v, x, y, inv, &cand.offsets);
+                    let b = bin(f, cand.lo, shift, k);
+                    hist[cc * cand_len + b * classes + l] += 1;
+                }
+            }
         }
     }
 }
@@ -759,6 +881,55 @@ mod tests {
         }
         assert_eq!(bin(crate::BACKGROUND_MM, lo, shift, k), k);
         assert_eq!(bin(-crate::BACKGROUND_MM, lo, shift, k), 0);
+    }
+
+    #[test]
+    fn vector_and_scalar_histograms_agree() {
+        use crate::{ForestParams, TrainingSet};
+        use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
+        // A frame with steps, holes and edges so that probes land on and off the readings.
+        let (w, h) = (40u32, 30u32);
+        let depth: Vec<u16> = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                if (5..35).contains(&x) && (4..26).contains(&y) && (x * 7 + y * 3) % 11 != 0 {
+                    (400 + x * 3 + y * 5) as u16
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let labels: Vec<u8> = (0..w * h).map(|i| ((i % w) / 3 % 17) as u8).collect();
+        let p = ForestParams {
+            candidate_offsets: 29,
+            radius: 15.0,
+            ..ForestParams::ci()
+        }
+        .check()
+        .unwrap();
+        let mut set = TrainingSet::new(&p);
+        let d = DepthFrame::new(w, h, depth, Intrinsics::ICVL).unwrap();
+        set.push(&d, &LabelImage::new(w, h, labels).unwrap())
+            .unwrap();
+        let samples = sample_pixels(&set, 0);
+        let ctx = Ctx {
+            classes: 17,
+            thresholds: p.thresholds,
+            shift: p.threshold_shift(),
+            w: vec![1.0; 17],
+            lnw: vec![0.0; 17],
+            nlnn: vec![0.0; 4],
+        };
+        let cands = node_candidates(&p, 0, 0, &ctx);
+        let n = cands.len() * ctx.bins() * 17;
+        let (mut a, mut b) = (vec![0u32; n], vec![0u32; n]);
+        accumulate_scalar(&set, &samples, &cands, &ctx, &mut a);
+        accumulate(&set, &samples, &cands, &ctx, &mut b);
+        assert_eq!(a, b);
+        assert_eq!(
+            a.iter().map(|&x| x as usize).sum::<usize>(),
+            samples.len() * 29
+        );
     }
 
     #[test]
