@@ -516,3 +516,53 @@ mod tests {
         assert!(score_sequences(Dataset::Icvl, &gt, &unnamed, FrameRange::ALL, "q").is_ok());
     }
 }
+
+#[cfg(test)]
+mod file_tests {
+    use super::*;
+
+    #[test]
+    fn a_line_of_the_wrong_shape_names_the_file_and_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let line = |n: usize| {
+            (0..n)
+                .map(|i| format!("{}.5", 100 + i))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let gt = dir.path().join("gt.txt");
+        let pred = dir.path().join("pred.txt");
+        std::fs::write(&gt, format!("{}\n{}\n", line(48), line(48))).unwrap();
+        // 14 joints (NYU's shape) where ICVL's 16 are expected.
+        std::fs::write(&pred, format!("{}\n{}\n", line(48), line(42))).unwrap();
+        let r = ScoreRequest::new(Dataset::Icvl, &gt, vec![PredictionSpec::new(&pred)]);
+        let e = score_files(&r).unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, Error::Depth(_)), "{msg}");
+        assert!(
+            msg.contains("pred.txt:2") && msg.contains("expected 48"),
+            "{msg}"
+        );
+        // The same files as NYU: the ground truth is now the wrong shape, on line 1.
+        let r = ScoreRequest::new(Dataset::Nyu, &gt, vec![PredictionSpec::new(&pred)]);
+        assert!(
+            score_files(&r)
+                .unwrap_err()
+                .to_string()
+                .contains("gt.txt:1")
+        );
+        let missing = ScoreRequest::new(Dataset::Icvl, dir.path().join("none.txt"), vec![]);
+        assert!(matches!(score_files(&missing), Err(Error::Empty(_))));
+        let missing = ScoreRequest::new(
+            Dataset::Icvl,
+            &gt,
+            vec![PredictionSpec::new(dir.path().join("none.txt"))],
+        );
+        assert!(
+            score_files(&missing)
+                .unwrap_err()
+                .to_string()
+                .contains("none.txt")
+        );
+    }
+}
