@@ -34,6 +34,13 @@ pub struct FitParams {
     pub init_iterations: usize,
     /// The frame has converged when no body centroid moved more than this in one step, mm.
     pub settle_mm: f32,
+    /// Weight (relative to `nominal_points` labels) of the pull keeping a body without labels
+    /// behind the observed surface and inside the silhouette; 0 turns it off.
+    pub unseen_weight: f32,
+    /// Fraction of its flexion range towards which an unseen finger bone's joint relaxes.
+    pub unseen_curl: f32,
+    /// Stiffness of that relaxation (rapier motor, 1/s²); 0 turns it off.
+    pub unseen_curl_stiffness: f32,
 }
 
 impl Default for FitParams {
@@ -48,6 +55,9 @@ impl Default for FitParams {
             min_iterations: 2,
             init_iterations: 30,
             settle_mm: 0.05,
+            unseen_weight: 0.5,
+            unseen_curl: 0.4,
+            unseen_curl_stiffness: 100.0,
         }
     }
 }
@@ -235,9 +245,50 @@ impl Fitter {
         self.world.project(b, q).0
     }
 
-    /// Applies the springs of the current constraints for one step (forces persist until the
-    /// next call) and records each point's distance.
-    fn apply_springs(&mut self) {
+    /// Where an unseen body's centroid should go: nowhere if it projects onto the hand behind
+    /// the observed surface; pushed behind the surface if it floats in front of it; pulled to
+    /// the silhouette (the first hand pixel on the image line towards the palm) if it projects
+    /// off the hand. The paper's precondition 4: what is not observed lies behind what is.
+    fn unseen_target(
+        &self,
+        c: &Point3<f32>,
+        palm: &Point3<f32>,
+        radius: f32,
+        masked: &DepthFrame,
+    ) -> Option<Point3<f32>> {
+        let k = masked.intrinsics;
+        if c.z <= 1.0 {
+            return None;
+        }
+        let uv = k.project(c);
+        let read = |u: f32, v: f32| match masked.get(u.round() as i32, v.round() as i32) {
+            Some(d) if d > 0 => Some(d as f32),
+            _ => None,
+        };
+        if let Some(d) = read(uv.x, uv.y) {
+            let behind = d + radius;
+            return (c.z < behind - 2.0).then(|| {
+                let p = k.back_project(uv.x, uv.y, behind);
+                Point3::new(p.x, p.y, behind)
+            });
+        }
+        let to = k.project(palm);
+        let (du, dv) = (to.x - uv.x, to.y - uv.y);
+        let n = du.abs().max(dv.abs()).ceil().clamp(1.0, 400.0) as usize;
+        for i in 1..=n {
+            let t = i as f32 / n as f32;
+            let (u, v) = (uv.x + du * t, uv.y + dv * t);
+            if let Some(d) = read(u, v) {
+                return Some(k.back_project(u, v, d + radius));
+            }
+        }
+        None
+    }
+
+    /// Springs of the current constraints for one step (forces persist until the next call);
+    /// records each point's distance. With `masked`, bodies without points are kept behind
+    /// the observed surface and within the silhouette.
+    fn apply_springs(&mut self, masked: Option<&DepthFrame>, radius: &[f32; BODIES]) {
         let poses = self.world.bone_poses();
         let mut force = [Vector3::zeros(); BODIES];
         let mut torque = [Vector3::zeros(); BODIES];
@@ -257,6 +308,24 @@ impl Fitter {
             force[b] += f;
             torque[b] += (s - com[b]).cross(&f);
             wsum[b] += self.weight[i];
+        }
+        if let Some(m) = masked.filter(|_| self.params.unseen_weight > 0.0) {
+            let palm = com[1];
+            for b in 0..BODIES {
+                if self.counts[b] >= 3 {
+                    continue;
+                }
+                if let Some(t) = self.unseen_target(&com[b], &palm, radius[b], m) {
+                    let mut d = t - com[b];
+                    let len = d.norm();
+                    if len > self.params.point_cap_mm {
+                        d *= self.params.point_cap_mm / len;
+                    }
+                    let w = self.params.unseen_weight * self.params.nominal_points;
+                    force[b] += d * w;
+                    wsum[b] += w;
+                }
+            }
         }
         self.world.clear_forces();
         let dt = self.world.dt();
@@ -281,13 +350,28 @@ impl Fitter {
 
     /// Runs the convergence loop on the current constraints: at most `iterations` steps (at
     /// least `min_iterations`), stopping once the pose stops moving. Returns the steps taken.
-    pub fn converge(&mut self, iterations: usize) -> usize {
+    /// `masked` (the hand's depth, non-hand = 0) keeps unseen bodies behind the surface and
+    /// inside the silhouette, `radius[b]` behind it.
+    pub fn converge(
+        &mut self,
+        iterations: usize,
+        masked: Option<&DepthFrame>,
+        radius: &[f32; BODIES],
+    ) -> usize {
         for b in 0..BODIES {
             self.prev[b] = self.world.centroid(b);
         }
+        // Finger bones without data relax towards a light curl (joint motors), the others
+        // are free.
+        for b in 2..BODIES {
+            let prior = (self.params.unseen_curl_stiffness > 0.0 && self.counts[b] < 3)
+                .then_some(self.params.unseen_curl);
+            self.world
+                .set_flex_prior(b, prior, self.params.unseen_curl_stiffness);
+        }
         let mut steps = 0;
         for it in 0..iterations {
-            self.apply_springs();
+            self.apply_springs(masked, radius);
             self.world.step();
             steps += 1;
             let mut moved = 0.0f32;

@@ -261,7 +261,7 @@ impl ModelGeometry {
                 _ => {
                     let f = (j - 1) / 3; // finger 1..=4
                     let b = 2 + 3 * f;
-                    if (j - 1) % 3 == 0 {
+                    if (j - 1).is_multiple_of(3) {
                         (b, b + 1)
                     } else {
                         (b + 1, b + 2)
@@ -362,6 +362,16 @@ impl Tracker {
     /// The parameters.
     pub fn params(&self) -> &TrackerParams {
         &self.params
+    }
+
+    /// The simulation (for inspection: penetration, poses).
+    pub fn fitter_world(&self) -> &HandWorld {
+        &self.fitter.world
+    }
+
+    /// Constraint points per body in the last frame.
+    pub fn fitter_counts(&self) -> [usize; BODIES] {
+        *self.fitter.counts()
     }
 
     /// The forest.
@@ -539,8 +549,7 @@ impl Tracker {
                 a.2 += 1;
             }
         }
-        for b in 0..BODIES {
-            let (s, w, n) = acc[b];
+        for (b, &(s, w, n)) in acc.iter().enumerate() {
             self.label_centroids[b] = (n >= 3 && w > 0.0).then(|| {
                 let c = Point3::from(s / w);
                 let dir = c.coords / c.coords.norm().max(1e-3);
@@ -623,7 +632,7 @@ impl Tracker {
         } else {
             fp.init_iterations
         };
-        steps += self.fitter.converge(iters);
+        steps += self.fitter.converge(iters, Some(masked), &self.geo.radius);
         let mut err = self.fitter.fit_error(&self.geo.model, Some(masked));
 
         // Recovery: a poor fit tries the labels' placement and keeps whichever explains more.
@@ -634,7 +643,9 @@ impl Tracker {
         {
             let kept = self.fitter.world.bone_poses();
             self.fitter.world.set_bone_poses(&start);
-            steps += self.fitter.converge(fp.init_iterations);
+            steps += self
+                .fitter
+                .converge(fp.init_iterations, Some(masked), &self.geo.radius);
             let e2 = self.fitter.fit_error(&self.geo.model, Some(masked));
             if e2.total < err.total {
                 err = e2;
@@ -664,7 +675,8 @@ impl Tracker {
         let due = if calibrating {
             n % 3 == 2
         } else {
-            self.params.scale_recheck_frames > 0 && n % self.params.scale_recheck_frames == 0
+            self.params.scale_recheck_frames > 0
+                && n.is_multiple_of(self.params.scale_recheck_frames)
         };
         if !due {
             return Ok(());
@@ -684,7 +696,11 @@ impl Tracker {
             let mut f = build_fitter(&geo.model, &self.params)?;
             f.world.set_bone_poses(&geo.model.bone_poses(&pose));
             f.set_points(&self.points, &self.labels, &self.weights, Binding::Labelled);
-            f.converge(self.params.fit.init_iterations / 2);
+            f.converge(
+                self.params.fit.init_iterations / 2,
+                Some(masked),
+                &geo.radius,
+            );
             let e = f.fit_error(&geo.model, Some(masked));
             if best.as_ref().is_none_or(|b| e.total < b.1.total) {
                 best = Some((s, e, geo, f));

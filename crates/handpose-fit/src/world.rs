@@ -141,6 +141,8 @@ pub struct HandWorld {
     /// Local centroid of each hull and the radius of a sphere about it holding the hull.
     spheres: Vec<(Point3<f32>, f32)>,
     masses: Vec<f32>,
+    /// Joint handles with the child body and the flexion (x) limits of each.
+    joints: Vec<(rapier3d::dynamics::ImpulseJointHandle, usize, [f32; 2])>,
     dt: f32,
 }
 
@@ -261,6 +263,7 @@ impl HandWorld {
             masses.push(mprops.mass());
         }
 
+        let mut joint_handles = Vec::with_capacity(spec.joints.len());
         for j in &spec.joints {
             let mut b = GenericJointBuilder::new(JointAxesMask::LOCKED_SPHERICAL_AXES)
                 .local_frame1(pose(&j.frame_parent))
@@ -273,7 +276,8 @@ impl HandWorld {
                 b = b.limits(axis, [lim[0].min(lim[1]), lim[0].max(lim[1])]);
             }
             let joints: &mut ImpulseJointSet = &mut world.impulse_joints;
-            joints.insert(handles[j.parent], handles[j.child], b.build(), true);
+            let h = joints.insert(handles[j.parent], handles[j.child], b.build(), true);
+            joint_handles.push((h, j.child, j.limits[0]));
         }
 
         Ok(HandWorld {
@@ -282,6 +286,7 @@ impl HandWorld {
             shapes,
             spheres,
             masses,
+            joints: joint_handles,
             dt: params.dt,
         })
     }
@@ -355,6 +360,33 @@ impl HandWorld {
         let pos = self.world.bodies[self.handles[i]].position();
         let ray = Ray::new(Vector::ZERO, Vector::new(dir.x, dir.y, dir.z));
         self.shapes[i].cast_ray(pos, &ray, max_t, true)
+    }
+
+    /// Drives the flexion of the joint above body `child` towards `fraction` of its flexion
+    /// range (a relaxed curl) with a soft motor, or releases it (`None`). For bodies the camera
+    /// does not see: without data they would otherwise drift wherever momentum takes them.
+    pub fn set_flex_prior(&mut self, child: usize, fraction: Option<f32>, stiffness: f32) {
+        let Some(&(h, _, lim)) = self.joints.iter().find(|j| j.1 == child) else {
+            return;
+        };
+        if let Some(joint) = self.world.impulse_joints.get_mut(h, false) {
+            match fraction {
+                Some(f) => {
+                    let target = lim[0] + (lim[1] - lim[0]) * f.clamp(0.0, 1.0);
+                    joint.data.set_motor_position(
+                        JointAxis::AngX,
+                        target,
+                        stiffness,
+                        2.0 * stiffness.sqrt(),
+                    );
+                }
+                None => {
+                    joint
+                        .data
+                        .set_motor_position(JointAxis::AngX, 0.0, 0.0, 0.0);
+                }
+            }
+        }
     }
 
     /// Clears user forces and torques on every body (both: `reset_forces` keeps torques).
