@@ -23,6 +23,8 @@ pub mod world;
 pub use align::kabsch;
 pub use error::{Error, Result};
 pub use fit::{Binding, FitError, FitParams, Fitter};
+pub use handpose_forest::Forest;
+pub use tracker::tracker_without_forest;
 pub use tracker::{
     Method, StageTimings, Status, TrackedHand, Tracker, TrackerParams, ValidTrackerParams,
 };

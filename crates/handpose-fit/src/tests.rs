@@ -132,24 +132,9 @@ mod tracker {
     use handpose_synth::dataset::{FrameMaker, SceneParams, SynthParams, plan_sequence};
     use handpose_synth::sensor::SensorParams;
 
-    /// An untrained forest stands in where the labels come from the renderer.
+    /// An empty forest stands in where the labels come from the renderer.
     pub(crate) fn no_forest() -> Forest {
-        Forest {
-            header: handpose_forest::Header {
-                num_classes: 18,
-                background: Some(17),
-                class_names: Vec::new(),
-                params: handpose_forest::ForestParams::ci(),
-                data: handpose_forest::DataDescription {
-                    description: "none: labels come from the renderer".into(),
-                    frames: 0,
-                    images: 0,
-                    samples_per_tree: Vec::new(),
-                },
-                background_mm: handpose_forest::BACKGROUND_MM,
-            },
-            trees: Vec::new(),
-        }
+        crate::tracker_without_forest()
     }
 
     fn clean_params(seed: u64, frames: usize) -> handpose_synth::dataset::SynthConfig {

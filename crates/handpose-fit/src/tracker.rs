@@ -783,3 +783,24 @@ fn build_fitter(model: &HandModel, params: &TrackerParams) -> Result<Fitter> {
     let world = HandWorld::new(&HandSpec::from_model(model), &params.world)?;
     Ok(Fitter::new(world, params.fit.clone()))
 }
+
+/// An empty forest (no trees, 18 classes) for trackers fed with given labels only
+/// ([`Tracker::track_labelled`]) or running [`Method::ModelOnly`] after an oracle start.
+pub fn tracker_without_forest() -> Forest {
+    Forest {
+        header: handpose_forest::Header {
+            num_classes: BODIES + 1,
+            background: Some(BODIES as u8),
+            class_names: Vec::new(),
+            params: handpose_forest::ForestParams::ci(),
+            data: handpose_forest::DataDescription {
+                description: "none: labels are given with each frame".into(),
+                frames: 0,
+                images: 0,
+                samples_per_tree: Vec::new(),
+            },
+            background_mm: handpose_forest::BACKGROUND_MM,
+        },
+        trees: Vec::new(),
+    }
+}
