@@ -7,6 +7,7 @@ mod demo;
 mod eval;
 mod inspect;
 mod label;
+mod nnlabel;
 mod score;
 mod sheet;
 mod synth;
@@ -30,6 +31,8 @@ enum Command {
     Bench(bench::Args),
     /// The whole method in a few minutes: data, forest, tracking, report.
     Demo(demo::Args),
+    /// Label annotated real depth by the nearest bone (the paper's labelling), for training.
+    Nnlabel(nnlabel::Args),
     /// Print a frame's size, valid pixels, depth range and intrinsics.
     Inspect(inspect::Args),
     /// Track a camera or a recording: JSON lines, overlays, recording; Ctrl-C stops cleanly.
@@ -54,6 +57,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench(a) => bench::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Inspect(a) => inspect::run(a),
+        Command::Nnlabel(a) => nnlabel::run(a),
         Command::Track(a) => track::run(a),
         Command::Train(a) => train::run(a),
         Command::Label(a) => label::run(a),
