@@ -48,7 +48,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut maker = FrameMaker::new(&config, &plan.model)?;
         let made: Vec<_> = (0..frames).map(|f| maker.make(&plan, s, f)).collect();
         for (r, &(_, method, oracle)) in runs.iter().enumerate() {
-            let params = TrackerParams::default().with_method(method).check()?;
+            let mut params = TrackerParams::default().with_method(method);
+            // Optional overrides for trade-off runs: FIT_POINTS, FIT_ITERS, RECOVER_MM.
+            let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f32>().ok());
+            if let Some(v) = env("FIT_POINTS") {
+                params.fit.max_points_per_body = v as usize;
+            }
+            if let Some(v) = env("FIT_ITERS") {
+                params.fit.iterations = v as usize;
+            }
+            if let Some(v) = env("RECOVER_MM") {
+                params.recover_error_mm = v;
+            }
+            let params = params.check()?;
             let mut t = Tracker::new(forest.clone(), HandModel::mean(), params)?;
             let acc = &mut accs[r];
             let mut errs = Vec::with_capacity(frames);
