@@ -161,6 +161,21 @@ pub struct ExperimentSpec {
     pub test_frames: usize,
     /// The forest's parameters.
     pub forest: handpose_forest::ForestParams,
+    /// Poses and motion of both the training and the test sequences.
+    pub pose: handpose_synth::sampler::PoseParams,
+}
+
+/// ICVL-like poses: the palm towards the camera (ICVL's test sequences rarely show the back of
+/// the hand), within 30 degrees of pitch and yaw, any roll. The generator's default range (back
+/// views, ±60° pitch, ±70° yaw) is harder than the benchmark and, with the few thousand frames
+/// these experiments can afford, starves the forest (see docs/forest.md).
+pub fn icvl_like_poses() -> handpose_synth::sampler::PoseParams {
+    handpose_synth::sampler::PoseParams {
+        back_facing: 0.0,
+        max_pitch_deg: 30.0,
+        max_yaw_deg: 30.0,
+        ..Default::default()
+    }
 }
 
 impl ExperimentSpec {
@@ -174,6 +189,7 @@ impl ExperimentSpec {
             test_seed: 20_000,
             test_frames: 150,
             forest: handpose_forest::ForestParams::ci().with_seed(1),
+            pose: icvl_like_poses(),
         }
     }
 
@@ -187,17 +203,19 @@ impl ExperimentSpec {
             test_seed: 10_000,
             test_frames: 300,
             forest: handpose_forest::ForestParams::default().with_seed(1),
+            pose: icvl_like_poses(),
         }
     }
 
     /// The checked synthetic parameters of the training set (ICVL-like, noise and background on).
     pub fn train_config(&self) -> Result<SynthConfig> {
-        Ok(handpose_synth::dataset::SynthParams::icvl(
+        let mut p = handpose_synth::dataset::SynthParams::icvl(
             self.train_seed,
             self.train_sequences,
             self.train_frames,
-        )
-        .check()?)
+        );
+        p.pose = self.pose;
+        Ok(p.check()?)
     }
 
     /// The checked synthetic parameters of the held-out test sequence.
