@@ -9,7 +9,7 @@ use std::path::PathBuf;
 /// Arguments of `synth`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Output folder (created): Depth/, Labels/, <seq>.txt, manifest.json.
+    /// Output folder (created): `Depth/`, `Labels/`, `<seq>.txt`, `manifest.json`.
     #[arg(long)]
     pub out: PathBuf,
     /// Number of sequences (each a new hand shape and background).
