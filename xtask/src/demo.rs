@@ -9,7 +9,7 @@ use handpose::depth::{JointFrame, labels::write_joint_file};
 use handpose::eval::joint_names;
 use handpose::eval::plot::{Series, frame_errors, joint_error_bars, success_curves};
 use handpose::experiment::{
-    ExperimentSpec, MethodRun, run_method, synthetic_sequence, synthetic_training_set,
+    ExperimentSpec, MethodRun, run_method, synthetic_sequences, synthetic_training_set,
 };
 use handpose::fit::{Method, Tracker, TrackerParams};
 use handpose::forest::Forest;
@@ -75,7 +75,8 @@ pub fn run(args: Args) -> Result<()> {
         );
         write_dataset(&test_dir, &test_cfg, &|| {})?;
     }
-    let frames = synthetic_sequence(&test_cfg, 0)?;
+    let sequences = synthetic_sequences(&test_cfg)?;
+    let total_frames: usize = sequences.iter().map(Vec::len).sum();
 
     // The forest: cached per settings.
     let forest_path = dir.join(format!("forest-{key}.forest"));
@@ -110,8 +111,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut runs: Vec<MethodRun> = Vec::new();
     for method in Method::ALL {
         eprintln!(
-            "tracking {} frames with the {} method",
-            frames.len(),
+            "tracking {total_frames} frames with the {} method",
             method.name()
         );
         runs.push(run_method(
@@ -119,7 +119,7 @@ pub fn run(args: Args) -> Result<()> {
             &model,
             &params,
             method,
-            &frames,
+            &sequences,
             &k,
         )?);
     }
@@ -128,12 +128,20 @@ pub fn run(args: Args) -> Result<()> {
     let mut tracker = Tracker::new(forest.clone(), model.clone(), params.clone().check()?)?;
     let mut overlay = Overlay::new();
     let mut overlays = Vec::new();
-    for (i, f) in frames.iter().enumerate() {
-        let hand = tracker.track(&f.depth)?;
-        if i % args.overlay_every.max(1) == 0 {
-            let p = report.join("overlays").join(format!("frame_{i:04}.png"));
-            overlay.draw(&f.depth, &hand, &tracker)?.save(&p)?;
-            overlays.push(p);
+    let mut names = Vec::with_capacity(total_frames);
+    for (s, frames) in sequences.iter().enumerate() {
+        tracker.reset();
+        for (i, f) in frames.iter().enumerate() {
+            let hand = tracker.track(&f.depth)?;
+            let name = format!("synth_{s:03}/image_{i:04}.png");
+            if i % args.overlay_every.max(1) == 0 {
+                let p = report
+                    .join("overlays")
+                    .join(format!("synth_{s:03}_{i:04}.png"));
+                overlay.draw(&f.depth, &hand, &tracker)?.save(&p)?;
+                overlays.push(p);
+            }
+            names.push(name);
         }
     }
 
@@ -142,9 +150,9 @@ pub fn run(args: Args) -> Result<()> {
         let lines: Vec<JointFrame> = r
             .predictions_uvd
             .iter()
-            .enumerate()
-            .map(|(i, j)| JointFrame {
-                name: Some(format!("synth_000/image_{i:04}.png")),
+            .zip(&names)
+            .map(|(j, name)| JointFrame {
+                name: Some(name.clone()),
                 joints: j.clone(),
             })
             .collect();
@@ -239,8 +247,8 @@ fn write_report(
     let _ = writeln!(
         md,
         "Forest `{}` ({} trees, depth {}, {} candidate offsets, {} thresholds), trained on {} synthetic \
-         sequences x {} frames (seed {}){}. Held-out test sequence: {} frames, seed {}, noise and \
-         background on, in `{}`.\n",
+         sequences x {} frames (seed {}){}. Held-out test sequences: {} x {} frames, seed {}, noise \
+         and background on, in `{}`.\n",
         forest_path.display(),
         spec.forest.trees,
         spec.forest.max_depth,
@@ -252,6 +260,7 @@ fn write_report(
         trained_s.map_or(" (loaded from the cache)".to_string(), |s| format!(
             " in {s:.0} s"
         )),
+        spec.test_sequences,
         spec.test_frames,
         spec.test_seed,
         test_dir.display()

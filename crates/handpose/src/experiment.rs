@@ -96,13 +96,14 @@ pub struct MethodRun {
     pub final_scale: f32,
 }
 
-/// Runs a fresh tracker with `method` over `frames` and scores it against their ground truth.
+/// Runs a tracker with `method` over each sequence in turn (reset between sequences, so each
+/// starts from the forest) and scores all their frames together against the ground truth.
 pub fn run_method(
     forest: Arc<Forest>,
     model: &HandModel,
     params: &TrackerParams,
     method: Method,
-    frames: &[SynthFrame],
+    sequences: &[Vec<SynthFrame>],
     intrinsics: &Intrinsics,
 ) -> Result<MethodRun> {
     let mut tracker = Tracker::new(
@@ -110,11 +111,23 @@ pub fn run_method(
         model.clone(),
         params.clone().with_method(method).check()?,
     )?;
+    let frames: Vec<&SynthFrame> = sequences.iter().flatten().collect();
     let mut predictions = Vec::with_capacity(frames.len());
     let mut stage = [Duration::ZERO; 3];
     let mut total = Duration::ZERO;
     let (mut no_hand, mut inits) = (0, 0);
-    for f in frames {
+    for (i, f) in frames.iter().enumerate() {
+        if sequences
+            .iter()
+            .scan(0, |n, s| {
+                let start = *n;
+                *n += s.len();
+                Some(start)
+            })
+            .any(|start| start == i)
+        {
+            tracker.reset();
+        }
         let t = Instant::now();
         let hand: TrackedHand = tracker.track(&f.depth)?;
         total += t.elapsed();
@@ -155,9 +168,11 @@ pub struct ExperimentSpec {
     pub train_sequences: usize,
     /// Frames per training sequence.
     pub train_frames: usize,
-    /// Seed of the held-out test sequence (a different seed: other hands, poses, backgrounds).
+    /// Seed of the held-out test sequences (a different seed: other hands, poses, backgrounds).
     pub test_seed: u64,
-    /// Frames of the test sequence.
+    /// Number of held-out test sequences.
+    pub test_sequences: usize,
+    /// Frames per test sequence.
     pub test_frames: usize,
     /// The forest's parameters.
     pub forest: handpose_forest::ForestParams,
@@ -179,29 +194,31 @@ pub fn icvl_like_poses() -> handpose_synth::sampler::PoseParams {
 }
 
 impl ExperimentSpec {
-    /// The CI regression: the `ci` forest on 8 × 40 frames, a 150-frame test sequence with
-    /// noise and background; seconds in release.
+    /// The CI regression: the `ci` forest on 24 × 40 frames, three 100-frame test sequences
+    /// with noise and background; well under a minute in release.
     pub fn ci() -> ExperimentSpec {
         ExperimentSpec {
             train_seed: 11,
-            train_sequences: 8,
+            train_sequences: 24,
             train_frames: 40,
             test_seed: 20_000,
-            test_frames: 150,
+            test_sequences: 3,
+            test_frames: 100,
             forest: handpose_forest::ForestParams::ci().with_seed(1),
             pose: icvl_like_poses(),
         }
     }
 
-    /// `cargo xtask demo`: the `default` forest on 24 × 50 frames, a 300-frame test sequence;
-    /// a few minutes on two cores.
+    /// `cargo xtask demo`: the `default` forest on 40 × 50 frames, four 150-frame test
+    /// sequences; a few minutes on two cores.
     pub fn demo() -> ExperimentSpec {
         ExperimentSpec {
             train_seed: 1,
-            train_sequences: 24,
+            train_sequences: 40,
             train_frames: 50,
             test_seed: 10_000,
-            test_frames: 300,
+            test_sequences: 4,
+            test_frames: 150,
             forest: handpose_forest::ForestParams::default().with_seed(1),
             pose: icvl_like_poses(),
         }
@@ -218,11 +235,20 @@ impl ExperimentSpec {
         Ok(p.check()?)
     }
 
-    /// The checked synthetic parameters of the held-out test sequence.
+    /// The checked synthetic parameters of the held-out test sequences.
     pub fn test_config(&self) -> Result<SynthConfig> {
-        Ok(
-            handpose_synth::dataset::SynthParams::icvl(self.test_seed, 1, self.test_frames)
-                .check()?,
+        Ok(handpose_synth::dataset::SynthParams::icvl(
+            self.test_seed,
+            self.test_sequences,
+            self.test_frames,
         )
+        .check()?)
     }
+}
+
+/// Renders every sequence of `synth`.
+pub fn synthetic_sequences(synth: &SynthConfig) -> Result<Vec<Vec<SynthFrame>>> {
+    (0..synth.params().sequences)
+        .map(|s| synthetic_sequence(synth, s))
+        .collect()
 }

@@ -1,0 +1,98 @@
+//! CI regression on mean joint error and the 40 mm threshold (issue 7): trains the `ci` forest on a
+//! fixed synthetic set, tracks a fixed held-out synthetic sequence (noise and background on) with
+//! each method, and fails if the figures fall behind `fixtures/regression.toml`.
+
+use handpose::experiment::{
+    ExperimentSpec, run_method, synthetic_sequences, train_synthetic_forest,
+};
+use handpose::fit::{Method, TrackerParams};
+use handpose::model::HandModel;
+use std::sync::Arc;
+
+#[derive(serde::Deserialize)]
+struct Bounds {
+    max_mean_error_mm: f64,
+    min_frames_within_40mm: f64,
+    min_frames_mean_within_40mm: f64,
+}
+
+#[derive(serde::Deserialize)]
+struct Fixture {
+    combined: Bounds,
+    forest_only: Bounds,
+    model_only: Bounds,
+}
+
+#[test]
+fn tracker_meets_the_recorded_synthetic_figures() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/regression.toml"
+    );
+    let text = std::fs::read_to_string(path).expect("fixtures/regression.toml");
+    let fixture: Fixture = toml::from_str(&text).expect("fixtures/regression.toml parses");
+
+    let spec = ExperimentSpec::ci();
+    let forest = train_synthetic_forest(
+        &spec.forest.clone().check().unwrap(),
+        &spec.train_config().unwrap(),
+        false,
+    )
+    .unwrap();
+    let test = spec.test_config().unwrap();
+    let sequences = synthetic_sequences(&test).unwrap();
+    let forest = Arc::new(forest);
+    let model = HandModel::mean();
+    let params = TrackerParams::default();
+    let k = test.params().intrinsics;
+    let mut means = Vec::new();
+    for (method, bounds) in [
+        (Method::Combined, &fixture.combined),
+        (Method::ForestOnly, &fixture.forest_only),
+        (Method::ModelOnly, &fixture.model_only),
+    ] {
+        let run = run_method(forest.clone(), &model, &params, method, &sequences, &k).unwrap();
+        let s = &run.summary;
+        eprintln!(
+            "{}: mean {:.2} mm, {:.1} % of frames within 40 mm (worst joint), {:.1} % (mean), \
+             {} no-hand, {} inits, scale {:.3}",
+            method.name(),
+            s.mean_error_mm,
+            100.0 * s.frames_within_40mm,
+            100.0 * s.frames_mean_within_40mm,
+            run.no_hand_frames,
+            run.initialisations,
+            run.final_scale
+        );
+        assert!(
+            s.mean_error_mm <= bounds.max_mean_error_mm,
+            "{}: mean joint error {:.2} mm is above the recorded {:.2} mm",
+            method.name(),
+            s.mean_error_mm,
+            bounds.max_mean_error_mm
+        );
+        assert!(
+            s.frames_within_40mm >= bounds.min_frames_within_40mm,
+            "{}: {:.3} of frames within 40 mm is below the recorded {:.3}",
+            method.name(),
+            s.frames_within_40mm,
+            bounds.min_frames_within_40mm
+        );
+        assert!(
+            s.frames_mean_within_40mm >= bounds.min_frames_mean_within_40mm,
+            "{}: {:.3} of frames with mean error within 40 mm is below the recorded {:.3}",
+            method.name(),
+            s.frames_mean_within_40mm,
+            bounds.min_frames_mean_within_40mm
+        );
+        means.push(s.mean_error_mm);
+    }
+    // The paper's claim, on our terms: the combined method beats both of its halves.
+    assert!(
+        means[0] < means[1] && means[0] < means[2],
+        "combined {:.2} mm must beat forest-only {:.2} mm and model-only {:.2} mm",
+        means[0],
+        means[1],
+        means[2]
+    );
+}
