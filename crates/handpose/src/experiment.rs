@@ -209,17 +209,28 @@ impl ExperimentSpec {
         }
     }
 
-    /// `cargo xtask demo`: the `default` forest on 40 × 50 frames, four 150-frame test
+    /// `cargo xtask demo`: a `ci` forest with more depth, trees and candidates on 200 × 30 frames (100 pixels each: more
+    /// poses and hands beat more pixels of each, see docs/forest.md), four 150-frame test
     /// sequences; a few minutes on two cores.
     pub fn demo() -> ExperimentSpec {
         ExperimentSpec {
             train_seed: 1,
-            train_sequences: 40,
-            train_frames: 50,
+            train_sequences: 200,
+            train_frames: 30,
             test_seed: 10_000,
             test_sequences: 4,
             test_frames: 150,
-            forest: handpose_forest::ForestParams::default().with_seed(1),
+            // Between `ci` and `default`: `default` takes over ten minutes on this many frames
+            // on two cores.
+            forest: handpose_forest::ForestParams {
+                trees: 3,
+                max_depth: 18,
+                pixels_per_image: 100,
+                candidate_offsets: 200,
+                thresholds: 32,
+                ..handpose_forest::ForestParams::ci()
+            }
+            .with_seed(1),
             pose: icvl_like_poses(),
         }
     }
