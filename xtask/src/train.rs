@@ -41,7 +41,7 @@ pub enum Balance {
 /// Arguments of `train`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Dataset folders (each with Depth/<seq>/ and Labels/<seq>/).
+    /// Dataset folders (each with `Depth/<seq>/` and `Labels/<seq>/`).
     #[arg(long, num_args = 1.., required = true)]
     pub data: Vec<PathBuf>,
     /// Parameter preset.
