@@ -2,6 +2,7 @@
 //! predictions in the benchmark's format and scores them as `score` does; optionally writes a
 //! markdown report with the figures, our methods beside the published ICVL results.
 
+use crate::cli::MethodArg;
 use anyhow::{Context, Result, bail};
 use handpose_depth::labels::{JointFrame, write_joint_file};
 use handpose_depth::{Dataset, IcvlSequence, Intrinsics};
@@ -14,27 +15,6 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-/// Which estimator to run (the paper's, or one of its two baselines).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum MethodArg {
-    /// Forest labels guide the rigid-body fit (the paper).
-    Combined,
-    /// Forest only: joints from the labels' centroids.
-    Forest,
-    /// Model only (Melax): nearest-body binding, no forest after the start.
-    Model,
-}
-
-impl From<MethodArg> for Method {
-    fn from(m: MethodArg) -> Method {
-        match m {
-            MethodArg::Combined => Method::Combined,
-            MethodArg::Forest => Method::ForestOnly,
-            MethodArg::Model => Method::ModelOnly,
-        }
-    }
-}
 
 /// Arguments of `eval`.
 #[derive(clap::Args)]

@@ -1,5 +1,6 @@
 //! `cargo xtask inspect PATH`: what is in a depth file, label file, sequence or recording.
 
+use crate::cli::Camera;
 use anyhow::{Context, Result, bail};
 use handpose_depth::io::{self, DepthUnit};
 use handpose_depth::labels::read_joint_file;
@@ -28,34 +29,6 @@ pub enum Format {
     Recording,
     /// A folder of frame files.
     Folder,
-}
-
-/// Camera presets for `--camera`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Camera {
-    /// ICVL (240.99, 240.96, 160, 120).
-    Icvl,
-    /// NYU Kinect (588.04, 587.08, 320, 240), y up.
-    Nyu,
-    /// MSRA (241.42, 241.42, 160, 120), y up.
-    Msra,
-    /// BigHand / HANDS2017 (475.07, 475.07, 315.94, 245.29).
-    Bighand,
-    /// RealSense SR305 of the Ondris recordings (476.01, 476.01, 313.68, 242.76); implies
-    /// 0.125 mm per unit unless --mm-per-unit says otherwise.
-    Sr305,
-}
-
-impl Camera {
-    fn intrinsics(self) -> Intrinsics {
-        match self {
-            Camera::Icvl => Intrinsics::ICVL,
-            Camera::Nyu => Intrinsics::NYU,
-            Camera::Msra => Intrinsics::MSRA,
-            Camera::Bighand => Intrinsics::BIGHAND,
-            Camera::Sr305 => Intrinsics::SR305,
-        }
-    }
 }
 
 /// Arguments of `inspect`.

@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod cli;
 mod demo;
 mod eval;
 mod inspect;

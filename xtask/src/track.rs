@@ -1,6 +1,7 @@
 //! `cargo xtask track --source SOURCE --forest FILE`: tracks a live camera or a recording, writing
 //! one JSON line per frame, overlays and a recording as asked, and stopping cleanly on Ctrl-C.
 
+use crate::cli::{Camera, MethodArg};
 use anyhow::{Context, Result, bail};
 use handpose::Pipeline;
 use handpose::depth::io::DepthUnit;
@@ -8,7 +9,7 @@ use handpose::depth::{
     DepthSource, FrameFiles, FrameFormat, IcvlSequence, Intrinsics, LabelledSource, Recorder,
     Recording,
 };
-use handpose::fit::{Method, Status};
+use handpose::fit::Status;
 use handpose::overlay::Overlay;
 use handpose::record::FrameRecord;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -17,54 +18,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
-
-/// Camera presets for sources that do not carry their intrinsics.
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum Camera {
-    /// ICVL (Intel Creative), 320x240.
-    Icvl,
-    /// NYU (Kinect 1), 640x480.
-    Nyu,
-    /// MSRA 2015, 320x240.
-    Msra,
-    /// HANDS2017 / BigHand (SR300), 640x480.
-    Bighand,
-    /// Intel RealSense SR305, 640x480.
-    Sr305,
-}
-
-impl Camera {
-    fn intrinsics(self) -> Intrinsics {
-        match self {
-            Camera::Icvl => Intrinsics::ICVL,
-            Camera::Nyu => Intrinsics::NYU,
-            Camera::Msra => Intrinsics::MSRA,
-            Camera::Bighand => Intrinsics::BIGHAND,
-            Camera::Sr305 => Intrinsics::SR305,
-        }
-    }
-}
-
-/// The estimator to run.
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum MethodArg {
-    /// Forest + rigid-body fit (the paper).
-    Combined,
-    /// Forest labels only.
-    Forest,
-    /// Rigid-body fit to the nearest bodies only (Melax).
-    Model,
-}
-
-impl From<MethodArg> for Method {
-    fn from(m: MethodArg) -> Method {
-        match m {
-            MethodArg::Combined => Method::Combined,
-            MethodArg::Forest => Method::ForestOnly,
-            MethodArg::Model => Method::ModelOnly,
-        }
-    }
-}
 
 /// Arguments of `track`.
 #[derive(clap::Args)]
@@ -114,7 +67,12 @@ pub fn open_source(
     camera: Option<Camera>,
     unit: Option<f64>,
 ) -> Result<Box<dyn DepthSource>> {
-    let unit = unit.map(DepthUnit::new).transpose()?;
+    let unit = match unit {
+        Some(u) => Some(DepthUnit::new(u)?),
+        // The SR305 recordings store 0.125 mm per unit (as `inspect --camera sr305` assumes).
+        None if camera == Some(Camera::Sr305) => Some(DepthUnit::SR305),
+        None => None,
+    };
     let (kind, arg) = spec.split_once(':').unwrap_or((spec, ""));
     Ok(match kind {
         "openni2" | "oni" => open_openni(kind, arg)?,

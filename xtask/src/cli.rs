@@ -1,0 +1,54 @@
+//! Command-line vocabulary shared by several commands.
+
+use handpose::depth::Intrinsics;
+use handpose::fit::Method;
+
+/// Camera presets for `--camera`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Camera {
+    /// ICVL (240.99, 240.96, 160, 120).
+    Icvl,
+    /// NYU Kinect (588.04, 587.08, 320, 240), y up.
+    Nyu,
+    /// MSRA (241.42, 241.42, 160, 120), y up.
+    Msra,
+    /// BigHand / HANDS2017 (475.07, 475.07, 315.94, 245.29).
+    Bighand,
+    /// RealSense SR305 of the Ondris recordings (476.01, 476.01, 313.68, 242.76); implies
+    /// 0.125 mm per unit unless --mm-per-unit says otherwise.
+    Sr305,
+}
+
+impl Camera {
+    /// The preset's intrinsics.
+    pub fn intrinsics(self) -> Intrinsics {
+        match self {
+            Camera::Icvl => Intrinsics::ICVL,
+            Camera::Nyu => Intrinsics::NYU,
+            Camera::Msra => Intrinsics::MSRA,
+            Camera::Bighand => Intrinsics::BIGHAND,
+            Camera::Sr305 => Intrinsics::SR305,
+        }
+    }
+}
+
+/// Which estimator to run (the paper's, or one of its two baselines).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Forest labels guide the rigid-body fit (the paper).
+    Combined,
+    /// Forest only: joints from the labels' centroids.
+    Forest,
+    /// Model only (Melax): nearest-body binding, no forest after the start.
+    Model,
+}
+
+impl From<MethodArg> for Method {
+    fn from(m: MethodArg) -> Method {
+        match m {
+            MethodArg::Combined => Method::Combined,
+            MethodArg::Forest => Method::ForestOnly,
+            MethodArg::Model => Method::ModelOnly,
+        }
+    }
+}
