@@ -2,7 +2,7 @@
 //! on one core and on all cores over a batch of frames.
 
 use anyhow::{Context, Result};
-use handpose::experiment::{ExperimentSpec, synthetic_sequence, train_synthetic_forest};
+use handpose::experiment::{ExperimentSpec, RunStats, synthetic_sequence, train_synthetic_forest};
 use handpose::fit::{Tracker, TrackerParams};
 use handpose::forest::Forest;
 use handpose::model::HandModel;
@@ -10,7 +10,7 @@ use handpose::synth::dataset::SynthFrame;
 use rayon::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Arguments of `bench`.
 #[derive(clap::Args)]
@@ -35,21 +35,16 @@ struct Pass {
 
 fn one_pass(tracker: &mut Tracker, frames: &[SynthFrame]) -> Result<Pass> {
     tracker.reset();
-    let mut stage = [Duration::ZERO; 3];
-    let started = Instant::now();
+    let mut run = RunStats::default();
     for f in frames {
+        let t = Instant::now();
         let hand = tracker.track(&f.depth)?;
-        stage[0] += hand.timings.segmentation;
-        stage[1] += hand.timings.forest;
-        stage[2] += hand.timings.fit;
+        run.add(t.elapsed(), &hand);
     }
-    let wall = started.elapsed().as_secs_f64();
-    let n = frames.len().max(1) as f64;
-    let ms = |d: Duration| d.as_secs_f64() * 1e3 / n;
     Ok(Pass {
-        fps: n / wall.max(1e-9),
-        stages_ms: [ms(stage[0]), ms(stage[1]), ms(stage[2])],
-        total_ms: wall * 1e3 / n,
+        fps: run.fps(),
+        stages_ms: run.ms_per_stage(),
+        total_ms: run.ms_per_frame(),
     })
 }
 

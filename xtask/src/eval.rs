@@ -4,17 +4,18 @@
 
 use crate::cli::MethodArg;
 use anyhow::{Context, Result, bail};
+use handpose::experiment::RunStats;
 use handpose_depth::labels::{JointFrame, write_joint_file};
 use handpose_depth::{Dataset, IcvlSequence, Intrinsics};
 use handpose_eval::{FrameRange, JointFormat, JointSequence, Scored, plot, score_sequences};
-use handpose_fit::{Method, Status, Tracker, TrackerParams};
+use handpose_fit::{Method, Tracker, TrackerParams};
 use handpose_forest::Forest;
 use handpose_model::HandModel;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Arguments of `eval`.
 #[derive(clap::Args)]
@@ -256,24 +257,14 @@ fn track(
     );
     bar.set_prefix(method.name());
     let mut predictions = Vec::with_capacity(range.len());
-    let mut tracking = Duration::ZERO;
-    let mut stage = [Duration::ZERO; 3];
-    let (mut no_hand, mut inits) = (0, 0);
+    let mut run = RunStats::default();
     for i in range.clone() {
         let lf = seq.load(i).with_context(|| format!("frame {i}"))?;
         let t = Instant::now();
         let hand = tracker
             .track(&lf.frame)
             .with_context(|| format!("tracking frame {i}"))?;
-        tracking += t.elapsed();
-        stage[0] += hand.timings.segmentation;
-        stage[1] += hand.timings.forest;
-        stage[2] += hand.timings.fit;
-        match hand.status {
-            Status::NoHand => no_hand += 1,
-            Status::Initialised | Status::Recovered => inits += 1,
-            Status::Tracked => {}
-        }
+        run.add(t.elapsed(), &hand);
         predictions.push(JointFrame {
             name: seq.entries()[i].name.clone(),
             joints: hand.joints_uvd.to_vec(),
@@ -281,13 +272,11 @@ fn track(
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let n = range.len().max(1) as f64;
-    let ms = |d: Duration| d.as_secs_f64() * 1e3 / n;
     let stats = Stats {
-        fps: n / tracking.as_secs_f64().max(1e-9),
-        ms_per_stage: [ms(stage[0]), ms(stage[1]), ms(stage[2])],
-        no_hand,
-        initialisations: inits,
+        fps: run.fps(),
+        ms_per_stage: run.ms_per_stage(),
+        no_hand: run.no_hand_frames(),
+        initialisations: run.initialisations(),
         final_scale: tracker.scale(),
     };
     Ok((predictions, stats))

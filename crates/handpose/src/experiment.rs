@@ -73,6 +73,64 @@ pub fn train_synthetic_forest(
     Ok(forest)
 }
 
+/// Per-frame accounting of a tracker run: time in `track` alone, time per stage, frames without
+/// a hand, and (re-)initialisations. Shared by the experiments, `cargo xtask eval` and `bench`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RunStats {
+    frames: usize,
+    tracking: Duration,
+    stage: [Duration; 3],
+    no_hand: usize,
+    initialisations: usize,
+}
+
+impl RunStats {
+    /// Counts one frame whose `track` call took `elapsed` and returned `hand`.
+    pub fn add(&mut self, elapsed: Duration, hand: &TrackedHand) {
+        self.frames += 1;
+        self.tracking += elapsed;
+        self.stage[0] += hand.timings.segmentation;
+        self.stage[1] += hand.timings.forest;
+        self.stage[2] += hand.timings.fit;
+        match hand.status {
+            Status::NoHand => self.no_hand += 1,
+            Status::Initialised | Status::Recovered => self.initialisations += 1,
+            Status::Tracked => {}
+        }
+    }
+
+    /// Frames counted.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Frames per second of `track` alone.
+    pub fn fps(&self) -> f64 {
+        self.frames as f64 / self.tracking.as_secs_f64().max(1e-9)
+    }
+
+    /// Mean milliseconds per frame in `track`.
+    pub fn ms_per_frame(&self) -> f64 {
+        self.tracking.as_secs_f64() * 1e3 / self.frames.max(1) as f64
+    }
+
+    /// Mean milliseconds per frame of segmentation + voxels, forest, and fit.
+    pub fn ms_per_stage(&self) -> [f64; 3] {
+        let n = self.frames.max(1) as f64;
+        self.stage.map(|d| d.as_secs_f64() * 1e3 / n)
+    }
+
+    /// Frames in which the tracker found no hand.
+    pub fn no_hand_frames(&self) -> usize {
+        self.no_hand
+    }
+
+    /// Frames (re-)initialised from the forest.
+    pub fn initialisations(&self) -> usize {
+        self.initialisations
+    }
+}
+
 /// One method's run over a sequence: predictions, their scores and the tracker's speed.
 #[derive(Clone, Debug)]
 pub struct MethodRun {
@@ -111,50 +169,34 @@ pub fn run_method(
         model.clone(),
         params.clone().with_method(method).check()?,
     )?;
-    let frames: Vec<&SynthFrame> = sequences.iter().flatten().collect();
-    let mut predictions = Vec::with_capacity(frames.len());
-    let mut stage = [Duration::ZERO; 3];
-    let mut total = Duration::ZERO;
-    let (mut no_hand, mut inits) = (0, 0);
-    for (i, f) in frames.iter().enumerate() {
-        if sequences
-            .iter()
-            .scan(0, |n, s| {
-                let start = *n;
-                *n += s.len();
-                Some(start)
-            })
-            .any(|start| start == i)
-        {
-            tracker.reset();
+    let total: usize = sequences.iter().map(Vec::len).sum();
+    let mut predictions = Vec::with_capacity(total);
+    let mut stats = RunStats::default();
+    for sequence in sequences {
+        tracker.reset();
+        for f in sequence {
+            let t = Instant::now();
+            let hand: TrackedHand = tracker.track(&f.depth)?;
+            stats.add(t.elapsed(), &hand);
+            predictions.push(hand.joints_uvd.to_vec());
         }
-        let t = Instant::now();
-        let hand: TrackedHand = tracker.track(&f.depth)?;
-        total += t.elapsed();
-        stage[0] += hand.timings.segmentation;
-        stage[1] += hand.timings.forest;
-        stage[2] += hand.timings.fit;
-        match hand.status {
-            Status::NoHand => no_hand += 1,
-            Status::Initialised | Status::Recovered => inits += 1,
-            Status::Tracked => {}
-        }
-        predictions.push(hand.joints_uvd.to_vec());
     }
-    let gt: Vec<Vec<Point3<f32>>> = frames.iter().map(|f| f.joints_uvd.clone()).collect();
+    let gt: Vec<Vec<Point3<f32>>> = sequences
+        .iter()
+        .flatten()
+        .map(|f| f.joints_uvd.clone())
+        .collect();
     let errors = JointErrors::from_uvd(&gt, &predictions, intrinsics)?;
     let summary = Summary::new(method.name(), "", "synthetic", 0, &errors);
-    let n = frames.len().max(1) as f64;
-    let ms = |d: Duration| d.as_secs_f64() * 1e3 / n;
     Ok(MethodRun {
         method,
         frame_mean_mm: errors.per_frame_mean(),
         predictions_uvd: predictions,
         summary,
-        fps: n / total.as_secs_f64().max(1e-9),
-        ms_per_stage: [ms(stage[0]), ms(stage[1]), ms(stage[2])],
-        no_hand_frames: no_hand,
-        initialisations: inits,
+        fps: stats.fps(),
+        ms_per_stage: stats.ms_per_stage(),
+        no_hand_frames: stats.no_hand_frames(),
+        initialisations: stats.initialisations(),
         final_scale: tracker.scale(),
     })
 }
