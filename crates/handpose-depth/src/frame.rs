@@ -94,6 +94,27 @@ impl DepthFrame {
         Some(self.depth[y as usize * self.width as usize + x as usize])
     }
 
+    /// Every `factor`-th pixel of every `factor`-th row, with the intrinsics scaled to match: a
+    /// smaller frame of the same scene (e.g. a 640×480 camera seen at 320×240). Sub-sampling,
+    /// not averaging, so that depth edges and missing readings stay as they are.
+    pub fn downsampled(&self, factor: u32) -> DepthFrame {
+        let factor = factor.max(1);
+        let (w, h) = (self.width / factor, self.height / factor);
+        let mut depth = Vec::with_capacity(w as usize * h as usize);
+        for y in 0..h {
+            let row = (y * factor) as usize * self.width as usize;
+            depth.extend((0..w).map(|x| self.depth[row + (x * factor) as usize]));
+        }
+        DepthFrame {
+            width: w,
+            height: h,
+            depth,
+            timestamp_us: self.timestamp_us,
+            index: self.index,
+            intrinsics: self.intrinsics.scaled(1.0 / factor as f32),
+        }
+    }
+
     /// Number of pixels with a reading.
     pub fn valid_count(&self) -> usize {
         self.depth.iter().filter(|&&d| d != 0).count()
@@ -219,5 +240,15 @@ mod tests {
         );
         assert_eq!(f.get(-1, 0), None);
         assert_eq!(f.get(2, 0), Some(450));
+    }
+
+    #[test]
+    fn downsampling_keeps_every_other_pixel_and_scales_the_camera() {
+        let f = DepthFrame::new(4, 2, (1..=8).collect(), Intrinsics::NYU).unwrap();
+        let h = f.downsampled(2);
+        assert_eq!((h.width(), h.height()), (2, 1));
+        assert_eq!(h.depth(), &[1, 3]);
+        assert_eq!(h.intrinsics.fx, Intrinsics::NYU.fx / 2.0);
+        assert_eq!(f.downsampled(1), f);
     }
 }

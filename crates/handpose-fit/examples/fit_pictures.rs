@@ -106,14 +106,7 @@ fn picture(
 }
 
 fn halve(f: &DepthFrame) -> DepthFrame {
-    let (w, h) = (f.width() / 2, f.height() / 2);
-    let mut d = vec![0u16; (w * h) as usize];
-    for y in 0..h {
-        for x in 0..w {
-            d[(y * w + x) as usize] = f.get(2 * x as i32, 2 * y as i32).unwrap_or(0);
-        }
-    }
-    DepthFrame::new(w, h, d, f.intrinsics.scaled(0.5)).expect("sizes match")
+    f.downsampled(2)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

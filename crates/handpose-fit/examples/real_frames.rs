@@ -19,14 +19,7 @@ fn halve(f: &DepthFrame) -> DepthFrame {
     if std::env::var("FULL").is_ok() {
         return f.clone();
     }
-    let (w, h) = (f.width() / 2, f.height() / 2);
-    let mut d = vec![0u16; (w * h) as usize];
-    for y in 0..h {
-        for x in 0..w {
-            d[(y * w + x) as usize] = f.get(2 * x as i32, 2 * y as i32).unwrap_or(0);
-        }
-    }
-    DepthFrame::new(w, h, d, f.intrinsics.scaled(0.5)).expect("sizes match")
+    f.downsampled(2)
 }
 
 fn converge(t: &mut Tracker, f: &DepthFrame, frames: usize) -> handpose_fit::TrackedHand {

@@ -3,7 +3,6 @@
 mod stick_hand;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use handpose_depth::LabelImage;
 use handpose_forest::{Forest, ForestParams, TrainingSet};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -39,18 +38,7 @@ fn inference(c: &mut Criterion) {
         forest.num_nodes()
     );
     let test = stick_hand::stick_hand(&mut rng);
-    let w = test.depth.width() as usize;
-    let pixels: Vec<(u16, u16)> = test
-        .labels
-        .labels()
-        .iter()
-        .enumerate()
-        .filter(|&(_, &l)| l != LabelImage::NONE)
-        .map(|(i, _)| ((i % w) as u16, (i / w) as u16))
-        .step_by(2)
-        .cycle()
-        .take(2000)
-        .collect();
+    let pixels = stick_hand::hand_pixels(&test, 2000);
     let mut out = vec![0.0f32; pixels.len() * forest.num_classes()];
     let mut g = c.benchmark_group("inference");
     g.throughput(Throughput::Elements(pixels.len() as u64));

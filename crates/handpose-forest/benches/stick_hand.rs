@@ -128,3 +128,21 @@ pub fn stick_hand(rng: &mut impl Rng) -> TrainingImage {
         labels: LabelImage::new(W, H, labels).expect("size"),
     }
 }
+
+/// `n` labelled pixels of `image` (every second one, repeated if there are fewer): the pixel
+/// list of a frame's hand, as the tracker hands the forest its voxels' pixels.
+#[allow(dead_code)] // shared by several targets; the tests do not time inference
+pub fn hand_pixels(image: &TrainingImage, n: usize) -> Vec<(u16, u16)> {
+    let w = image.depth.width() as usize;
+    image
+        .labels
+        .labels()
+        .iter()
+        .enumerate()
+        .filter(|&(_, &l)| l != LabelImage::NONE)
+        .map(|(i, _)| ((i % w) as u16, (i / w) as u16))
+        .step_by(2)
+        .cycle()
+        .take(n)
+        .collect()
+}

@@ -4,7 +4,6 @@
 #[path = "../benches/stick_hand.rs"]
 mod stick_hand;
 
-use handpose_depth::LabelImage;
 use handpose_forest::{Forest, ForestParams, TrainingSet};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -72,18 +71,7 @@ fn main() {
         );
 
         let test = stick_hand::stick_hand(&mut rng);
-        let w = test.depth.width() as usize;
-        let pixels: Vec<(u16, u16)> = test
-            .labels
-            .labels()
-            .iter()
-            .enumerate()
-            .filter(|&(_, &l)| l != LabelImage::NONE)
-            .map(|(i, _)| ((i % w) as u16, (i / w) as u16))
-            .step_by(2)
-            .cycle()
-            .take(2000)
-            .collect();
+        let pixels = stick_hand::hand_pixels(&test, 2000);
         let mut out = vec![0.0f32; pixels.len() * forest.num_classes()];
         let n = 500;
         let (c0, t0) = (cpu_ns(), Instant::now());
