@@ -17,8 +17,8 @@ pub enum ParamsError {
     /// No candidate offsets means no split can be found.
     #[error("candidate_offsets must be at least 1 (found 0)")]
     ZeroCandidates,
-    /// Thresholds per candidate, 1..=4096.
-    #[error("thresholds must be between 1 and 4096, found {0}")]
+    /// Thresholds per candidate, 1..=255 (training keeps a feature's bin in a byte).
+    #[error("thresholds must be between 1 and 255, found {0}")]
     Thresholds(usize),
     /// The thresholds' range in mm must be positive.
     #[error("threshold_range_mm must be at least 1 mm (found 0)")]

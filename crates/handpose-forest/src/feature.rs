@@ -10,6 +10,7 @@ pub const BACKGROUND_MM: i32 = 10_000;
 /// A feature's two offsets in pixel·metres: at depth `d` mm an offset `u` moves the probe by
 /// `u * 1000 / d` pixels.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[repr(C)]
 pub struct Offsets {
     /// First offset (column, row), pixel·metres.
     pub u: [f32; 2],

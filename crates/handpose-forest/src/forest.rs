@@ -6,19 +6,18 @@ use crate::error::{Error, Result};
 use crate::feature::{DepthView, Offsets, evaluate, inv_metres};
 use crate::params::{CheckedForestParams, ForestParams};
 use crate::train::{TrainStats, sample_pixels, train_tree};
+use crate::walk::{Group, LANES, walk};
 use handpose_depth::{DepthFrame, LabelImage};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// Pixels walked down a tree together by [`Forest::predict_pixels`].
-const LANES: usize = 8;
-
 /// Marks a leaf in [`Node::next`].
 pub(crate) const LEAF: u32 = 1 << 31;
 
-/// One node of a tree, split or leaf, 24 bytes.
+/// One node of a tree, split or leaf, 24 bytes (C layout: inference gathers its fields).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[repr(C)]
 pub struct Node {
     /// The split's offsets (unused in a leaf).
     pub offsets: Offsets,
@@ -280,38 +279,27 @@ impl Forest {
         let n = pixels.len();
         debug_assert!(n <= LANES && out.len() == n * c);
         out.fill(0.0);
-        let mut xs = [0.0f32; LANES];
-        let mut ys = [0.0f32; LANES];
-        let mut inv = [0.0f32; LANES];
+        let mut g = Group {
+            xs: [0.0; LANES],
+            ys: [0.0; LANES],
+            inv: [0.0; LANES],
+        };
         let mut valid = [false; LANES];
         for (j, &(x, y)) in pixels.iter().enumerate() {
             let d = view.raw(x as i32, y as i32);
-            xs[j] = x as f32;
-            ys[j] = y as f32;
+            g.xs[j] = x as f32;
+            g.ys[j] = y as f32;
             valid[j] = d != 0;
-            inv[j] = if d != 0 { inv_metres(d) } else { 0.0 };
+            g.inv[j] = if d != 0 { inv_metres(d) } else { 0.0 };
         }
         let scale = 1.0 / self.trees.len() as f32;
+        let mut leaf = [0u32; LANES];
         for t in &self.trees {
             let nodes = &t.nodes[..];
-            let mut idx = [0usize; LANES];
-            loop {
-                let mut open = false;
-                for j in 0..n {
-                    let node = &nodes[idx[j]];
-                    if node.next & LEAF == 0 {
-                        let f = evaluate(view, xs[j], ys[j], inv[j], &node.offsets);
-                        idx[j] = node.next as usize + usize::from(f >= node.threshold);
-                        open = true;
-                    }
-                }
-                if !open {
-                    break;
-                }
-            }
+            walk(nodes, view, &g, &mut leaf);
             for j in 0..n {
                 if valid[j] {
-                    let l = (nodes[idx[j]].next & !LEAF) as usize * c;
+                    let l = (nodes[leaf[j] as usize].next & !LEAF) as usize * c;
                     for (o, &p) in out[j * c..(j + 1) * c].iter_mut().zip(&t.leaves[l..l + c]) {
                         *o += p * scale;
                     }
@@ -348,13 +336,11 @@ impl Forest {
     /// Labels every pixel with depth (argmax); pixels without depth get [`LabelImage::NONE`].
     pub fn label_frame(&self, frame: &DepthFrame) -> LabelImage {
         let mut labels = LabelImage::filled(frame.width(), frame.height(), LabelImage::NONE);
-        let view = frame_view(frame);
         let w = frame.width() as usize;
-        let mut dist = vec![0.0f32; self.num_classes()];
-        for (i, l) in labels.labels_mut().iter_mut().enumerate() {
-            if frame.depth()[i] > 0 {
-                self.predict_one(&view, ((i % w) as u16, (i / w) as u16), &mut dist);
-                *l = argmax(&dist);
+        if w > 0 {
+            let mut buf = RowBuffers::new(self.num_classes());
+            for (y, row) in labels.labels_mut().chunks_mut(w).enumerate() {
+                self.label_row(frame, y, row, &mut buf);
             }
         }
         labels
@@ -363,28 +349,56 @@ impl Forest {
     /// [`Forest::label_frame`] in parallel over rows.
     pub fn label_frame_par(&self, frame: &DepthFrame) -> LabelImage {
         let mut labels = LabelImage::filled(frame.width(), frame.height(), LabelImage::NONE);
-        let view = frame_view(frame);
         let w = frame.width() as usize;
-        let c = self.num_classes();
         if w == 0 {
             return labels;
         }
+        let c = self.num_classes();
         labels
             .labels_mut()
             .par_chunks_mut(w)
             .enumerate()
             .for_each_init(
-                || vec![0.0f32; c],
-                |dist, (y, row)| {
-                    for (x, l) in row.iter_mut().enumerate() {
-                        if frame.depth()[y * w + x] > 0 {
-                            self.predict_one(&view, (x as u16, y as u16), dist);
-                            *l = argmax(dist);
-                        }
-                    }
-                },
+                || RowBuffers::new(c),
+                |buf, (y, row)| self.label_row(frame, y, row, buf),
             );
         labels
+    }
+
+    /// Labels row `y`'s pixels with depth, [`LANES`] at a time.
+    fn label_row(&self, frame: &DepthFrame, y: usize, row: &mut [u8], buf: &mut RowBuffers) {
+        let view = frame_view(frame);
+        let c = self.num_classes();
+        let w = row.len();
+        let depth = &frame.depth()[y * w..(y + 1) * w];
+        buf.xs.clear();
+        buf.xs.extend(
+            (0..w)
+                .filter(|&x| depth[x] > 0)
+                .map(|x| (x as u16, y as u16)),
+        );
+        for ps in buf.xs.chunks(LANES) {
+            let out = &mut buf.dist[..ps.len() * c];
+            self.predict_group(&view, ps, out);
+            for (&(x, _), d) in ps.iter().zip(out.chunks_exact(c)) {
+                row[x as usize] = argmax(d);
+            }
+        }
+    }
+}
+
+/// Scratch space of one row's labelling.
+struct RowBuffers {
+    xs: Vec<(u16, u16)>,
+    dist: Vec<f32>,
+}
+
+impl RowBuffers {
+    fn new(classes: usize) -> Self {
+        RowBuffers {
+            xs: Vec::new(),
+            dist: vec![0.0; LANES * classes],
+        }
     }
 }
 

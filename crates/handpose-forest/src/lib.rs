@@ -27,11 +27,12 @@ mod forest;
 mod model_file;
 mod params;
 mod train;
+mod walk;
 
 pub use data::{TrainingImage, TrainingSet};
 pub use error::{Error, ParamsError, Result};
 pub use feature::{BACKGROUND_MM, Offsets};
 pub use forest::{DataDescription, Forest, Header, Node, Tree, argmax};
 pub use model_file::{FORMAT_VERSION, MAGIC};
-pub use params::{CheckedForestParams, ClassBalance, ForestParams, MAX_DEPTH};
+pub use params::{CheckedForestParams, ClassBalance, ForestParams, MAX_DEPTH, MAX_THRESHOLDS};
 pub use train::TrainStats;

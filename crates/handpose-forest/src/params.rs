@@ -6,6 +6,9 @@ use serde::{Deserialize, Serialize};
 /// Deepest tree supported: node indices and the breadth-first frontier stay small.
 pub const MAX_DEPTH: usize = 32;
 
+/// Most thresholds per candidate: training keeps a feature's bin (0..=thresholds) in a byte.
+pub const MAX_THRESHOLDS: usize = 255;
+
 /// How training copes with the hand's uneven label frequencies (the forearm and palm cover most
 /// hand pixels, each finger bone 1–2 %).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -148,7 +151,7 @@ impl ForestParams {
         if self.candidate_offsets == 0 {
             return Err(ParamsError::ZeroCandidates);
         }
-        if self.thresholds == 0 || self.thresholds > 4096 {
+        if self.thresholds == 0 || self.thresholds > MAX_THRESHOLDS {
             return Err(ParamsError::Thresholds(self.thresholds));
         }
         if self.threshold_range_mm == 0 {
@@ -272,6 +275,13 @@ mod tests {
                     ..base()
                 },
                 ParamsError::Thresholds(0),
+            ),
+            (
+                ForestParams {
+                    thresholds: 256,
+                    ..base()
+                },
+                ParamsError::Thresholds(256),
             ),
             (
                 ForestParams {

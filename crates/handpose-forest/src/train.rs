@@ -4,10 +4,10 @@
 //! split partitions its node's range stably into the left then the right child's. For each
 //! level the open nodes are scored either
 //! - densely, for nodes with many samples: histograms `[node][candidate][bin][label]` of `u32`
-//!   counts, accumulated in parallel over (node, candidate tile, sample block) work items and
-//!   summed per (node, tile); the counts are integers, so the sum is exact and the result is
-//!   the same for any thread count or order. Nodes' tiles are processed in chunks that fit
-//!   `histogram_budget_bytes`;
+//!   counts, accumulated in parallel over (node, sample block) work items: a block's bins for
+//!   all the node's candidates first, then counted tile by tile into the shared histograms.
+//!   The counts are integers, so the sum is exact and the result is the same for any thread
+//!   count or order. Nodes' tiles are processed in chunks that fit `histogram_budget_bytes`;
 //! - or by sorting, for nodes with few samples, whose dense histogram would be mostly empty:
 //!   per candidate, the samples' (bin, label) keys are sorted and swept.
 //!
@@ -73,8 +73,9 @@ pub struct TrainStats {
     pub leaves: Vec<usize>,
 }
 
-/// Samples in one dense work item: small enough to spread a big node over the threads.
-const BLOCK: usize = 16 * 1024;
+/// Samples in one dense work item: their bins for a node's candidates (up to 2000 bytes a
+/// sample) stay in L2.
+const BLOCK: usize = 512;
 /// Bytes of one work item's histogram tile (kept in L2).
 const TILE_BYTES: usize = 256 * 1024;
 /// Entries of the `n ln n` table.
@@ -524,15 +525,19 @@ fn score_sorted(
     ctx: &Ctx,
 ) -> Option<Split> {
     let mut sweep = Sweep::new(ctx, total);
+    let nc = candidates.len();
+    let mut bins = vec![0u8; samples.len() * nc];
+    compute_bins(set, samples, candidates, ctx, &mut bins);
     let mut keys: Vec<u32> = Vec::with_capacity(samples.len());
     let mut best: Option<Split> = None;
     for (ci, c) in candidates.iter().enumerate() {
         keys.clear();
-        for s in samples {
-            let v = view(set, s.img);
-            let f = evaluate(&v, s.x as f32, s.y as f32, inv_metres(s.depth), &c.offsets);
-            keys.push(((bin(f, c.lo, ctx.shift, ctx.thresholds) as u32) << 8) | s.label as u32);
-        }
+        keys.extend(
+            samples
+                .iter()
+                .zip(bins.chunks_exact(nc))
+                .map(|(s, row)| ((row[ci] as u32) << 8) | s.label as u32),
+        );
         keys.sort_unstable();
         sweep.reset();
         let mut i = 0;
@@ -610,38 +615,51 @@ fn score_dense(
             .iter()
             .map(|&(_, _, n)| Mutex::new(vec![0u32; n * cand_len]))
             .collect();
-        // Work items: (slot in chunk, block start, block end).
-        let mut items: Vec<(usize, usize, usize)> = Vec::new();
+        // Runs of consecutive slots of one node: (index into `dense`, first slot, end slot).
+        let mut runs: Vec<(usize, usize, usize)> = Vec::new();
         for (si, &(d, _, _)) in chunk.iter().enumerate() {
+            match runs.last_mut() {
+                Some(r) if r.0 == d => r.2 = si + 1,
+                _ => runs.push((d, si, si + 1)),
+            }
+        }
+        // Work items: (run, block start, block end). A block's features for all the run's
+        // candidates are computed first, sample by sample, so that the probes of one sample
+        // stay in the cache (deep in a tree a node's samples come from many images, one or
+        // two each); then they are counted into each tile's histogram in turn.
+        let mut items: Vec<(usize, usize, usize)> = Vec::new();
+        for (ri, &(d, _, _)) in runs.iter().enumerate() {
             let o = frontier[splittable[dense[d]]];
             let mut b = o.start;
             while b < o.end {
                 let e = (b + BLOCK).min(o.end);
-                items.push((si, b, e));
+                items.push((ri, b, e));
                 b = e;
             }
         }
-        items
-            .par_iter()
-            .for_each_init(Vec::new, |local: &mut Vec<u32>, &(si, b, e)| {
-                let (d, c0, n) = chunk[si];
-                let o = frontier[splittable[dense[d]]];
-                let cands = &candidates[dense[d]][c0..c0 + n];
-                let whole = b == o.start && e == o.end;
-                if whole {
+        items.par_iter().enumerate().for_each_init(
+            Vec::new,
+            |bins: &mut Vec<u8>, (k, &(ri, b, e))| {
+                let (d, s0, s1) = runs[ri];
+                let c0 = chunk[s0].1;
+                let nc = chunk[s0..s1].iter().map(|&(_, _, n)| n).sum::<usize>();
+                let cands = &candidates[dense[d]][c0..c0 + nc];
+                let block = &samples[b..e];
+                bins.clear();
+                bins.resize(block.len() * nc, 0);
+                compute_bins(set, block, cands, ctx, bins);
+                // Threads working on the same node start at different tiles, so they rarely
+                // wait for each other's lock.
+                let tiles = s1 - s0;
+                for t in 0..tiles {
+                    let si = s0 + (t + k) % tiles;
+                    let (_, ct, n) = chunk[si];
                     let mut h = hists[si].lock().unwrap_or_else(|e| e.into_inner());
-                    accumulate(set, &samples[b..e], cands, ctx, &mut h);
-                } else {
-                    local.clear();
-                    local.resize(n * cand_len, 0);
-                    accumulate(set, &samples[b..e], cands, ctx, local);
-                    let mut h = hists[si].lock().unwrap_or_else(|e| e.into_inner());
-                    for (a, &x) in h.iter_mut().zip(local.iter()) {
-                        *a += x;
-                    }
+                    count_bins(block, bins, nc, ct - c0, n, ctx, &mut h);
+                    bar.inc((block.len() * n) as u64);
                 }
-                bar.inc(((e - b) * n) as u64);
-            });
+            },
+        );
         let results: Vec<Option<Split>> = chunk
             .par_iter()
             .zip(hists.into_par_iter())
@@ -679,43 +697,65 @@ fn score_dense(
     }
 }
 
-/// Adds the samples' features for the candidates to `hist` (`[candidate][bin][label]`), with
-/// AVX2 when the processor has it (bit-identical bins: the same float operations in the same
-/// order, see `accumulate_avx2`).
-fn accumulate(
-    set: &TrainingSet,
+/// Counts candidates `first..first + n` of each sample's row of `bins` (`nc` per sample) into
+/// `hist` (`[candidate][bin][label]`).
+fn count_bins(
     samples: &[Sample],
-    cands: &[Candidate],
-    ctx: &Ctx,
-    hist: &mut [u32],
-) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports AVX2 (checked above).
-        unsafe { accumulate_avx2(set, samples, cands, ctx, hist) };
-        return;
-    }
-    accumulate_scalar(set, samples, cands, ctx, hist);
-}
-
-#[inline(never)]
-fn accumulate_scalar(
-    set: &TrainingSet,
-    samples: &[Sample],
-    cands: &[Candidate],
+    bins: &[u8],
+    nc: usize,
+    first: usize,
+    n: usize,
     ctx: &Ctx,
     hist: &mut [u32],
 ) {
     let cand_len = ctx.bins() * ctx.classes;
-    let (shift, k, classes) = (ctx.shift, ctx.thresholds, ctx.classes);
-    for s in samples {
+    let hist = &mut hist[..n * cand_len];
+    for (s, row) in samples.iter().zip(bins.chunks_exact(nc)) {
+        let l = s.label as usize;
+        let row = &row[first..first + n];
+        for (c, &b) in row.iter().enumerate() {
+            hist[c * cand_len + b as usize * ctx.classes + l] += 1;
+        }
+    }
+}
+
+/// The bin of every (sample, candidate) into `bins` (`[sample][candidate]`), with AVX2 when the
+/// processor has it (bit-identical bins: the same float operations in the same order, see
+/// `compute_bins_avx2`).
+fn compute_bins(
+    set: &TrainingSet,
+    samples: &[Sample],
+    cands: &[Candidate],
+    ctx: &Ctx,
+    bins: &mut [u8],
+) {
+    debug_assert!(
+        ctx.thresholds <= crate::MAX_THRESHOLDS && bins.len() == samples.len() * cands.len()
+    );
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports AVX2 (checked above).
+        unsafe { compute_bins_avx2(set, samples, cands, ctx, bins) };
+        return;
+    }
+    compute_bins_scalar(set, samples, cands, ctx, bins);
+}
+
+#[inline(never)]
+fn compute_bins_scalar(
+    set: &TrainingSet,
+    samples: &[Sample],
+    cands: &[Candidate],
+    ctx: &Ctx,
+    bins: &mut [u8],
+) {
+    let (shift, k) = (ctx.shift, ctx.thresholds);
+    for (s, row) in samples.iter().zip(bins.chunks_exact_mut(cands.len())) {
         let v = view(set, s.img);
         let (x, y, inv) = (s.x as f32, s.y as f32, inv_metres(s.depth));
-        let l = s.label as usize;
-        for (c, cand) in cands.iter().enumerate() {
+        for (b, cand) in row.iter_mut().zip(cands) {
             let f = evaluate(&v, x, y, inv, &cand.offsets);
-            let b = bin(f, cand.lo, shift, k);
-            hist[c * cand_len + b * classes + l] += 1;
+            *b = bin(f, cand.lo, shift, k) as u8;
         }
     }
 }
@@ -723,28 +763,28 @@ fn accumulate_scalar(
 /// Eight candidates at a time: probe coordinates, bounds, gathers of the depth, bins.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn accumulate_avx2(
+unsafe fn compute_bins_avx2(
     set: &TrainingSet,
     samples: &[Sample],
     cands: &[Candidate],
     ctx: &Ctx,
-    hist: &mut [u32],
+    bins: &mut [u8],
 ) {
     use std::arch::x86_64::*;
-    let cand_len = ctx.bins() * ctx.classes;
-    let (shift, k, classes) = (ctx.shift, ctx.thresholds, ctx.classes);
-    let lanes = cands.len() / 8 * 8;
+    let (shift, k) = (ctx.shift, ctx.thresholds);
+    let nc = cands.len();
+    let lanes = nc / 8 * 8;
     // Structure of arrays for the vector part.
     let soa =
         |f: &dyn Fn(&Candidate) -> f32| -> Vec<f32> { cands[..lanes].iter().map(f).collect() };
     let (ux, uy) = (soa(&|c| c.offsets.u[0]), soa(&|c| c.offsets.u[1]));
     let (vx, vy) = (soa(&|c| c.offsets.v[0]), soa(&|c| c.offsets.v[1]));
     let lo: Vec<i32> = cands[..lanes].iter().map(|c| c.lo).collect();
-    let base: Vec<i32> = (0..lanes).map(|c| (c * cand_len) as i32).collect();
     let bias = crate::feature::BIAS;
-    // SAFETY (whole block): loads and stores use in-bounds indices of the vectors above; the
-    // gather reads 4 bytes at a u16 index that is either 0 or inside the image's crop, and the
-    // store keeps a padding 0 after the last image.
+    // SAFETY (whole block): loads use in-bounds indices of the vectors above, each store writes
+    // 8 bytes at `row + c` with `c + 8 <= lanes <= nc`; the gather reads 4 bytes at a u16
+    // index that is either 0 or inside the image's crop, and the store keeps a padding 0
+    // after the last image.
     unsafe {
         let shift_v = _mm_cvtsi32_si128(shift as i32);
         let half_bias = _mm256_set1_ps(0.5 + bias);
@@ -755,13 +795,10 @@ unsafe fn accumulate_avx2(
         let minus1 = _mm256_set1_epi32(-1);
         let one = _mm256_set1_epi32(1);
         let kmax = _mm256_set1_epi32(k as i32);
-        let classes_v = _mm256_set1_epi32(classes as i32);
-        let mut idx_out = [0i32; 8];
-        for s in samples {
+        for (s, row) in samples.iter().zip(bins.chunks_exact_mut(nc)) {
             let im = set.images[s.img as usize];
             let data = set.depth.as_ptr().add(im.start) as *const i32;
             let (x, y, inv) = (s.x as f32, s.y as f32, inv_metres(s.depth));
-            let l = s.label as usize;
             let xv = _mm256_set1_ps(x);
             let yv = _mm256_set1_ps(y);
             let invv = _mm256_set1_ps(inv);
@@ -769,7 +806,6 @@ unsafe fn accumulate_avx2(
             let y0 = _mm256_set1_epi32(im.y0 as i32);
             let wv = _mm256_set1_epi32(im.w as i32);
             let hv = _mm256_set1_epi32(im.h as i32);
-            let lv = _mm256_set1_epi32(l as i32);
             // One probe: the same operations as `feature::probe` and `DepthView::read`.
             let read = |ox: __m256, oy: __m256| -> __m256i {
                 let px = _mm256_add_ps(_mm256_add_ps(xv, _mm256_mul_ps(ox, invv)), half_bias);
@@ -786,6 +822,7 @@ unsafe fn accumulate_avx2(
                 let valid = _mm256_andnot_si256(_mm256_cmpeq_epi32(d, zero), inside);
                 _mm256_blendv_epi8(bg, d, valid)
             };
+            let out = row.as_mut_ptr();
             let mut c = 0;
             while c < lanes {
                 let a = read(
@@ -798,26 +835,23 @@ unsafe fn accumulate_avx2(
                 );
                 let f = _mm256_sub_epi32(a, b);
                 let lov = _mm256_loadu_si256(lo.as_ptr().add(c) as *const __m256i);
-                let bins =
-                    _mm256_add_epi32(_mm256_sra_epi32(_mm256_sub_epi32(f, lov), shift_v), one);
-                let bins = _mm256_min_epi32(_mm256_max_epi32(bins, zero), kmax);
-                let basev = _mm256_loadu_si256(base.as_ptr().add(c) as *const __m256i);
-                let idx = _mm256_add_epi32(
-                    _mm256_add_epi32(basev, _mm256_mullo_epi32(bins, classes_v)),
-                    lv,
+                let bv = _mm256_add_epi32(_mm256_sra_epi32(_mm256_sub_epi32(f, lov), shift_v), one);
+                let bv = _mm256_min_epi32(_mm256_max_epi32(bv, zero), kmax);
+                // 8 × i32 (each 0..=k <= 255) to 8 bytes in order.
+                let p16 = _mm256_packus_epi32(bv, bv);
+                let p8 = _mm256_packus_epi16(p16, p16);
+                let packed = _mm_unpacklo_epi32(
+                    _mm256_castsi256_si128(p8),
+                    _mm256_extracti128_si256::<1>(p8),
                 );
-                _mm256_storeu_si256(idx_out.as_mut_ptr() as *mut __m256i, idx);
-                for &i in &idx_out {
-                    *hist.get_unchecked_mut(i as usize) += 1;
-                }
+                _mm_storel_epi64(out.add(c) as *mut __m128i, packed);
                 c += 8;
             }
-            if lanes < cands.len() {
+            if lanes < nc {
                 let v = view(set, s.img);
                 for (cc, cand) in cands.iter().enumerate().skip(lanes) {
                     let f = evaluate(&v, x, y, inv, &cand.offsets);
-                    let b = bin(f, cand.lo, shift, k);
-                    hist[cc * cand_len + b * classes + l] += 1;
+                    row[cc] = bin(f, cand.lo, shift, k) as u8;
                 }
             }
         }
@@ -884,7 +918,7 @@ mod tests {
     }
 
     #[test]
-    fn vector_and_scalar_histograms_agree() {
+    fn vector_and_scalar_bins_agree() {
         use crate::{ForestParams, TrainingSet};
         use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
         // A frame with steps, holes and edges so that probes land on and off the readings.
@@ -921,14 +955,23 @@ mod tests {
             nlnn: vec![0.0; 4],
         };
         let cands = node_candidates(&p, 0, 0, &ctx);
-        let n = cands.len() * ctx.bins() * 17;
-        let (mut a, mut b) = (vec![0u32; n], vec![0u32; n]);
-        accumulate_scalar(&set, &samples, &cands, &ctx, &mut a);
-        accumulate(&set, &samples, &cands, &ctx, &mut b);
+        let n = cands.len() * samples.len();
+        let (mut a, mut b) = (vec![0u8; n], vec![0u8; n]);
+        compute_bins_scalar(&set, &samples, &cands, &ctx, &mut a);
+        compute_bins(&set, &samples, &cands, &ctx, &mut b);
         assert_eq!(a, b);
+        // Every bin occurs: probes land on the hand, off it and off the crop.
+        let mut seen = [false; 256];
+        for &x in &a {
+            seen[x as usize] = true;
+        }
+        assert!(seen[0] && seen[p.thresholds] && seen.iter().filter(|&&x| x).count() > 3);
+        // Counting a tile of the rows gives the tile's samples once per candidate.
+        let mut h = vec![0u32; 10 * ctx.bins() * 17];
+        count_bins(&samples, &a, cands.len(), 7, 10, &ctx, &mut h);
         assert_eq!(
-            a.iter().map(|&x| x as usize).sum::<usize>(),
-            samples.len() * 29
+            h.iter().map(|&x| x as usize).sum::<usize>(),
+            samples.len() * 10
         );
     }
 

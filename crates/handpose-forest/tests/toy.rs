@@ -229,3 +229,50 @@ fn frames_without_samples_are_an_error() {
     let e = Forest::train(&params, &[empty]).unwrap_err();
     assert!(matches!(e, Error::NoSamples(_)), "{e}");
 }
+
+/// The vectorised walk (`predict_pixels`, `label_frame`) against the one-pixel scalar walk
+/// (`label_pixel`), on a frame whose readings touch every border, including its very last
+/// pixel (where a 4-byte gather of a u16 would read past the end), with holes inside.
+#[test]
+fn group_walk_agrees_with_single_pixel_walk_at_borders_and_holes() {
+    let params = ForestParams {
+        max_depth: 14,
+        ..toy_params()
+    }
+    .check()
+    .unwrap();
+    let forest = Forest::train(&params, &frames(11, 20)).unwrap();
+    let mut rng = Pcg64Mcg::seed_from_u64(12);
+    let depth: Vec<u16> = (0..W * H)
+        .map(|i| {
+            if rng.random::<f32>() < 0.2 {
+                0
+            } else {
+                400 + (i % 97) as u16
+            }
+        })
+        .collect();
+    let mut depth = depth;
+    *depth.last_mut().unwrap() = 450;
+    let frame = DepthFrame::new(W, H, depth, Intrinsics::ICVL).unwrap();
+    let pixels: Vec<(u16, u16)> = (0..H as u16)
+        .flat_map(|y| (0..W as u16).map(move |x| (x, y)))
+        .collect();
+    let mut dist = vec![0.0; pixels.len() * 2];
+    forest.predict_pixels(&frame, &pixels, &mut dist);
+    let labels = forest.label_frame(&frame);
+    let mut one = [0.0f32; 2];
+    let mut checked = 0;
+    for (&(x, y), d) in pixels.iter().zip(dist.chunks(2)) {
+        let l = forest.label_pixel(&frame, x, y, &mut one);
+        assert_eq!(
+            labels.get(x as i32, y as i32),
+            Some(l.unwrap_or(LabelImage::NONE))
+        );
+        if l.is_some() {
+            assert_eq!(d, one, "pixel ({x}, {y})");
+            checked += 1;
+        }
+    }
+    assert!(checked > 3000, "{checked}");
+}

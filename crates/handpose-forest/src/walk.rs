@@ -1,0 +1,138 @@
+//! Walking a group of pixels down one tree in lockstep, to the leaves they reach: a portable
+//! version and an AVX2 one that gathers the nodes' fields and the probes' depths for eight
+//! pixels at a time. Both take the same float operations in the same order as
+//! [`crate::feature::evaluate`], so they reach the same leaves bit for bit.
+
+use crate::feature::{DepthView, evaluate};
+use crate::forest::{LEAF, Node};
+
+/// Pixels walked together: two AVX2 vectors, so that the cache misses of one hide behind the
+/// other's work (a deep tree does not fit the cache).
+pub(crate) const LANES: usize = 16;
+
+/// One group: pixel coordinates and `1 / depth_m` (0 for a pixel without depth, which then
+/// probes itself; its leaf is ignored by the caller).
+pub(crate) struct Group {
+    pub xs: [f32; LANES],
+    pub ys: [f32; LANES],
+    pub inv: [f32; LANES],
+}
+
+/// The node index of the leaf each of the first `n` pixels reaches, into `leaf`. Lanes from
+/// `n` on are walked too (with whatever the group holds there) and must be ignored.
+#[inline]
+pub(crate) fn walk(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mut [u32; LANES]) {
+    #[cfg(target_arch = "x86_64")]
+    if view.data.len() >= 2 && !nodes.is_empty() && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked above), `nodes` is not empty (a tree has a
+        // root) and the depth has at least two values.
+        unsafe { walk_avx2(nodes, view, g, leaf) };
+        return;
+    }
+    walk_scalar(nodes, view, g, leaf);
+}
+
+pub(crate) fn walk_scalar(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mut [u32; LANES]) {
+    let mut idx = [0usize; LANES];
+    loop {
+        let mut open = false;
+        for j in 0..LANES {
+            let node = &nodes[idx[j]];
+            if node.next & LEAF == 0 {
+                let f = evaluate(view, g.xs[j], g.ys[j], g.inv[j], &node.offsets);
+                idx[j] = node.next as usize + usize::from(f >= node.threshold);
+                open = true;
+            }
+        }
+        if !open {
+            break;
+        }
+    }
+    for (l, &i) in leaf.iter_mut().zip(&idx) {
+        *l = i as u32;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn walk_avx2(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mut [u32; LANES]) {
+    use std::arch::x86_64::*;
+    const _: () = assert!(std::mem::size_of::<Node>() == 24);
+    const FIELDS: i32 = 6;
+    let base = nodes.as_ptr() as *const i32;
+    let bias = crate::feature::BIAS;
+    // SAFETY (whole block): node gathers read dword `6 i + k`, k < 6, of a node index `i`
+    // that is 0 or clamped to the last node; depth gathers read the dword at a u16
+    // index clamped to `len - 2`, so both of its halves are inside the slice.
+    unsafe {
+        let half_bias = _mm256_set1_ps(0.5 + bias);
+        let bias_i = _mm256_set1_epi32(bias as i32);
+        let bg = _mm256_set1_epi32(crate::BACKGROUND_MM);
+        let mask16 = _mm256_set1_epi32(0xffff);
+        let zero = _mm256_setzero_si256();
+        let minus1 = _mm256_set1_epi32(-1);
+        let x0 = _mm256_set1_epi32(view.x0);
+        let y0 = _mm256_set1_epi32(view.y0);
+        let wv = _mm256_set1_epi32(view.w as i32);
+        let hv = _mm256_set1_epi32(view.h as i32);
+        let last_pair = _mm256_set1_epi32(view.data.len() as i32 - 2);
+        let data = view.data.as_ptr() as *const i32;
+        let fields = _mm256_set1_epi32(FIELDS);
+        let one = _mm256_set1_epi32(1);
+        let last_node = _mm256_set1_epi32(nodes.len() as i32 - 1);
+        let ld = |a: &[f32; LANES], h: usize| _mm256_loadu_ps(a.as_ptr().add(8 * h));
+        let xs = [ld(&g.xs, 0), ld(&g.xs, 1)];
+        let ys = [ld(&g.ys, 0), ld(&g.ys, 1)];
+        let inv = [ld(&g.inv, 0), ld(&g.inv, 1)];
+        // The same operations as `feature::probe` and `DepthView::read`.
+        let read = |h: usize, ox: __m256, oy: __m256| -> __m256i {
+            let px = _mm256_add_ps(_mm256_add_ps(xs[h], _mm256_mul_ps(ox, inv[h])), half_bias);
+            let py = _mm256_add_ps(_mm256_add_ps(ys[h], _mm256_mul_ps(oy, inv[h])), half_bias);
+            let lx = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_cvttps_epi32(px), bias_i), x0);
+            let ly = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_cvttps_epi32(py), bias_i), y0);
+            let inside = _mm256_and_si256(
+                _mm256_and_si256(_mm256_cmpgt_epi32(lx, minus1), _mm256_cmpgt_epi32(wv, lx)),
+                _mm256_and_si256(_mm256_cmpgt_epi32(ly, minus1), _mm256_cmpgt_epi32(hv, ly)),
+            );
+            let idx = _mm256_and_si256(_mm256_add_epi32(_mm256_mullo_epi32(ly, wv), lx), inside);
+            let pair = _mm256_min_epi32(idx, last_pair);
+            let shift = _mm256_slli_epi32(_mm256_sub_epi32(idx, pair), 4);
+            let d = _mm256_i32gather_epi32::<2>(data, pair);
+            let d = _mm256_and_si256(_mm256_srlv_epi32(d, shift), mask16);
+            let valid = _mm256_andnot_si256(_mm256_cmpeq_epi32(d, zero), inside);
+            _mm256_blendv_epi8(bg, d, valid)
+        };
+        let mut idx = [zero, zero];
+        let mut open = [true, true];
+        while open[0] | open[1] {
+            for h in 0..2 {
+                if !open[h] {
+                    continue;
+                }
+                let f0 = _mm256_mullo_epi32(idx[h], fields);
+                let next = _mm256_i32gather_epi32::<4>(base.add(5), f0);
+                // LEAF is the sign bit.
+                let is_leaf = _mm256_cmpgt_epi32(zero, next);
+                if _mm256_movemask_ps(_mm256_castsi256_ps(is_leaf)) == 0xff {
+                    open[h] = false;
+                    continue;
+                }
+                let ux = _mm256_i32gather_ps::<4>(base as *const f32, f0);
+                let uy = _mm256_i32gather_ps::<4>(base.add(1) as *const f32, f0);
+                let vx = _mm256_i32gather_ps::<4>(base.add(2) as *const f32, f0);
+                let vy = _mm256_i32gather_ps::<4>(base.add(3) as *const f32, f0);
+                let thr = _mm256_i32gather_epi32::<4>(base.add(4), f0);
+                let f = _mm256_sub_epi32(read(h, ux, uy), read(h, vx, vy));
+                // Right child (next + 1) when f >= threshold, i.e. not threshold > f.
+                let left = _mm256_cmpgt_epi32(thr, f);
+                let child = _mm256_add_epi32(next, _mm256_andnot_si256(left, one));
+                // Clamped so that even a tree built by hand with bad indices cannot make the
+                // gathers read outside it.
+                let child = _mm256_min_epu32(child, last_node);
+                idx[h] = _mm256_blendv_epi8(child, idx[h], is_leaf);
+            }
+        }
+        _mm256_storeu_si256(leaf.as_mut_ptr() as *mut __m256i, idx[0]);
+        _mm256_storeu_si256(leaf.as_mut_ptr().add(8) as *mut __m256i, idx[1]);
+    }
+}
