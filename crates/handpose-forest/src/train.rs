@@ -610,11 +610,21 @@ fn score_dense(
     let budget_slots = (p.histogram_budget_bytes / (tile * cand_len * 4)).max(1);
     // Per dense node: best over its slots, merged in slot order.
     let mut node_best: Vec<Option<Split>> = vec![None; dense.len()];
+    // Allocated once and cleared per chunk: fresh allocations of this size are fresh pages, and
+    // deep in a tree, with thousands of nodes a level, their page faults cost more than the
+    // counting.
+    let mut hists: Vec<Mutex<Vec<u32>>> = (0..budget_slots.min(slots.len()))
+        .map(|_| Mutex::new(Vec::new()))
+        .collect();
     for chunk in slots.chunks(budget_slots) {
-        let hists: Vec<Mutex<Vec<u32>>> = chunk
-            .iter()
-            .map(|&(_, _, n)| Mutex::new(vec![0u32; n * cand_len]))
-            .collect();
+        hists[..chunk.len()]
+            .par_iter_mut()
+            .zip(chunk)
+            .for_each(|(h, &(_, _, n))| {
+                let h = h.get_mut().unwrap_or_else(|e| e.into_inner());
+                h.clear();
+                h.resize(n * cand_len, 0);
+            });
         // Runs of consecutive slots of one node: (index into `dense`, first slot, end slot).
         let mut runs: Vec<(usize, usize, usize)> = Vec::new();
         for (si, &(d, _, _)) in chunk.iter().enumerate() {
@@ -662,9 +672,9 @@ fn score_dense(
         );
         let results: Vec<Option<Split>> = chunk
             .par_iter()
-            .zip(hists.into_par_iter())
+            .zip(hists.par_iter_mut())
             .map(|(&(d, c0, n), h)| {
-                let h = h.into_inner().unwrap_or_else(|e| e.into_inner());
+                let h = h.get_mut().unwrap_or_else(|e| e.into_inner());
                 let i = splittable[dense[d]];
                 let mut sweep = Sweep::new(ctx, &totals[i]);
                 let mut best: Option<Split> = None;
