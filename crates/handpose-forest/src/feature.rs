@@ -107,6 +107,86 @@ pub(crate) fn evaluate(view: &DepthView, x: f32, y: f32, inv_m: f32, o: &Offsets
     a - b
 }
 
+/// Eq. 1's probes for eight lanes at once with AVX2, shared by training and inference: the same
+/// float operations in the same order as [`probe`] and [`DepthView::read`], so the vector code
+/// gives the scalar code's values bit for bit.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx2 {
+    use std::arch::x86_64::*;
+
+    /// Eight pixels (coordinates, `1 / depth_m`) and the depth window their probes read.
+    #[derive(Clone, Copy)]
+    pub(crate) struct Probes {
+        pub x: __m256,
+        pub y: __m256,
+        pub inv: __m256,
+        pub x0: __m256i,
+        pub y0: __m256i,
+        pub w: __m256i,
+        pub h: __m256i,
+        /// The window's depth as dwords (a gather reads 4 bytes at a u16 index).
+        pub data: *const i32,
+        /// The last u16 index a 4-byte read may start at, when the depth has no padding after
+        /// its last value (see [`Probes::read`]).
+        pub last_pair: __m256i,
+    }
+
+    impl Probes {
+        /// The depth each lane's probe at offset (`ox`, `oy`) reads. With `CLAMP` the 4-byte
+        /// gather starts at most at `last_pair` and shifts the wanted half down, for depth
+        /// without padding; without it the caller guarantees a readable u16 after every value.
+        ///
+        /// # Safety
+        /// AVX2 must be available, and `data` must be readable at every index `0..w·h` (plus
+        /// one u16 of padding without `CLAMP`).
+        #[target_feature(enable = "avx2")]
+        #[inline]
+        pub unsafe fn read<const CLAMP: bool>(&self, ox: __m256, oy: __m256) -> __m256i {
+            let bias = super::BIAS;
+            let half_bias = _mm256_set1_ps(0.5 + bias);
+            let bias_i = _mm256_set1_epi32(bias as i32);
+            let minus1 = _mm256_set1_epi32(-1);
+            let zero = _mm256_setzero_si256();
+            let px = _mm256_add_ps(
+                _mm256_add_ps(self.x, _mm256_mul_ps(ox, self.inv)),
+                half_bias,
+            );
+            let py = _mm256_add_ps(
+                _mm256_add_ps(self.y, _mm256_mul_ps(oy, self.inv)),
+                half_bias,
+            );
+            let lx = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_cvttps_epi32(px), bias_i), self.x0);
+            let ly = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_cvttps_epi32(py), bias_i), self.y0);
+            let inside = _mm256_and_si256(
+                _mm256_and_si256(
+                    _mm256_cmpgt_epi32(lx, minus1),
+                    _mm256_cmpgt_epi32(self.w, lx),
+                ),
+                _mm256_and_si256(
+                    _mm256_cmpgt_epi32(ly, minus1),
+                    _mm256_cmpgt_epi32(self.h, ly),
+                ),
+            );
+            let idx =
+                _mm256_and_si256(_mm256_add_epi32(_mm256_mullo_epi32(ly, self.w), lx), inside);
+            // SAFETY: `idx` is 0 or inside the window (masked above); the caller guarantees
+            // the 4 bytes read from it (or from the clamped start) are readable.
+            let d = unsafe {
+                if CLAMP {
+                    let pair = _mm256_min_epi32(idx, self.last_pair);
+                    let shift = _mm256_slli_epi32(_mm256_sub_epi32(idx, pair), 4);
+                    _mm256_srlv_epi32(_mm256_i32gather_epi32::<2>(self.data, pair), shift)
+                } else {
+                    _mm256_i32gather_epi32::<2>(self.data, idx)
+                }
+            };
+            let d = _mm256_and_si256(d, _mm256_set1_epi32(0xffff));
+            let valid = _mm256_andnot_si256(_mm256_cmpeq_epi32(d, zero), inside);
+            _mm256_blendv_epi8(_mm256_set1_epi32(crate::BACKGROUND_MM), d, valid)
+        }
+    }
+}
+
 /// `1 / depth_in_m` for a depth in mm.
 #[inline(always)]
 pub(crate) fn inv_metres(depth_mm: u16) -> f32 {

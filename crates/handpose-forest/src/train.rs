@@ -14,6 +14,8 @@
 //! Both feed the same sweep, which finds the threshold of least weighted child entropy.
 
 use crate::data::{TrainingSet, mix};
+#[cfg(target_arch = "x86_64")]
+use crate::feature::avx2::Probes;
 use crate::feature::{DepthView, Offsets, evaluate, inv_metres};
 use crate::forest::{Node, Tree};
 use crate::params::{CheckedForestParams, ClassBalance};
@@ -790,48 +792,30 @@ unsafe fn compute_bins_avx2(
     let (ux, uy) = (soa(&|c| c.offsets.u[0]), soa(&|c| c.offsets.u[1]));
     let (vx, vy) = (soa(&|c| c.offsets.v[0]), soa(&|c| c.offsets.v[1]));
     let lo: Vec<i32> = cands[..lanes].iter().map(|c| c.lo).collect();
-    let bias = crate::feature::BIAS;
     // SAFETY (whole block): loads use in-bounds indices of the vectors above, each store writes
-    // 8 bytes at `row + c` with `c + 8 <= lanes <= nc`; the gather reads 4 bytes at a u16
-    // index that is either 0 or inside the image's crop, and the store keeps a padding 0
-    // after the last image.
+    // 8 bytes at `row + c` with `c + 8 <= lanes <= nc`; the depth reads gather 4 bytes at a
+    // u16 index that is either 0 or inside the image's crop, and the store keeps a padding 0
+    // after the last image (so `read::<false>` needs no clamp).
     unsafe {
         let shift_v = _mm_cvtsi32_si128(shift as i32);
-        let half_bias = _mm256_set1_ps(0.5 + bias);
-        let bias_i = _mm256_set1_epi32(bias as i32);
-        let bg = _mm256_set1_epi32(crate::BACKGROUND_MM);
-        let mask16 = _mm256_set1_epi32(0xffff);
         let zero = _mm256_setzero_si256();
-        let minus1 = _mm256_set1_epi32(-1);
         let one = _mm256_set1_epi32(1);
         let kmax = _mm256_set1_epi32(k as i32);
         for (s, row) in samples.iter().zip(bins.chunks_exact_mut(nc)) {
             let im = set.images[s.img as usize];
-            let data = set.depth.as_ptr().add(im.start) as *const i32;
             let (x, y, inv) = (s.x as f32, s.y as f32, inv_metres(s.depth));
-            let xv = _mm256_set1_ps(x);
-            let yv = _mm256_set1_ps(y);
-            let invv = _mm256_set1_ps(inv);
-            let x0 = _mm256_set1_epi32(im.x0 as i32);
-            let y0 = _mm256_set1_epi32(im.y0 as i32);
-            let wv = _mm256_set1_epi32(im.w as i32);
-            let hv = _mm256_set1_epi32(im.h as i32);
-            // One probe: the same operations as `feature::probe` and `DepthView::read`.
-            let read = |ox: __m256, oy: __m256| -> __m256i {
-                let px = _mm256_add_ps(_mm256_add_ps(xv, _mm256_mul_ps(ox, invv)), half_bias);
-                let py = _mm256_add_ps(_mm256_add_ps(yv, _mm256_mul_ps(oy, invv)), half_bias);
-                let lx = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_cvttps_epi32(px), bias_i), x0);
-                let ly = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_cvttps_epi32(py), bias_i), y0);
-                let inside = _mm256_and_si256(
-                    _mm256_and_si256(_mm256_cmpgt_epi32(lx, minus1), _mm256_cmpgt_epi32(wv, lx)),
-                    _mm256_and_si256(_mm256_cmpgt_epi32(ly, minus1), _mm256_cmpgt_epi32(hv, ly)),
-                );
-                let idx =
-                    _mm256_and_si256(_mm256_add_epi32(_mm256_mullo_epi32(ly, wv), lx), inside);
-                let d = _mm256_and_si256(_mm256_i32gather_epi32::<2>(data, idx), mask16);
-                let valid = _mm256_andnot_si256(_mm256_cmpeq_epi32(d, zero), inside);
-                _mm256_blendv_epi8(bg, d, valid)
+            let probes = Probes {
+                x: _mm256_set1_ps(x),
+                y: _mm256_set1_ps(y),
+                inv: _mm256_set1_ps(inv),
+                x0: _mm256_set1_epi32(im.x0 as i32),
+                y0: _mm256_set1_epi32(im.y0 as i32),
+                w: _mm256_set1_epi32(im.w as i32),
+                h: _mm256_set1_epi32(im.h as i32),
+                data: set.depth.as_ptr().add(im.start) as *const i32,
+                last_pair: zero,
             };
+            let read = |ox: __m256, oy: __m256| probes.read::<false>(ox, oy);
             let out = row.as_mut_ptr();
             let mut c = 0;
             while c < lanes {

@@ -3,6 +3,8 @@
 //! pixels at a time. Both take the same float operations in the same order as
 //! [`crate::feature::evaluate`], so they reach the same leaves bit for bit.
 
+#[cfg(target_arch = "x86_64")]
+use crate::feature::avx2::Probes;
 use crate::feature::{DepthView, evaluate};
 use crate::forest::{LEAF, Node};
 
@@ -60,48 +62,27 @@ unsafe fn walk_avx2(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mut [u32
     const _: () = assert!(std::mem::size_of::<Node>() == 24);
     const FIELDS: i32 = 6;
     let base = nodes.as_ptr() as *const i32;
-    let bias = crate::feature::BIAS;
     // SAFETY (whole block): node gathers read dword `6 i + k`, k < 6, of a node index `i`
-    // that is 0 or clamped to the last node; depth gathers read the dword at a u16
-    // index clamped to `len - 2`, so both of its halves are inside the slice.
+    // that is 0 or clamped to the last node; depth reads are clamped (`read::<true>`) so both
+    // halves of every 4-byte gather are inside the slice.
     unsafe {
-        let half_bias = _mm256_set1_ps(0.5 + bias);
-        let bias_i = _mm256_set1_epi32(bias as i32);
-        let bg = _mm256_set1_epi32(crate::BACKGROUND_MM);
-        let mask16 = _mm256_set1_epi32(0xffff);
         let zero = _mm256_setzero_si256();
-        let minus1 = _mm256_set1_epi32(-1);
-        let x0 = _mm256_set1_epi32(view.x0);
-        let y0 = _mm256_set1_epi32(view.y0);
-        let wv = _mm256_set1_epi32(view.w as i32);
-        let hv = _mm256_set1_epi32(view.h as i32);
-        let last_pair = _mm256_set1_epi32(view.data.len() as i32 - 2);
-        let data = view.data.as_ptr() as *const i32;
         let fields = _mm256_set1_epi32(FIELDS);
         let one = _mm256_set1_epi32(1);
         let last_node = _mm256_set1_epi32(nodes.len() as i32 - 1);
         let ld = |a: &[f32; LANES], h: usize| _mm256_loadu_ps(a.as_ptr().add(8 * h));
-        let xs = [ld(&g.xs, 0), ld(&g.xs, 1)];
-        let ys = [ld(&g.ys, 0), ld(&g.ys, 1)];
-        let inv = [ld(&g.inv, 0), ld(&g.inv, 1)];
-        // The same operations as `feature::probe` and `DepthView::read`.
-        let read = |h: usize, ox: __m256, oy: __m256| -> __m256i {
-            let px = _mm256_add_ps(_mm256_add_ps(xs[h], _mm256_mul_ps(ox, inv[h])), half_bias);
-            let py = _mm256_add_ps(_mm256_add_ps(ys[h], _mm256_mul_ps(oy, inv[h])), half_bias);
-            let lx = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_cvttps_epi32(px), bias_i), x0);
-            let ly = _mm256_sub_epi32(_mm256_sub_epi32(_mm256_cvttps_epi32(py), bias_i), y0);
-            let inside = _mm256_and_si256(
-                _mm256_and_si256(_mm256_cmpgt_epi32(lx, minus1), _mm256_cmpgt_epi32(wv, lx)),
-                _mm256_and_si256(_mm256_cmpgt_epi32(ly, minus1), _mm256_cmpgt_epi32(hv, ly)),
-            );
-            let idx = _mm256_and_si256(_mm256_add_epi32(_mm256_mullo_epi32(ly, wv), lx), inside);
-            let pair = _mm256_min_epi32(idx, last_pair);
-            let shift = _mm256_slli_epi32(_mm256_sub_epi32(idx, pair), 4);
-            let d = _mm256_i32gather_epi32::<2>(data, pair);
-            let d = _mm256_and_si256(_mm256_srlv_epi32(d, shift), mask16);
-            let valid = _mm256_andnot_si256(_mm256_cmpeq_epi32(d, zero), inside);
-            _mm256_blendv_epi8(bg, d, valid)
+        let half = |h: usize| Probes {
+            x: ld(&g.xs, h),
+            y: ld(&g.ys, h),
+            inv: ld(&g.inv, h),
+            x0: _mm256_set1_epi32(view.x0),
+            y0: _mm256_set1_epi32(view.y0),
+            w: _mm256_set1_epi32(view.w as i32),
+            h: _mm256_set1_epi32(view.h as i32),
+            data: view.data.as_ptr() as *const i32,
+            last_pair: _mm256_set1_epi32(view.data.len() as i32 - 2),
         };
+        let probes = [half(0), half(1)];
         let mut idx = [zero, zero];
         let mut open = [true, true];
         while open[0] | open[1] {
@@ -122,7 +103,8 @@ unsafe fn walk_avx2(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mut [u32
                 let vx = _mm256_i32gather_ps::<4>(base.add(2) as *const f32, f0);
                 let vy = _mm256_i32gather_ps::<4>(base.add(3) as *const f32, f0);
                 let thr = _mm256_i32gather_epi32::<4>(base.add(4), f0);
-                let f = _mm256_sub_epi32(read(h, ux, uy), read(h, vx, vy));
+                let p = &probes[h];
+                let f = _mm256_sub_epi32(p.read::<true>(ux, uy), p.read::<true>(vx, vy));
                 // Right child (next + 1) when f >= threshold, i.e. not threshold > f.
                 let left = _mm256_cmpgt_epi32(thr, f);
                 let child = _mm256_add_epi32(next, _mm256_andnot_si256(left, one));
