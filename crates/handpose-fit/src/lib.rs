@@ -17,6 +17,7 @@ mod align;
 mod convert;
 mod error;
 pub mod fit;
+pub mod refine;
 mod tracker;
 pub mod world;
 

@@ -1,0 +1,183 @@
+//! The pose as a parameter vector: the palm's rigid motion and every joint axis the model's
+//! limits leave free.
+
+use handpose_model::{Bone, HandModel, HandPose, Joint, JointAngles};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+/// Parameters of the palm's rigid motion: translation x y z, then rotation about x y z.
+pub const ROOT_DOFS: usize = 6;
+/// At most every axis of every joint.
+pub const MAX_DOFS: usize = ROOT_DOFS + 3 * Joint::COUNT;
+/// An axis whose range is narrower than this (rad) is locked: twist everywhere, abduction of
+/// the interphalangeal joints.
+const LOCKED: f32 = 1e-3;
+
+/// One free joint axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct JointDof {
+    /// The joint.
+    pub joint: usize,
+    /// 0 flexion, 1 abduction, 2 twist.
+    pub axis: usize,
+}
+
+/// Which parameters exist for a model and which of them move each bone.
+#[derive(Clone, Debug)]
+pub struct DofLayout {
+    joint_dofs: Vec<JointDof>,
+    /// Parameter index of each joint axis, `None` when locked.
+    index: [[Option<usize>; 3]; Joint::COUNT],
+    /// For each bone, the parameters that move it: the root's six, then its chain's joints.
+    moving: [Vec<usize>; Bone::COUNT],
+}
+
+impl DofLayout {
+    /// The layout of `model`: an axis is free when its limits allow more than a milliradian.
+    pub fn new(model: &HandModel) -> DofLayout {
+        let mut joint_dofs = Vec::new();
+        let mut index = [[None; 3]; Joint::COUNT];
+        for (j, spec) in model.joints.iter().enumerate() {
+            for axis in 0..3 {
+                if spec.limits.max[axis] - spec.limits.min[axis] > LOCKED {
+                    index[j][axis] = Some(ROOT_DOFS + joint_dofs.len());
+                    joint_dofs.push(JointDof { joint: j, axis });
+                }
+            }
+        }
+        // The pose's root is the palm: the forearm hangs from it through the wrist, every
+        // other bone through the joints of its chain up to (not including) the wrist.
+        let moving = std::array::from_fn(|b| {
+            let mut v: Vec<usize> = (0..ROOT_DOFS).collect();
+            let bone = Bone::from_index(b).expect("17 bones");
+            if bone == Bone::Forearm {
+                v.extend(index[Joint::Wrist.index()].iter().flatten());
+            } else {
+                let mut bone = bone;
+                while let Some(j) = bone.parent_joint().filter(|&j| j != Joint::Wrist) {
+                    v.extend(index[j.index()].iter().flatten());
+                    bone = j.parent();
+                }
+            }
+            v.sort_unstable();
+            v
+        });
+        DofLayout {
+            joint_dofs,
+            index,
+            moving,
+        }
+    }
+
+    /// Number of parameters.
+    pub fn len(&self) -> usize {
+        ROOT_DOFS + self.joint_dofs.len()
+    }
+
+    /// Never empty: the root's six are always there.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Index of the first joint parameter (after the root's six).
+    pub fn dofs_offset(&self) -> usize {
+        ROOT_DOFS
+    }
+
+    /// The free joint axes, in parameter order after the root's six.
+    pub fn joint_dofs(&self) -> &[JointDof] {
+        &self.joint_dofs
+    }
+
+    /// The parameter of `joint`'s `axis`, if free.
+    pub fn index(&self, joint: Joint, axis: usize) -> Option<usize> {
+        self.index[joint.index()][axis]
+    }
+
+    /// The parameters that move `bone`, ascending.
+    pub fn moving(&self, bone: usize) -> &[usize] {
+        &self.moving[bone]
+    }
+}
+
+/// A pose in parameter form: the palm's isometry and every joint's three angles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseParams {
+    /// The palm's world pose.
+    pub root: Isometry3<f32>,
+    /// `[flex, abd, twist]` per joint, radians.
+    pub angles: [[f32; 3]; Joint::COUNT],
+}
+
+impl PoseParams {
+    /// The parameters of `pose` (angles read back per axis, clamped into the limits).
+    pub fn from_pose(model: &HandModel, pose: &HandPose) -> PoseParams {
+        let mut p = PoseParams {
+            root: pose.root,
+            angles: pose
+                .joints
+                .map(|q| JointAngles::from_rotation(&q).to_array()),
+        };
+        p.clamp(model);
+        p
+    }
+
+    /// The pose these parameters stand for.
+    pub fn to_pose(&self) -> HandPose {
+        HandPose {
+            root: self.root,
+            joints: self
+                .angles
+                .map(|a| JointAngles::from_array(a).to_rotation()),
+        }
+    }
+
+    /// These parameters moved on by `fraction` of the motion from `before` to them (palm
+    /// translation and rotation, every angle), clamped into the limits.
+    pub fn extrapolated(
+        &self,
+        before: &PoseParams,
+        fraction: f32,
+        model: &HandModel,
+    ) -> PoseParams {
+        // The palm turns about its own origin, which moves on by its own displacement.
+        let turn = self.root.rotation * before.root.rotation.inverse();
+        let rotation = UnitQuaternion::identity().slerp(&turn, fraction) * self.root.rotation;
+        let origin = self.root.translation.vector;
+        let translation = origin + (origin - before.root.translation.vector) * fraction;
+        let mut out = PoseParams {
+            root: Isometry3::from_parts(Translation3::from(translation), rotation),
+            angles: std::array::from_fn(|j| {
+                std::array::from_fn(|k| {
+                    self.angles[j][k] + fraction * (self.angles[j][k] - before.angles[j][k])
+                })
+            }),
+        };
+        out.clamp(model);
+        out
+    }
+
+    /// Every angle into its joint's limits.
+    pub fn clamp(&mut self, model: &HandModel) {
+        for (a, spec) in self.angles.iter_mut().zip(&model.joints) {
+            for k in 0..3 {
+                a[k] = a[k].clamp(spec.limits.min[k], spec.limits.max[k]);
+            }
+        }
+    }
+
+    /// Applies a step `delta` (root translation, root rotation about the palm's origin as a
+    /// rotation vector, then the joint axes in layout order) and clamps into the limits.
+    pub fn apply(&mut self, layout: &DofLayout, delta: &[f64], model: &HandModel) {
+        let t = Vector3::new(delta[0], delta[1], delta[2]).cast::<f32>();
+        let w = Vector3::new(delta[3], delta[4], delta[5]).cast::<f32>();
+        let rotation = UnitQuaternion::from_scaled_axis(w) * self.root.rotation;
+        self.root = Isometry3::from_parts(
+            Translation3::from(self.root.translation.vector + t),
+            rotation,
+        );
+        for (i, d) in layout.joint_dofs().iter().enumerate() {
+            self.angles[d.joint][d.axis] += delta[ROOT_DOFS + i] as f32;
+        }
+        self.clamp(model);
+    }
+}

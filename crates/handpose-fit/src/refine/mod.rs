@@ -1,0 +1,561 @@
+//! A joint-space refinement of the pose: articulated ICP solved by Levenberg–Marquardt.
+//!
+//! Beyond the paper, after htrack (Tagliasacchi et al. 2015) and Sridhar et al. 2015: the
+//! pose is its ~29 free parameters (the palm's six, the wrist, the thumb, four per finger;
+//! locked axes stay locked), the energy is
+//!
+//! - **data → model**: every labelled point against its bone's hull, point-to-plane, Huber
+//!   robust, weighted by the forest's probability (the forearm down-weighted, its cut end
+//!   ignored);
+//! - **model → data**: samples on each bone kept inside the hand's silhouette and behind the
+//!   observed surface ([`silhouette`]);
+//! - **priors**: the previous frame's angles (hard for occluded bones), DIP–PIP coupling
+//!   ([`priors`]); joint limits by clamping every step;
+//!
+//! and each frame runs a few Gauss–Newton steps with analytic Jacobians of the forward
+//! kinematics ([`jacobian`]) from the previous frame's pose. Forward kinematics of the
+//! parameters is the output, so the joints never pull apart.
+
+pub mod dofs;
+pub mod jacobian;
+pub mod normal_equations;
+pub mod placement;
+pub mod priors;
+pub mod silhouette;
+pub mod surface;
+
+use crate::{Error, Result};
+use dofs::{DofLayout, MAX_DOFS, PoseParams};
+use handpose_depth::DepthFrame;
+use handpose_model::{Bone, HandModel, HandPose};
+use jacobian::Kinematics;
+use nalgebra::{Isometry3, Point3, Vector3};
+use normal_equations::NormalEquations;
+use placement::Placement;
+use priors::PriorWeights;
+use silhouette::{SampleTerm, Silhouette};
+use surface::HullPlanes;
+
+/// Settings of the refinement, unchecked; [`RefineParams::check`] validates them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RefineParams {
+    /// Gauss–Newton steps per tracked frame.
+    pub iterations: usize,
+    /// Steps after an initialisation.
+    pub init_iterations: usize,
+    /// Residuals beyond this (mm) count linearly, not quadratically (Huber).
+    pub huber_mm: f32,
+    /// Weight of a forearm point relative to a hand point: the forearm is cut at a varying
+    /// length by the segmentation and is the least reliable body.
+    pub forearm_weight: f32,
+    /// At most this many points per bone take part (an even subsample of more), so that the
+    /// big palm and forearm do not drown the fingers, and a frame's cost is bounded.
+    pub points_per_bone: usize,
+    /// Weight of the pull of each labelled bone's centroid towards its labels' centroid, at
+    /// the start of an initialisation; it fades to nothing over the initialisation's steps.
+    /// The point-to-plane terms alone have a narrow basin; the centroids' is wide.
+    pub centroid_weight: f32,
+    /// The same pull while tracking, only beyond `centroid_slack_mm`: it never biases a fit
+    /// that is right (the labels' centroid is that of the visible part only), but it pulls a
+    /// bone out of a wrong basin, such as a finger curled where the labels lie straight.
+    pub centroid_tracking_weight: f32,
+    /// See `centroid_tracking_weight` (mm).
+    pub centroid_slack_mm: f32,
+    /// Weight of one silhouette sample (relative to one data point).
+    pub silhouette_weight: f32,
+    /// Weight of one free-space sample.
+    pub free_space_weight: f32,
+    /// The prior terms.
+    pub priors: PriorWeights,
+    /// Levenberg–Marquardt damping relative to the diagonal, at the start of a frame.
+    pub damping: f32,
+    /// A step whose largest change is below this (mm, or mrad for angles) ends the frame.
+    pub settle: f32,
+    /// Fraction of the last frame's motion (palm and joint angles) carried into the next
+    /// frame's starting pose: the momentum the rigid-body simulation has, as a prediction.
+    pub momentum: f32,
+    /// A tracked frame whose labelled points lie farther than this from their bones (RMS, mm)
+    /// also tries a fresh initialisation and keeps whichever explains the data better.
+    pub recover_rms_mm: f32,
+}
+
+impl Default for RefineParams {
+    fn default() -> Self {
+        RefineParams {
+            iterations: 10,
+            init_iterations: 40,
+            huber_mm: 5.0,
+            forearm_weight: 0.3,
+            points_per_bone: 32,
+            centroid_weight: 4.0,
+            centroid_tracking_weight: 1.0,
+            centroid_slack_mm: 10.0,
+            silhouette_weight: 2.0,
+            free_space_weight: 2.0,
+            priors: PriorWeights {
+                temporal: 3.0,
+                temporal_hidden: 5.0,
+                coupling: 20.0,
+                dip_pip_ratio: 0.67,
+            },
+            damping: 1e-3,
+            settle: 0.01,
+            momentum: 0.5,
+            recover_rms_mm: 4.0,
+        }
+    }
+}
+
+/// [`RefineParams`] that passed [`RefineParams::check`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidRefineParams(RefineParams);
+
+impl ValidRefineParams {
+    /// The settings.
+    pub fn get(&self) -> &RefineParams {
+        &self.0
+    }
+}
+
+impl RefineParams {
+    /// Validates every parameter; the error names the first that is out of range.
+    pub fn check(self) -> Result<ValidRefineParams> {
+        let bad = |name: &'static str, message: String| Err(Error::Param { name, message });
+        let p = &self.priors;
+        for (name, x) in [
+            ("refine.huber_mm", self.huber_mm),
+            ("refine.forearm_weight", self.forearm_weight),
+            ("refine.silhouette_weight", self.silhouette_weight),
+            ("refine.free_space_weight", self.free_space_weight),
+            ("refine.centroid_weight", self.centroid_weight),
+            (
+                "refine.centroid_tracking_weight",
+                self.centroid_tracking_weight,
+            ),
+            ("refine.centroid_slack_mm", self.centroid_slack_mm),
+            ("refine.priors.temporal", p.temporal),
+            ("refine.priors.temporal_hidden", p.temporal_hidden),
+            ("refine.priors.coupling", p.coupling),
+            ("refine.priors.dip_pip_ratio", p.dip_pip_ratio),
+            ("refine.damping", self.damping),
+            ("refine.settle", self.settle),
+            ("refine.momentum", self.momentum),
+            ("refine.recover_rms_mm", self.recover_rms_mm),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return bad(name, format!("{x} is not a non-negative number"));
+            }
+        }
+        if self.huber_mm <= 0.0 {
+            return bad("refine.huber_mm", "must be positive".into());
+        }
+        if self.iterations == 0 || self.init_iterations == 0 || self.points_per_bone == 0 {
+            return bad(
+                "refine.iterations",
+                "iterations, init_iterations and points_per_bone must be at least 1".into(),
+            );
+        }
+        Ok(ValidRefineParams(self))
+    }
+}
+
+/// One frame's observation: the labelled voxels and, for the model-to-data terms, the hand's
+/// masked depth.
+#[derive(Clone, Copy, Debug)]
+pub struct Observation<'a> {
+    /// Voxel centroids, camera frame (mm).
+    pub points: &'a [Point3<f32>],
+    /// Each point's bone (0..=16); anything else is ignored.
+    pub labels: &'a [u8],
+    /// Each point's confidence in its label (the forest's probability; 1 for given labels).
+    pub weights: &'a [f32],
+    /// The frame with every non-hand pixel 0 (its intrinsics are used), if any.
+    pub masked: Option<&'a DepthFrame>,
+}
+
+/// What one frame's refinement did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RefineReport {
+    /// Gauss–Newton steps taken.
+    pub steps: usize,
+    /// The energy at the last linearisation.
+    pub energy: f64,
+    /// Root-mean-square point-to-surface distance of the labelled points (mm).
+    pub data_rms_mm: f32,
+    /// The energy of the data and model-to-data terms alone (no priors): what a fresh start
+    /// and a tracked pose are compared on.
+    pub fit_energy: f64,
+    /// Whether the pose was found afresh (a first frame, or a recovery that won).
+    pub initialised: bool,
+}
+
+/// The refinement's state: the model, the current pose and the buffers of one frame.
+#[derive(Clone, Debug)]
+pub struct Refiner {
+    model: HandModel,
+    params: RefineParams,
+    layout: DofLayout,
+    planes: HullPlanes,
+    samples: Vec<Vec<Point3<f32>>>,
+    kin: Kinematics,
+    ne: NormalEquations,
+    silhouette: Silhouette,
+    placement: Placement,
+    /// Each bone's labels' centroid and weight, for the initialisation's centroid term.
+    targets: [Option<(Point3<f32>, f32)>; Bone::COUNT],
+    /// Weight of the centroid term in the current step, and the distance it starts at.
+    centroid_w: f32,
+    centroid_slack: f32,
+    current: PoseParams,
+    previous: Option<PoseParams>,
+    /// The frame before `previous`, for the momentum.
+    before: Option<PoseParams>,
+    counts: [usize; Bone::COUNT],
+    /// The data terms' share of the energy at the last linearisation.
+    fit_energy: f64,
+}
+
+impl Refiner {
+    /// A refiner for `model`, its pose the flat hand facing the camera 40 cm away.
+    pub fn new(model: HandModel, params: ValidRefineParams) -> Result<Refiner> {
+        let layout = DofLayout::new(&model);
+        if layout.len() > MAX_DOFS {
+            return Err(Error::Param {
+                name: "model",
+                message: format!("{} free parameters, at most {MAX_DOFS}", layout.len()),
+            });
+        }
+        let pose = HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0));
+        Ok(Refiner {
+            planes: HullPlanes::new(&model),
+            samples: silhouette::bone_samples(&model),
+            kin: Kinematics::new(&layout),
+            ne: NormalEquations::new(layout.len()),
+            silhouette: Silhouette::new(),
+            placement: Placement::new(&model),
+            targets: [None; Bone::COUNT],
+            centroid_w: 0.0,
+            centroid_slack: 0.0,
+            current: PoseParams::from_pose(&model, &pose),
+            previous: None,
+            before: None,
+            counts: [0; Bone::COUNT],
+            fit_energy: 0.0,
+            model,
+            params: params.0,
+            layout,
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &HandModel {
+        &self.model
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &RefineParams {
+        &self.params
+    }
+
+    /// The current pose.
+    pub fn pose(&self) -> HandPose {
+        self.current.to_pose()
+    }
+
+    /// The current bone poses (forward kinematics of the pose).
+    pub fn bone_poses(&self) -> [Isometry3<f32>; Bone::COUNT] {
+        self.model.bone_poses(&self.current.to_pose())
+    }
+
+    /// Starts from `pose` (clamped into the limits) and forgets the previous frame.
+    pub fn set_pose(&mut self, pose: &HandPose) {
+        self.current = PoseParams::from_pose(&self.model, pose);
+        self.previous = None;
+        self.before = None;
+    }
+
+    /// Finds the hand from nothing: each starting shape (flat, half closed, fist) is placed
+    /// rigidly on the labels' centroids and refined with the centroid term fading out; the
+    /// one with the lowest energy is kept. `None` when no bone has labels.
+    pub fn initialise(&mut self, obs: &Observation<'_>) -> Option<RefineReport> {
+        self.targets = self
+            .placement
+            .label_centroids(obs.points, obs.labels, obs.weights);
+        let mut best: Option<(RefineReport, PoseParams)> = None;
+        for t in 0..self.placement.templates() {
+            let start = self.placement.place(&self.targets, t)?;
+            self.set_pose(&start);
+            let report = self.solve(obs, self.params.init_iterations, true);
+            if best.as_ref().is_none_or(|(r, _)| report.energy < r.energy) {
+                best = Some((report, self.current.clone()));
+            }
+        }
+        let (mut report, params) = best?;
+        self.current = params;
+        self.previous = Some(self.current.clone());
+        self.before = None;
+        report.initialised = true;
+        Some(report)
+    }
+
+    /// Tracks: refines the previous frame's pose, carried on by the momentum, on `obs` (at
+    /// most `iterations` steps); a poor fit also tries [`Refiner::initialise`] and keeps the
+    /// better. The result becomes the next frame's temporal prior.
+    pub fn track(&mut self, obs: &Observation<'_>) -> RefineReport {
+        let Some(prev) = self.previous.clone() else {
+            return self.initialise(obs).unwrap_or_default();
+        };
+        if let Some(before) = &self.before {
+            self.current = prev.extrapolated(before, self.params.momentum, &self.model);
+        }
+        self.targets = self
+            .placement
+            .label_centroids(obs.points, obs.labels, obs.weights);
+        let report = self.solve(obs, self.params.iterations, false);
+        let tracked = (report, self.current.clone());
+        if report.data_rms_mm > self.params.recover_rms_mm {
+            let kept_before = Some(prev.clone());
+            if let Some(fresh) = self.initialise(obs)
+                && fresh.fit_energy < tracked.0.fit_energy
+            {
+                return fresh;
+            }
+            self.current = tracked.1.clone();
+            self.previous = Some(tracked.1);
+            self.before = kept_before;
+            return tracked.0;
+        }
+        self.before = Some(prev);
+        report
+    }
+
+    /// The energy of the current pose on `obs`, without moving it (with the previous frame's
+    /// prior, if any): for comparing poses.
+    pub fn evaluate(&mut self, obs: &Observation<'_>) -> RefineReport {
+        self.solve(obs, 0, false)
+    }
+
+    fn solve(&mut self, obs: &Observation<'_>, steps: usize, initialising: bool) -> RefineReport {
+        if let Some(m) = obs.masked {
+            self.silhouette.update(m);
+        }
+        let use_silhouette = obs.masked.is_some() && self.silhouette.is_ready();
+        let previous = self.previous.clone();
+        self.counts = [0; Bone::COUNT];
+        for &l in obs.labels {
+            if (l as usize) < Bone::COUNT {
+                self.counts[l as usize] += 1;
+            }
+        }
+        let mut lambda = self.params.damping as f64;
+        let mut best: Option<(f64, PoseParams)> = None;
+        let mut report = RefineReport::default();
+        for step in 0..steps {
+            (self.centroid_w, self.centroid_slack) = if initialising {
+                let f = 1.0 - step as f32 / steps as f32;
+                (self.params.centroid_weight * f * f, 0.0)
+            } else {
+                (
+                    self.params.centroid_tracking_weight,
+                    self.params.centroid_slack_mm,
+                )
+            };
+            let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref());
+            report.energy = energy;
+            report.data_rms_mm = rms;
+            match &best {
+                // The last step made things worse: go back and damp harder.
+                Some((e, p)) if energy > *e => {
+                    self.current = p.clone();
+                    lambda *= 8.0;
+                    if lambda > 1e4 {
+                        break;
+                    }
+                    let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref());
+                    report.energy = energy;
+                    report.data_rms_mm = rms;
+                }
+                _ => {
+                    best = Some((energy, self.current.clone()));
+                    lambda = (lambda * 0.5).max(1e-6);
+                }
+            }
+            if self.ne.solve(lambda, 1e-2).is_none() {
+                break;
+            }
+            // A step that would push parameters through their limits is taken again with
+            // those parameters held, so that the others do not count on them moving.
+            let mut pinned = false;
+            for (i, d) in self.layout.joint_dofs().iter().enumerate() {
+                let k = self.layout.dofs_offset() + i;
+                let limits = &self.model.joints[d.joint].limits;
+                let a = self.current.angles[d.joint][d.axis];
+                let step = self.ne.step()[k];
+                if (a >= limits.max[d.axis] - 1e-4 && step > 0.0)
+                    || (a <= limits.min[d.axis] + 1e-4 && step < 0.0)
+                {
+                    self.ne.fix(k);
+                    pinned = true;
+                }
+            }
+            let delta = if pinned {
+                match self.ne.solve(lambda, 1e-2) {
+                    Some(d) => d,
+                    None => break,
+                }
+            } else {
+                self.ne.step()
+            };
+            let largest = delta
+                .iter()
+                .enumerate()
+                .map(|(k, d)| if k < 3 { d.abs() } else { d.abs() * 1e3 })
+                .fold(0.0f64, f64::max);
+            self.current.apply(&self.layout, delta, &self.model);
+            report.steps = step + 1;
+            if largest < self.params.settle as f64 {
+                break;
+            }
+        }
+        // The final step is only kept if it did not make things worse.
+        self.centroid_w = 0.0;
+        let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref());
+        if let Some((e, p)) = best
+            && energy > e
+        {
+            self.current = p;
+            let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref());
+            report.energy = energy;
+            report.data_rms_mm = rms;
+        } else {
+            report.energy = energy;
+            report.data_rms_mm = rms;
+        }
+        report.fit_energy = self.fit_energy;
+        self.previous = Some(self.current.clone());
+        report
+    }
+
+    /// Forward kinematics, correspondences and every residual at the current parameters into
+    /// the normal equations; returns the energy and the data term's RMS distance.
+    fn linearise(
+        &mut self,
+        obs: &Observation<'_>,
+        use_silhouette: bool,
+        previous: Option<&PoseParams>,
+    ) -> (f64, f32) {
+        let p = &self.params;
+        self.kin.update(&self.model, &self.layout, &self.current);
+        self.ne.clear();
+        let mut row = [0.0f64; MAX_DOFS];
+        let huber = p.huber_mm;
+        let (mut sq, mut n) = (0.0f64, 0usize);
+        let stride: [usize; Bone::COUNT] =
+            std::array::from_fn(|b| self.counts[b].div_ceil(p.points_per_bone).max(1));
+        let mut seen = [0usize; Bone::COUNT];
+        for ((x, &l), &w) in obs.points.iter().zip(obs.labels).zip(obs.weights) {
+            let b = l as usize;
+            if b >= Bone::COUNT || w <= 0.0 {
+                continue;
+            }
+            seen[b] += 1;
+            if (seen[b] - 1) % stride[b] != 0 {
+                continue;
+            }
+            let Some(m) = self.planes.closest(b, &self.kin.poses[b], x, &x.coords) else {
+                continue;
+            };
+            let e = -m.distance;
+            sq += (e * e) as f64;
+            n += 1;
+            let robust = if e.abs() <= huber {
+                1.0
+            } else {
+                huber / e.abs()
+            };
+            let bone_w = if b == Bone::Forearm.index() {
+                p.forearm_weight
+            } else {
+                1.0
+            };
+            let moving = self.layout.moving(b);
+            let r = &mut row[..moving.len()];
+            self.kin.row(&self.layout, b, &m.foot, &m.normal, r);
+            self.ne
+                .add(moving, r, e as f64, (w * robust * bone_w) as f64);
+        }
+        if use_silhouette {
+            for (b, samples) in self.samples.iter().enumerate() {
+                let moving = self.layout.moving(b);
+                for s in samples {
+                    let q = self.kin.poses[b] * s;
+                    match self.silhouette.term(&q) {
+                        SampleTerm::Fine => {}
+                        SampleTerm::InFront(dz) => {
+                            let r = &mut row[..moving.len()];
+                            self.kin.row(&self.layout, b, &q, &Vector3::z(), r);
+                            self.ne
+                                .add(moving, r, dz as f64, p.free_space_weight as f64);
+                        }
+                        SampleTerm::Outside(dir) => {
+                            for (axis, g) in [
+                                (q.x - dir.x * q.z, Vector3::new(1.0, 0.0, -dir.x)),
+                                (q.y - dir.y * q.z, Vector3::new(0.0, 1.0, -dir.y)),
+                            ] {
+                                let r = &mut row[..moving.len()];
+                                self.kin.row(&self.layout, b, &q, &g, r);
+                                let robust = if axis.abs() <= huber {
+                                    1.0
+                                } else {
+                                    huber / axis.abs()
+                                };
+                                self.ne.add(
+                                    moving,
+                                    r,
+                                    axis as f64,
+                                    (p.silhouette_weight * robust) as f64,
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        self.fit_energy = self.ne.energy();
+        if self.centroid_w > 0.0 {
+            for (b, t) in self.targets.iter().enumerate() {
+                let Some((target, _)) = t else { continue };
+                if b == Bone::Forearm.index() {
+                    continue;
+                }
+                let c = self.kin.poses[b] * self.model.bones[b].centroid;
+                let off = c - target;
+                let dist = off.norm();
+                if dist <= self.centroid_slack || dist < 1e-6 {
+                    continue;
+                }
+                // One residual along the offset: its length beyond the slack.
+                let n = off / dist;
+                let moving = self.layout.moving(b);
+                let r = &mut row[..moving.len()];
+                self.kin.row(&self.layout, b, &c, &n, r);
+                let e = dist - self.centroid_slack;
+                self.ne.add(moving, r, e as f64, self.centroid_w as f64);
+            }
+        }
+        priors::add_priors(
+            &mut self.ne,
+            &self.layout,
+            &self.current,
+            previous,
+            &self.counts,
+            &p.priors,
+        );
+        let rms = if n > 0 {
+            (sq / n as f64).sqrt() as f32
+        } else {
+            0.0
+        };
+        (self.ne.energy(), rms)
+    }
+}

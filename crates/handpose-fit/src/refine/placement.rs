@@ -1,0 +1,125 @@
+//! A starting pose from the labels alone: the flat hand placed rigidly on the labels' per-bone
+//! centroids (weighted Kabsch), for the first frame and after a loss.
+
+use crate::kabsch;
+use handpose_model::{Bone, Finger, HandModel, HandPose};
+use nalgebra::{Isometry3, Point3, Translation3, Vector3};
+
+/// Fewer labelled points than this and a bone's centroid is not trusted.
+const MIN_POINTS: usize = 3;
+
+/// What placement needs of the model, computed once.
+#[derive(Clone, Debug)]
+pub struct Placement {
+    /// Hand shapes to start from (palm at the origin) and their bone centroids.
+    templates: Vec<(HandPose, [Point3<f32>; Bone::COUNT])>,
+    /// About a bone's half thickness: labels see the surface, the centroids lie inside.
+    radius: [f32; Bone::COUNT],
+}
+
+impl Placement {
+    /// The geometry of `model` in the starting shapes: flat, half closed and a fist (the
+    /// three a tracker most often has to find from nothing).
+    pub fn new(model: &HandModel) -> Placement {
+        let radius = std::array::from_fn(|b| {
+            let h = &model.bones[b].hull;
+            let ext = |k: usize| {
+                let (lo, hi) = h
+                    .iter()
+                    .fold((f32::MAX, f32::MIN), |(l, u), p| (l.min(p[k]), u.max(p[k])));
+                hi - lo
+            };
+            0.25 * (ext(0) + ext(1)).min(60.0)
+        });
+        let templates = [0.0f32, 0.5, 0.9]
+            .iter()
+            .map(|&curl| {
+                let mut pose = HandPose::rest(Isometry3::identity());
+                for finger in &Finger::ALL[1..] {
+                    for j in finger.joints() {
+                        let l = model.joint(j).limits;
+                        pose.set_angles(j, curl * l.max[0], 0.0, 0.0);
+                    }
+                }
+                let mut pose = pose;
+                model.clamp_to_limits(&mut pose);
+                let c = model.bone_centroids(&model.bone_poses(&pose));
+                (pose, c)
+            })
+            .collect();
+        Placement { templates, radius }
+    }
+
+    /// Per-bone weighted centroids of the labelled points, pushed back along the camera ray
+    /// by about the bone's radius, with their weights (capped, so that the many palm points
+    /// do not make the fingers irrelevant).
+    pub fn label_centroids(
+        &self,
+        points: &[Point3<f32>],
+        labels: &[u8],
+        weights: &[f32],
+    ) -> [Option<(Point3<f32>, f32)>; Bone::COUNT] {
+        let mut acc = [(Vector3::<f32>::zeros(), 0.0f32, 0usize); Bone::COUNT];
+        for ((p, &l), &w) in points.iter().zip(labels).zip(weights) {
+            if (l as usize) < Bone::COUNT && w > 0.0 {
+                let a = &mut acc[l as usize];
+                a.0 += p.coords * w;
+                a.1 += w;
+                a.2 += 1;
+            }
+        }
+        std::array::from_fn(|b| {
+            let (s, w, n) = acc[b];
+            (n >= MIN_POINTS && w > 0.0).then(|| {
+                let c = Point3::from(s / w);
+                let dir = c.coords / c.coords.norm().max(1e-3);
+                (c + dir * self.radius[b], w.min(30.0))
+            })
+        })
+    }
+
+    /// Number of starting shapes.
+    pub fn templates(&self) -> usize {
+        self.templates.len()
+    }
+
+    /// Starting shape `template` rigidly aligned to `centroids`; `None` without any labelled
+    /// bone. With fewer than three bones (no rotation to be had) the hand faces the camera.
+    pub fn place(
+        &self,
+        centroids: &[Option<(Point3<f32>, f32)>; Bone::COUNT],
+        template: usize,
+    ) -> Option<HandPose> {
+        let (shape, rest_centroids) = &self.templates[template];
+        let mut a = Vec::with_capacity(Bone::COUNT);
+        let mut b = Vec::with_capacity(Bone::COUNT);
+        let mut w = Vec::with_capacity(Bone::COUNT);
+        for (bone, c) in centroids.iter().enumerate() {
+            if let Some((c, wt)) = c {
+                // The palm and forearm fix the hand's frame; finger bones may be bent.
+                let boost = match bone {
+                    0 => 2.0,
+                    1 => 4.0,
+                    _ => 1.0,
+                };
+                a.push(rest_centroids[bone]);
+                b.push(*c);
+                w.push(wt * boost);
+            }
+        }
+        let root = kabsch(&a, &b, &w).or_else(|| {
+            let (c, _) =
+                centroids[Bone::Palm.index()].or(centroids.iter().flatten().next().copied())?;
+            let r = HandPose::facing_camera_rotation();
+            let rc = rest_centroids[Bone::Palm.index()];
+            Some(Isometry3::from_parts(
+                Translation3::from(c.coords - r * rc.coords),
+                r,
+            ))
+        })?;
+        Some(HandPose {
+            root,
+            joints: shape.joints,
+        })
+    }
+}

@@ -1,0 +1,215 @@
+//! Data-to-model correspondences: each labelled point against the hull of its bone.
+//!
+//! Outside the hull the match is the exact closest point on its surface (on a face, an edge
+//! or a corner): a plane alone would call a point beside a finger's end close to it, and give
+//! a wrongly bent finger a basin of its own. Inside, it is the face the point lies least deep
+//! under (point-to-plane, as Melax's constraints act along the face normal), among the faces
+//! that turn towards the camera: seen from the camera every point lies on such a surface.
+
+use handpose_model::{Bone, HandModel};
+use nalgebra::{Isometry3, Point3, Vector3};
+
+/// One bone's face planes in its own frame.
+#[derive(Clone, Debug)]
+struct BonePlanes {
+    normals: Vec<Vector3<f32>>,
+    offsets: Vec<f32>,
+    /// Each face's corners, in order round the face.
+    polygons: Vec<Vec<Point3<f32>>>,
+    /// Faces whose points are not the model's to explain: the forearm's cut end, where the
+    /// segmentation's sphere, not the arm, ends the cloud.
+    ignored: Vec<bool>,
+}
+
+/// The planes of every bone of a model.
+#[derive(Clone, Debug)]
+pub struct HullPlanes {
+    bones: Vec<BonePlanes>,
+}
+
+/// A point's match on its bone.
+#[derive(Clone, Copy, Debug)]
+pub struct Match {
+    /// Signed distance from the face's plane, positive outside (mm).
+    pub distance: f32,
+    /// The face's outward normal, world frame.
+    pub normal: Vector3<f32>,
+    /// The point's foot on the face's plane, world frame.
+    pub foot: Point3<f32>,
+}
+
+impl HullPlanes {
+    /// The planes of `model`'s hulls.
+    pub fn new(model: &HandModel) -> HullPlanes {
+        let bones = model
+            .bones
+            .iter()
+            .enumerate()
+            .map(|(b, shape)| {
+                let normals: Vec<_> = shape.faces.iter().map(|f| f.normal).collect();
+                // The forearm's frame starts at its cut (elbow-side) end, +z towards the wrist.
+                let ignored = normals
+                    .iter()
+                    .map(|n| b == Bone::Forearm.index() && n.z < -0.9)
+                    .collect();
+                BonePlanes {
+                    offsets: shape.faces.iter().map(|f| f.offset).collect(),
+                    polygons: shape
+                        .faces
+                        .iter()
+                        .map(|f| f.polygon.iter().map(|&i| shape.hull[i as usize]).collect())
+                        .collect(),
+                    normals,
+                    ignored,
+                }
+            })
+            .collect();
+        HullPlanes { bones }
+    }
+
+    /// The match of world point `x` on `bone` at world pose `pose`, seen along the camera ray
+    /// `ray` (from the camera towards the point, any length); `None` when the point belongs
+    /// to an ignored face.
+    pub fn closest(
+        &self,
+        bone: usize,
+        pose: &Isometry3<f32>,
+        x: &Point3<f32>,
+        ray: &Vector3<f32>,
+    ) -> Option<Match> {
+        let planes = &self.bones[bone];
+        let local = pose.inverse_transform_point(x);
+        let local_ray = pose.inverse_transform_vector(ray);
+        let mut best = (f32::NEG_INFINITY, usize::MAX);
+        let mut any = (f32::NEG_INFINITY, usize::MAX);
+        for (f, (n, &d)) in planes.normals.iter().zip(&planes.offsets).enumerate() {
+            let s = n.dot(&local.coords) - d;
+            if s > any.0 {
+                any = (s, f);
+            }
+            // Faces turned away from the camera cannot be where the camera saw the point.
+            if n.dot(&local_ray) < 0.2 * local_ray.norm() && s > best.0 {
+                best = (s, f);
+            }
+        }
+        if any.0 > 0.0 {
+            return self.outside(bone, pose, &local);
+        }
+        let (distance, f) = if best.1 == usize::MAX { any } else { best };
+        if planes.ignored[f] {
+            return None;
+        }
+        let n = planes.normals[f];
+        let foot = local - n * distance;
+        Some(Match {
+            distance,
+            normal: pose * n,
+            foot: pose * foot,
+        })
+    }
+
+    /// The exact closest surface point to `local` (bone frame), which lies outside: the
+    /// nearest over the faces it lies in front of of its foot on that face's polygon.
+    fn outside(&self, bone: usize, pose: &Isometry3<f32>, local: &Point3<f32>) -> Option<Match> {
+        let planes = &self.bones[bone];
+        let mut best = (f32::INFINITY, Point3::origin(), usize::MAX);
+        for (f, (n, &d)) in planes.normals.iter().zip(&planes.offsets).enumerate() {
+            let s = n.dot(&local.coords) - d;
+            if s <= 0.0 {
+                continue;
+            }
+            let q = closest_on_polygon(&planes.polygons[f], n, &(local - n * s));
+            let dist2 = (local - q).norm_squared();
+            if dist2 < best.0 {
+                best = (dist2, q, f);
+            }
+        }
+        let (dist2, q, f) = best;
+        if f == usize::MAX || planes.ignored[f] {
+            return None;
+        }
+        let distance = dist2.sqrt();
+        let n = if distance > 1e-6 {
+            (local - q) / distance
+        } else {
+            planes.normals[f]
+        };
+        Some(Match {
+            distance,
+            normal: pose * n,
+            foot: pose * q,
+        })
+    }
+}
+
+/// The point of convex polygon `poly` (normal `n`) nearest to `y`, a point in its plane.
+fn closest_on_polygon(poly: &[Point3<f32>], n: &Vector3<f32>, y: &Point3<f32>) -> Point3<f32> {
+    let mut inside = true;
+    let mut best = (f32::INFINITY, *y);
+    for (i, a) in poly.iter().enumerate() {
+        let b = &poly[(i + 1) % poly.len()];
+        let edge = b - a;
+        // Counter-clockwise seen from outside: the inside is to the left of every edge.
+        if edge.cross(&(y - a)).dot(n) < 0.0 {
+            inside = false;
+        }
+        let t = ((y - a).dot(&edge) / edge.norm_squared().max(1e-12)).clamp(0.0, 1.0);
+        let p = a + edge * t;
+        let d = (y - p).norm_squared();
+        if d < best.0 {
+            best = (d, p);
+        }
+    }
+    if inside { *y } else { best.1 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use handpose_model::HandModel;
+
+    /// Outside points match the exact closest point of the hull (checked against a dense
+    /// search over the hull's surface triangles' vertices and edges is overkill: against
+    /// brute force over many points of every face).
+    #[test]
+    fn outside_matches_are_the_closest_surface_points() {
+        let model = HandModel::mean();
+        let planes = HullPlanes::new(&model);
+        let bone = Bone::IndexMiddle.index();
+        let pose = Isometry3::identity();
+        let shape = &model.bones[bone];
+        // Dense samples of the surface: each face's polygon, fanned and subdivided.
+        let mut surface = Vec::new();
+        for f in &shape.faces {
+            let c: Vec<_> = f.polygon.iter().map(|&i| shape.hull[i as usize]).collect();
+            for i in 1..c.len() - 1 {
+                for a in 0..=20 {
+                    for b in 0..=(20 - a) {
+                        let (u, v) = (a as f32 / 20.0, b as f32 / 20.0);
+                        surface.push(c[0] + (c[i] - c[0]) * u + (c[i + 1] - c[0]) * v);
+                    }
+                }
+            }
+        }
+        for p in [
+            Point3::new(30.0, 2.0, 5.0),
+            Point3::new(0.0, 0.0, 60.0),
+            Point3::new(-12.0, 14.0, -9.0),
+            Point3::new(4.0, -25.0, 10.0),
+        ] {
+            let m = planes
+                .closest(bone, &pose, &p, &Vector3::new(0.0, 0.0, 1.0))
+                .expect("not an ignored face");
+            let brute = surface
+                .iter()
+                .map(|q| (p - q).norm())
+                .fold(f32::INFINITY, f32::min);
+            assert!(m.distance > 0.0, "{p} is outside");
+            assert!(
+                (m.distance - brute).abs() < 0.5,
+                "{p}: matched {} brute force {brute}",
+                m.distance
+            );
+        }
+    }
+}
