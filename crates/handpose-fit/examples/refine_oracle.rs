@@ -34,7 +34,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         } else {
             HandModel::mean()
         };
-        let mut refiner = Refiner::new(model.clone(), RefineParams::default().check()?)?;
+        let mut rp = RefineParams::default();
+        // Overrides for trade-off runs.
+        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f32>().ok());
+        if let Some(v) = env("REFINE_PPB") {
+            rp.points_per_bone = v as usize;
+        }
+        if let Some(v) = env("REFINE_ITERS") {
+            rp.iterations = v as usize;
+        }
+        if let Some(v) = env("REFINE_INIT_ITERS") {
+            rp.init_iterations = v as usize;
+        }
+        if let Some(v) = env("REFINE_RECOVER") {
+            rp.recover_rms_mm = v;
+        }
+        let mut refiner = Refiner::new(model.clone(), rp.check()?)?;
         let ep =
             ExtractorParams::for_size(config.params().width, config.params().height).check()?;
         let mut extractor = HandExtractor::new(ep);
@@ -111,6 +126,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .map(|b| labels.iter().filter(|&&l| l as usize == b).count())
                     .collect();
                 println!("label counts per bone {counts:?}");
+                let img: Vec<usize> = (0..19u8).map(|b| sf.labels.labels().iter().filter(|&&l| l == b).count()).collect();
+                println!("label image pixels per bone {img:?}");
                 let mut probe = refiner.clone();
                 let fitted_e = probe.evaluate(&obs);
                 probe.set_pose(&plan.poses[f]);

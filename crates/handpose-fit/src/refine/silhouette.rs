@@ -12,6 +12,9 @@ use nalgebra::{Point3, Vector3};
 
 /// Margin (px) kept around the mask's box so that samples just outside find their way back.
 const MARGIN: i32 = 24;
+/// The transform works on cells of this many pixels square: a pull towards the silhouette
+/// needs its direction, not the last pixel, and a 2×2 cell costs a quarter.
+const CELL: i32 = 2;
 /// No nearest mask pixel yet (the transform's "infinity").
 const NONE: (i16, i16) = (i16::MIN, i16::MIN);
 
@@ -22,10 +25,12 @@ pub struct Silhouette {
     height: i32,
     intrinsics: Option<Intrinsics>,
     depth: Vec<u16>,
-    /// The nearest mask pixel of every pixel in `bounds` (column, row).
+    /// The nearest mask pixel (column, row) of every `CELL`×`CELL` cell of `bounds`.
     nearest: Vec<(i16, i16)>,
     /// The box the transform covers: x0, y0, x1, y1 (inclusive).
     bounds: (i32, i32, i32, i32),
+    /// Cells across and down the box.
+    grid: (i32, i32),
 }
 
 /// What a sample point should do.
@@ -53,17 +58,16 @@ impl Silhouette {
         self.intrinsics = Some(masked.intrinsics);
         self.depth.clear();
         self.depth.extend_from_slice(masked.depth());
-        self.nearest.resize((w * h) as usize, NONE);
         let (mut x0, mut y0, mut x1, mut y1) = (w, h, -1, -1);
-        for y in 0..h {
-            for x in 0..w {
-                if self.depth[(y * w + x) as usize] > 0 {
-                    x0 = x0.min(x);
-                    y0 = y0.min(y);
-                    x1 = x1.max(x);
-                    y1 = y1.max(y);
-                }
-            }
+        for (y, row) in self.depth.chunks_exact(w as usize).enumerate() {
+            let Some(first) = row.iter().position(|&d| d > 0) else {
+                continue;
+            };
+            let last = row.iter().rposition(|&d| d > 0).unwrap_or(first);
+            x0 = x0.min(first as i32);
+            x1 = x1.max(last as i32);
+            y0 = y0.min(y as i32);
+            y1 = y1.max(y as i32);
         }
         if x1 < 0 {
             self.bounds = (0, 0, -1, -1);
@@ -76,19 +80,25 @@ impl Silhouette {
             (y1 + MARGIN).min(h - 1),
         );
         self.bounds = b;
+        let (gw, gh) = ((b.2 - b.0) / CELL + 1, (b.3 - b.1) / CELL + 1);
+        self.grid = (gw, gh);
+        self.nearest.clear();
+        self.nearest.resize((gw * gh) as usize, NONE);
+        // Each cell's site: one of its mask pixels, if any.
         for y in b.1..=b.3 {
             for x in b.0..=b.2 {
-                let i = (y * w + x) as usize;
-                self.nearest[i] = if self.depth[i] > 0 {
-                    (x as i16, y as i16)
-                } else {
-                    NONE
-                };
+                if self.depth[(y * w + x) as usize] > 0 {
+                    let c = (((y - b.1) / CELL) * gw + (x - b.0) / CELL) as usize;
+                    if self.nearest[c] == NONE {
+                        self.nearest[c] = (x as i16, y as i16);
+                    }
+                }
             }
         }
-        // Two raster passes propagating the nearest site from the 8-neighbours (Danielsson's
-        // vector propagation): exact but for rare ties, which cost a pixel at most.
-        let dist2 = |(sx, sy): (i16, i16), x: i32, y: i32| {
+        // Two raster passes over the cells propagating the nearest site from the
+        // 8-neighbours (Danielsson's vector propagation), distances from each cell's centre.
+        let centre = |cx: i32, cy: i32| (b.0 + cx * CELL + CELL / 2, b.1 + cy * CELL + CELL / 2);
+        let dist2 = |(sx, sy): (i16, i16), (x, y): (i32, i32)| {
             if sx == NONE.0 {
                 i32::MAX
             } else {
@@ -96,34 +106,36 @@ impl Silhouette {
                 dx * dx + dy * dy
             }
         };
-        let mut relax = |x: i32, y: i32, offsets: &[(i32, i32)]| {
-            let i = (y * w + x) as usize;
-            let mut best = self.nearest[i];
-            let mut bd = dist2(best, x, y);
+        let nearest = &mut self.nearest;
+        let mut relax = |cx: i32, cy: i32, offsets: &[(i32, i32)]| {
+            let here = centre(cx, cy);
+            let i = (cy * gw + cx) as usize;
+            let mut best = nearest[i];
+            let mut bd = dist2(best, here);
             for &(dx, dy) in offsets {
-                let (nx, ny) = (x + dx, y + dy);
-                if nx < b.0 || nx > b.2 || ny < b.1 || ny > b.3 {
+                let (nx, ny) = (cx + dx, cy + dy);
+                if nx < 0 || nx >= gw || ny < 0 || ny >= gh {
                     continue;
                 }
-                let c = self.nearest[(ny * w + nx) as usize];
-                let d = dist2(c, x, y);
+                let c = nearest[(ny * gw + nx) as usize];
+                let d = dist2(c, here);
                 if d < bd {
                     best = c;
                     bd = d;
                 }
             }
-            self.nearest[i] = best;
+            nearest[i] = best;
         };
         const FORWARD: [(i32, i32); 4] = [(-1, 0), (-1, -1), (0, -1), (1, -1)];
         const BACKWARD: [(i32, i32); 4] = [(1, 0), (1, 1), (0, 1), (-1, 1)];
-        for y in b.1..=b.3 {
-            for x in b.0..=b.2 {
-                relax(x, y, &FORWARD);
+        for cy in 0..gh {
+            for cx in 0..gw {
+                relax(cx, cy, &FORWARD);
             }
         }
-        for y in (b.1..=b.3).rev() {
-            for x in (b.0..=b.2).rev() {
-                relax(x, y, &BACKWARD);
+        for cy in (0..gh).rev() {
+            for cx in (0..gw).rev() {
+                relax(cx, cy, &BACKWARD);
             }
         }
     }
@@ -149,16 +161,19 @@ impl Silhouette {
         }
         let b = self.bounds;
         let (cu, cv) = (u.clamp(b.0, b.2), v.clamp(b.1, b.3));
-        let i = (cv * self.width + cu) as usize;
-        if cu == u && cv == v && self.depth[i] > 0 {
-            let d = self.depth[i] as f32;
-            return if p.z < d {
-                SampleTerm::InFront(p.z - d)
-            } else {
-                SampleTerm::Fine
-            };
+        if cu == u && cv == v {
+            let d = self.depth[(v * self.width + u) as usize];
+            if d > 0 {
+                let d = d as f32;
+                return if p.z < d {
+                    SampleTerm::InFront(p.z - d)
+                } else {
+                    SampleTerm::Fine
+                };
+            }
         }
-        let (qx, qy) = self.nearest[i];
+        let cell = ((cv - b.1) / CELL) * self.grid.0 + (cu - b.0) / CELL;
+        let (qx, qy) = self.nearest[cell as usize];
         if qx == NONE.0 {
             return SampleTerm::Fine;
         }
