@@ -46,6 +46,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if let Some(v) = env("REFINE_INIT_ITERS") {
             rp.init_iterations = v as usize;
         }
+        if std::env::var("FIXED_SCALE").is_ok() {
+            rp.estimate_scale = false;
+        }
         if let Some(v) = env("REFINE_RECOVER") {
             rp.recover_rms_mm = v;
         }
@@ -97,9 +100,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if std::env::var("EXTRACTOR_HINT").is_err() {
                 // The fitted palm is a steadier centre for next frame's hand sphere than the
                 // extractor's own estimate, which walks down the forearm.
-                hint = Some(poses[1] * model.bones[1].centroid);
+                hint = Some(poses[1] * (model.bones[1].centroid * refiner.scale()));
             }
-            let pred = model.icvl_joints(&poses);
+            let pred = refiner.joints(handpose_depth::Dataset::Icvl);
             let mut worst = 0.0f32;
             let mut worst_j = 0;
             let mut fsum = 0.0f64;
@@ -164,6 +167,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         per_seq.push(seq_sum / seq_n.max(1) as f64);
+        if std::env::var("VERBOSE").is_ok() || std::env::var("SCALES").is_ok() {
+            println!(
+                "seq {s}: scale {:.3}, true {:.3}",
+                refiner.scale(),
+                plan.dimensions.length / handpose_model::HandDimensions::MEAN.length
+            );
+        }
     }
     println!(
         "{} model, {total} frames: mean {:.2} mm, worst joint within 40 mm {:.1} %, refine {:.3} ms/frame, {:.1} steps/frame; per sequence {:?}",

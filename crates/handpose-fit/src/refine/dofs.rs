@@ -6,8 +6,8 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 /// Parameters of the palm's rigid motion: translation x y z, then rotation about x y z.
 pub const ROOT_DOFS: usize = 6;
-/// At most every axis of every joint.
-pub const MAX_DOFS: usize = ROOT_DOFS + 3 * Joint::COUNT;
+/// At most every axis of every joint, and the hand's scale.
+pub const MAX_DOFS: usize = ROOT_DOFS + 3 * Joint::COUNT + 1;
 /// An axis whose range is narrower than this (rad) is locked: twist everywhere, abduction of
 /// the interphalangeal joints.
 const LOCKED: f32 = 1e-3;
@@ -59,6 +59,8 @@ impl DofLayout {
                 }
             }
             v.sort_unstable();
+            // Every residual depends on the scale (the last parameter).
+            v.push(ROOT_DOFS + joint_dofs.len());
             v
         });
         DofLayout {
@@ -70,6 +72,11 @@ impl DofLayout {
 
     /// Number of parameters.
     pub fn len(&self) -> usize {
+        ROOT_DOFS + self.joint_dofs.len() + 1
+    }
+
+    /// The parameter of the hand's log scale (the last).
+    pub fn scale_index(&self) -> usize {
         ROOT_DOFS + self.joint_dofs.len()
     }
 
@@ -93,26 +100,39 @@ impl DofLayout {
         self.index[joint.index()][axis]
     }
 
-    /// The parameters that move `bone`, ascending.
+    /// The parameters that move `bone`, ascending; the scale's is the last.
     pub fn moving(&self, bone: usize) -> &[usize] {
         &self.moving[bone]
     }
 }
 
-/// A pose in parameter form: the palm's isometry and every joint's three angles.
+/// A pose in parameter form: the palm's isometry and every joint's three angles, for the model
+/// at unit scale, and the hand's scale.
+///
+/// The scale acts about the camera's centre: the hand of the model scaled by `s` at a pose
+/// whose palm sits at `s·t` looks exactly like the unit model at `t` seen in a cloud shrunk
+/// by `1/s`, and projects to the same pixels. So the model never changes; the observation is
+/// divided by the scale, and the scale is one more parameter.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PoseParams {
-    /// The palm's world pose.
+    /// The palm's pose in the shrunk (unit-model) space.
     pub root: Isometry3<f32>,
     /// `[flex, abd, twist]` per joint, radians.
     pub angles: [[f32; 3]; Joint::COUNT],
+    /// Natural logarithm of the hand's scale relative to the model.
+    pub log_scale: f32,
 }
 
 impl PoseParams {
-    /// The parameters of `pose` (angles read back per axis, clamped into the limits).
-    pub fn from_pose(model: &HandModel, pose: &HandPose) -> PoseParams {
+    /// The parameters of `pose`, a pose of the model scaled by `scale` in the camera's space
+    /// (angles read back per axis, clamped into the limits).
+    pub fn from_pose(model: &HandModel, pose: &HandPose, scale: f32) -> PoseParams {
         let mut p = PoseParams {
-            root: pose.root,
+            root: Isometry3::from_parts(
+                Translation3::from(pose.root.translation.vector / scale),
+                pose.root.rotation,
+            ),
+            log_scale: scale.ln(),
             angles: pose
                 .joints
                 .map(|q| JointAngles::from_rotation(&q).to_array()),
@@ -121,7 +141,12 @@ impl PoseParams {
         p
     }
 
-    /// The pose these parameters stand for.
+    /// The hand's scale.
+    pub fn scale(&self) -> f32 {
+        self.log_scale.exp()
+    }
+
+    /// The pose in the shrunk space, for the unit model.
     pub fn to_pose(&self) -> HandPose {
         HandPose {
             root: self.root,
@@ -146,6 +171,7 @@ impl PoseParams {
         let translation = origin + (origin - before.root.translation.vector) * fraction;
         let mut out = PoseParams {
             root: Isometry3::from_parts(Translation3::from(translation), rotation),
+            log_scale: self.log_scale,
             angles: std::array::from_fn(|j| {
                 std::array::from_fn(|k| {
                     self.angles[j][k] + fraction * (self.angles[j][k] - before.angles[j][k])
@@ -166,8 +192,15 @@ impl PoseParams {
     }
 
     /// Applies a step `delta` (root translation, root rotation about the palm's origin as a
-    /// rotation vector, then the joint axes in layout order) and clamps into the limits.
-    pub fn apply(&mut self, layout: &DofLayout, delta: &[f64], model: &HandModel) {
+    /// rotation vector, the joint axes in layout order, the log scale) and clamps into the
+    /// limits and into `scale_range`.
+    pub fn apply(
+        &mut self,
+        layout: &DofLayout,
+        delta: &[f64],
+        model: &HandModel,
+        scale_range: (f32, f32),
+    ) {
         let t = Vector3::new(delta[0], delta[1], delta[2]).cast::<f32>();
         let w = Vector3::new(delta[3], delta[4], delta[5]).cast::<f32>();
         let rotation = UnitQuaternion::from_scaled_axis(w) * self.root.rotation;
@@ -178,6 +211,8 @@ impl PoseParams {
         for (i, d) in layout.joint_dofs().iter().enumerate() {
             self.angles[d.joint][d.axis] += delta[ROOT_DOFS + i] as f32;
         }
+        let (lo, hi) = scale_range;
+        self.log_scale = (self.log_scale + delta[layout.scale_index()] as f32).clamp(lo.ln(), hi.ln());
         self.clamp(model);
     }
 }

@@ -64,18 +64,23 @@ impl Kinematics {
     }
 
     /// `n · dp/dθ` for every parameter that moves `bone`, for a point `p` on it, written into
-    /// `row` in the order of `layout.moving(bone)`.
+    /// `row` in the order of `layout.moving(bone)`; the scale's slot (the last) gets
+    /// `scale_rate`, the residual's derivative by the log scale, which the caller knows (the
+    /// model does not move with the scale, the shrunk observation does).
     pub fn row(
         &self,
         layout: &DofLayout,
         bone: usize,
         p: &Point3<f32>,
         n: &Vector3<f32>,
+        scale_rate: f32,
         row: &mut [f64],
     ) {
+        let scale = layout.scale_index();
         let arm = p - self.root_origin();
         for (slot, &k) in row.iter_mut().zip(layout.moving(bone)) {
             let v = match k {
+                _ if k == scale => scale_rate,
                 0..=2 => n[k],
                 3..=5 => {
                     let mut e = Vector3::zeros();
@@ -122,7 +127,7 @@ mod tests {
             let mid = |k: usize| 0.3 * l.min[k] + 0.7 * l.max[k];
             pose.set_joint_angles(j, JointAngles::new(mid(0), mid(1), 0.0));
         }
-        let params = PoseParams::from_pose(&model, &pose);
+        let params = PoseParams::from_pose(&model, &pose, 1.0);
         let mut kin = Kinematics::new(&layout);
         kin.update(&model, &layout, &params);
         let local = Point3::new(2.0, 3.0, 10.0);
@@ -132,15 +137,15 @@ mod tests {
             let p = kin.poses[bone] * local;
             let moving = layout.moving(bone);
             let mut row = [0.0f64; MAX_DOFS];
-            kin.row(&layout, bone, &p, &n, &mut row[..moving.len()]);
+            kin.row(&layout, bone, &p, &n, 0.0, &mut row[..moving.len()]);
             for k in 0..layout.len() {
                 let mut delta = vec![0.0f64; layout.len()];
                 delta[k] = eps;
                 let mut plus = params.clone();
-                plus.apply(&layout, &delta, &model);
+                plus.apply(&layout, &delta, &model, (0.5, 2.0));
                 delta[k] = -eps;
                 let mut minus = params.clone();
-                minus.apply(&layout, &delta, &model);
+                minus.apply(&layout, &delta, &model, (0.5, 2.0));
                 let pp = model.bone_poses(&plus.to_pose())[bone] * local;
                 let pm = model.bone_poses(&minus.to_pose())[bone] * local;
                 let numeric = n.dot(&(pp - pm)) as f64 / (2.0 * eps);

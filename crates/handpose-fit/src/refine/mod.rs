@@ -77,6 +77,17 @@ pub struct RefineParams {
     /// A tracked frame whose labelled points lie farther than this from their bones (RMS, mm)
     /// also tries a fresh initialisation and keeps whichever explains the data better.
     pub recover_rms_mm: f32,
+    /// Estimate the hand's size (a scale of the model) with the pose; otherwise it stays as
+    /// set ([`Refiner::set_scale`]).
+    pub estimate_scale: bool,
+    /// Smallest and largest scale.
+    pub scale_range: (f32, f32),
+    /// Spread of adult hand sizes about the model's, as a standard deviation of the log
+    /// scale (Buchholz et al. 1992: hand length varies by about 7 % across adults).
+    pub scale_prior_sd: f32,
+    /// Weight holding the scale to the previous frame's (per unit of log scale): a hand does
+    /// not change size, so once the data have spoken it moves only slowly.
+    pub scale_temporal: f32,
 }
 
 impl Default for RefineParams {
@@ -102,6 +113,10 @@ impl Default for RefineParams {
             settle: 0.01,
             momentum: 0.5,
             recover_rms_mm: 4.0,
+            estimate_scale: true,
+            scale_range: (0.75, 1.3),
+            scale_prior_sd: 0.07,
+            scale_temporal: 1000.0,
         }
     }
 }
@@ -141,10 +156,21 @@ impl RefineParams {
             ("refine.settle", self.settle),
             ("refine.momentum", self.momentum),
             ("refine.recover_rms_mm", self.recover_rms_mm),
+            ("refine.scale_temporal", self.scale_temporal),
         ] {
             if !(x.is_finite() && x >= 0.0) {
                 return bad(name, format!("{x} is not a non-negative number"));
             }
+        }
+        let (lo, hi) = self.scale_range;
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= 1.0 && hi >= 1.0) {
+            return bad(
+                "refine.scale_range",
+                format!("({lo}, {hi}) must hold 1 and be positive"),
+            );
+        }
+        if !(self.scale_prior_sd.is_finite() && self.scale_prior_sd > 0.0) {
+            return bad("refine.scale_prior_sd", "must be positive".into());
         }
         if self.huber_mm <= 0.0 {
             return bad("refine.huber_mm", "must be positive".into());
@@ -236,7 +262,7 @@ impl Refiner {
             targets: [None; Bone::COUNT],
             centroid_w: 0.0,
             centroid_slack: 0.0,
-            current: PoseParams::from_pose(&model, &pose),
+            current: PoseParams::from_pose(&model, &pose, 1.0),
             previous: None,
             before: None,
             counts: [0; Bone::COUNT],
@@ -257,19 +283,53 @@ impl Refiner {
         &self.params
     }
 
-    /// The current pose.
+    /// The hand's scale relative to the model.
+    pub fn scale(&self) -> f32 {
+        self.current.scale()
+    }
+
+    /// Sets the hand's scale (clamped into the range); with `estimate_scale` off it stays.
+    pub fn set_scale(&mut self, scale: f32) {
+        let (lo, hi) = self.params.scale_range;
+        self.current.log_scale = scale.clamp(lo, hi).ln();
+        self.previous = None;
+        self.before = None;
+    }
+
+    /// The current pose of the model at [`Refiner::scale`], camera frame.
     pub fn pose(&self) -> HandPose {
-        self.current.to_pose()
+        let mut pose = self.current.to_pose();
+        pose.root.translation.vector *= self.current.scale();
+        pose
     }
 
-    /// The current bone poses (forward kinematics of the pose).
+    /// The current bone poses of the model at [`Refiner::scale`] (forward kinematics of the
+    /// pose), camera frame: the poses of `model().scaled(s, s)`.
     pub fn bone_poses(&self) -> [Isometry3<f32>; Bone::COUNT] {
-        self.model.bone_poses(&self.current.to_pose())
+        let s = self.current.scale();
+        self.model
+            .bone_poses(&self.current.to_pose())
+            .map(|mut p| {
+                p.translation.vector *= s;
+                p
+            })
     }
 
-    /// Starts from `pose` (clamped into the limits) and forgets the previous frame.
+    /// The benchmark's joints of the current pose, camera frame (mm).
+    pub fn joints(&self, dataset: handpose_depth::Dataset) -> Vec<Point3<f32>> {
+        let s = self.current.scale();
+        let unit = self.model.bone_poses(&self.current.to_pose());
+        self.model
+            .benchmark_joints(&unit, dataset)
+            .into_iter()
+            .map(|p| p * s)
+            .collect()
+    }
+
+    /// Starts from `pose` (of the model at the current scale, clamped into the limits) and
+    /// forgets the previous frame.
     pub fn set_pose(&mut self, pose: &HandPose) {
-        self.current = PoseParams::from_pose(&self.model, pose);
+        self.current = PoseParams::from_pose(&self.model, pose, self.current.scale());
         self.previous = None;
         self.before = None;
     }
@@ -282,9 +342,14 @@ impl Refiner {
             .placement
             .label_centroids(obs.points, obs.labels, obs.weights);
         let mut best: Option<(RefineReport, PoseParams)> = None;
+        let scale = self.current.scale();
+        let shrunk = self.targets.map(|t| t.map(|(c, w)| (c / scale, w)));
         for t in 0..self.placement.templates() {
-            let start = self.placement.place(&self.targets, t)?;
-            self.set_pose(&start);
+            let start = self.placement.place(&shrunk, t)?;
+            self.current = PoseParams::from_pose(&self.model, &start, 1.0);
+            self.current.log_scale = scale.ln();
+            self.previous = None;
+            self.before = None;
             let report = self.solve(obs, self.params.init_iterations, true);
             if best.as_ref().is_none_or(|(r, _)| report.energy < r.energy) {
                 best = Some((report, self.current.clone()));
@@ -411,7 +476,8 @@ impl Refiner {
                 .enumerate()
                 .map(|(k, d)| if k < 3 { d.abs() } else { d.abs() * 1e3 })
                 .fold(0.0f64, f64::max);
-            self.current.apply(&self.layout, delta, &self.model);
+            self.current
+                .apply(&self.layout, delta, &self.model, self.params.scale_range);
             report.steps = step + 1;
             if largest < self.params.settle as f64 {
                 break;
@@ -453,6 +519,9 @@ impl Refiner {
         let stride: [usize; Bone::COUNT] =
             std::array::from_fn(|b| self.counts[b].div_ceil(p.points_per_bone).max(1));
         let mut seen = [0usize; Bone::COUNT];
+        // Everything happens in the space shrunk by the scale (see `PoseParams`).
+        let scale = self.current.scale();
+        let shrink = 1.0 / scale;
         for ((x, &l), &w) in obs.points.iter().zip(obs.labels).zip(obs.weights) {
             let b = l as usize;
             if b >= Bone::COUNT || w <= 0.0 {
@@ -462,7 +531,8 @@ impl Refiner {
             if (seen[b] - 1) % stride[b] != 0 {
                 continue;
             }
-            let Some(m) = self.planes.closest(b, &self.kin.poses[b], x, &x.coords) else {
+            let x = x * shrink;
+            let Some(m) = self.planes.closest(b, &self.kin.poses[b], &x, &x.coords) else {
                 continue;
             };
             let e = -m.distance;
@@ -480,7 +550,9 @@ impl Refiner {
             };
             let moving = self.layout.moving(b);
             let r = &mut row[..moving.len()];
-            self.kin.row(&self.layout, b, &m.foot, &m.normal, r);
+            // e = n·(foot − x/s): the shrunk point moves by −x/s per unit of log scale.
+            let rate = m.normal.dot(&x.coords);
+            self.kin.row(&self.layout, b, &m.foot, &m.normal, rate, r);
             self.ne
                 .add(moving, r, e as f64, (w * robust * bone_w) as f64);
         }
@@ -489,13 +561,15 @@ impl Refiner {
                 let moving = self.layout.moving(b);
                 for s in samples {
                     let q = self.kin.poses[b] * s;
-                    match self.silhouette.term(&q) {
+                    // Pixels do not change with the scale about the camera; depths do.
+                    match self.silhouette.term(&(q * scale)) {
                         SampleTerm::Fine => {}
                         SampleTerm::InFront(dz) => {
+                            let e = dz * shrink;
                             let r = &mut row[..moving.len()];
-                            self.kin.row(&self.layout, b, &q, &Vector3::z(), r);
+                            self.kin.row(&self.layout, b, &q, &Vector3::z(), q.z - e, r);
                             self.ne
-                                .add(moving, r, dz as f64, p.free_space_weight as f64);
+                                .add(moving, r, e as f64, p.free_space_weight as f64);
                         }
                         SampleTerm::Outside(dir) => {
                             for (axis, g) in [
@@ -503,7 +577,7 @@ impl Refiner {
                                 (q.y - dir.y * q.z, Vector3::new(0.0, 1.0, -dir.y)),
                             ] {
                                 let r = &mut row[..moving.len()];
-                                self.kin.row(&self.layout, b, &q, &g, r);
+                                self.kin.row(&self.layout, b, &q, &g, 0.0, r);
                                 let robust = if axis.abs() <= huber {
                                     1.0
                                 } else {
@@ -529,6 +603,7 @@ impl Refiner {
                     continue;
                 }
                 let c = self.kin.poses[b] * self.model.bones[b].centroid;
+                let target = target * shrink;
                 let off = c - target;
                 let dist = off.norm();
                 if dist <= self.centroid_slack || dist < 1e-6 {
@@ -538,7 +613,7 @@ impl Refiner {
                 let n = off / dist;
                 let moving = self.layout.moving(b);
                 let r = &mut row[..moving.len()];
-                self.kin.row(&self.layout, b, &c, &n, r);
+                self.kin.row(&self.layout, b, &c, &n, n.dot(&target.coords), r);
                 let e = dist - self.centroid_slack;
                 self.ne.add(moving, r, e as f64, self.centroid_w as f64);
             }
@@ -551,8 +626,21 @@ impl Refiner {
             &self.counts,
             &p.priors,
         );
+        let k = self.layout.scale_index();
+        if p.estimate_scale {
+            let sd = p.scale_prior_sd as f64;
+            self.ne
+                .add_one(k, 1.0, self.current.log_scale as f64 / sd, 1.0);
+            if let Some(prev) = previous {
+                let e = (self.current.log_scale - prev.log_scale) as f64;
+                self.ne
+                    .add_one(k, 1.0, e, (p.scale_temporal * p.scale_temporal) as f64);
+            }
+        } else {
+            self.ne.fix(k);
+        }
         let rms = if n > 0 {
-            (sq / n as f64).sqrt() as f32
+            (sq / n as f64).sqrt() as f32 * scale
         } else {
             0.0
         };
