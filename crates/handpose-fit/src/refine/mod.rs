@@ -75,8 +75,12 @@ pub struct RefineParams {
     /// frame's starting pose: the momentum the rigid-body simulation has, as a prediction.
     pub momentum: f32,
     /// A tracked frame whose labelled points lie farther than this from their bones (RMS, mm)
-    /// also tries a fresh initialisation and keeps whichever explains the data better.
+    /// and farther than `recover_ratio` times the recent typical RMS also tries a fresh
+    /// initialisation and keeps whichever explains the data better. The typical RMS depends
+    /// on the labels (a forest's are noisier than a renderer's), hence the ratio.
     pub recover_rms_mm: f32,
+    /// See `recover_rms_mm`.
+    pub recover_ratio: f32,
     /// Estimate the hand's size (a scale of the model) with the pose; otherwise it stays as
     /// set ([`Refiner::set_scale`]).
     pub estimate_scale: bool,
@@ -93,11 +97,11 @@ pub struct RefineParams {
 impl Default for RefineParams {
     fn default() -> Self {
         RefineParams {
-            iterations: 10,
-            init_iterations: 40,
+            iterations: 8,
+            init_iterations: 30,
             huber_mm: 5.0,
             forearm_weight: 0.3,
-            points_per_bone: 32,
+            points_per_bone: 24,
             centroid_weight: 4.0,
             centroid_tracking_weight: 1.0,
             centroid_slack_mm: 10.0,
@@ -110,9 +114,10 @@ impl Default for RefineParams {
                 dip_pip_ratio: 0.67,
             },
             damping: 1e-3,
-            settle: 0.01,
+            settle: 0.2,
             momentum: 0.5,
-            recover_rms_mm: 4.0,
+            recover_rms_mm: 3.0,
+            recover_ratio: 1.8,
             estimate_scale: true,
             scale_range: (0.75, 1.3),
             scale_prior_sd: 0.07,
@@ -156,6 +161,7 @@ impl RefineParams {
             ("refine.settle", self.settle),
             ("refine.momentum", self.momentum),
             ("refine.recover_rms_mm", self.recover_rms_mm),
+            ("refine.recover_ratio", self.recover_ratio),
             ("refine.scale_temporal", self.scale_temporal),
         ] {
             if !(x.is_finite() && x >= 0.0) {
@@ -239,6 +245,8 @@ pub struct Refiner {
     counts: [usize; Bone::COUNT],
     /// The data terms' share of the energy at the last linearisation.
     fit_energy: f64,
+    /// Running mean of the tracked frames' data RMS (mm), `None` until one is tracked.
+    typical_rms: Option<f32>,
 }
 
 impl Refiner {
@@ -267,6 +275,7 @@ impl Refiner {
             before: None,
             counts: [0; Bone::COUNT],
             fit_energy: 0.0,
+            typical_rms: None,
             model,
             params: params.0,
             layout,
@@ -334,6 +343,13 @@ impl Refiner {
         self.before = None;
     }
 
+    /// Forgets the hand: the next frame is initialised afresh, and the scale (a new hand
+    /// may be another size) returns to `scale`.
+    pub fn reset(&mut self, scale: f32) {
+        self.set_scale(scale);
+        self.typical_rms = None;
+    }
+
     /// Finds the hand from nothing: each starting shape (flat, half closed, fist) is placed
     /// rigidly on the labels' centroids and refined with the centroid term fading out; the
     /// one with the lowest energy is kept. `None` when no bone has labels.
@@ -378,7 +394,15 @@ impl Refiner {
             .label_centroids(obs.points, obs.labels, obs.weights);
         let report = self.solve(obs, self.params.iterations, false);
         let tracked = (report, self.current.clone());
-        if report.data_rms_mm > self.params.recover_rms_mm {
+        let typical = self.typical_rms.unwrap_or(report.data_rms_mm);
+        let limit = self
+            .params
+            .recover_rms_mm
+            .max(self.params.recover_ratio * typical);
+        if report.data_rms_mm <= limit {
+            self.typical_rms = Some(0.9 * typical + 0.1 * report.data_rms_mm);
+        }
+        if report.data_rms_mm > limit {
             let kept_before = Some(prev.clone());
             if let Some(fresh) = self.initialise(obs)
                 && fresh.fit_energy < tracked.0.fit_energy
