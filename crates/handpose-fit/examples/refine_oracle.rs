@@ -58,8 +58,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if let Some(v) = env("REFINE_SETTLE") {
             rp.settle = v;
         }
-        if std::env::var("FIXED_SCALE").is_ok() {
-            rp.estimate_scale = false;
+        if std::env::var("ESTIMATE_SCALE").is_ok() {
+            rp.estimate_scale = true;
         }
         if let Some(v) = env("REFINE_RECOVER") {
             rp.recover_rms_mm = v;

@@ -118,7 +118,7 @@ impl Default for RefineParams {
             momentum: 0.5,
             recover_rms_mm: 3.0,
             recover_ratio: 1.8,
-            estimate_scale: true,
+            estimate_scale: false,
             scale_range: (0.75, 1.3),
             scale_prior_sd: 0.07,
             scale_temporal: 1000.0,
