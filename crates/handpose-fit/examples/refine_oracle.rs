@@ -143,7 +143,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .map(|b| labels.iter().filter(|&&l| l as usize == b).count())
                     .collect();
                 println!("label counts per bone {counts:?}");
-                let img: Vec<usize> = (0..19u8).map(|b| sf.labels.labels().iter().filter(|&&l| l == b).count()).collect();
+                let img: Vec<usize> = (0..19u8)
+                    .map(|b| sf.labels.labels().iter().filter(|&&l| l == b).count())
+                    .collect();
                 println!("label image pixels per bone {img:?}");
                 let mut probe = refiner.clone();
                 let fitted_e = probe.evaluate(&obs);
@@ -190,7 +192,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     cpu_ms.sort_by(f64::total_cmp);
-    let at = |q: f64| cpu_ms.get(((cpu_ms.len() as f64 - 1.0) * q) as usize).copied().unwrap_or(0.0);
+    let at = |q: f64| {
+        cpu_ms
+            .get(((cpu_ms.len() as f64 - 1.0) * q) as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
     println!(
         "refine CPU time per frame: median {:.3} ms, p95 {:.3} ms, mean {:.3} ms",
         at(0.5),

@@ -212,7 +212,8 @@ impl PoseParams {
             self.angles[d.joint][d.axis] += delta[ROOT_DOFS + i] as f32;
         }
         let (lo, hi) = scale_range;
-        self.log_scale = (self.log_scale + delta[layout.scale_index()] as f32).clamp(lo.ln(), hi.ln());
+        self.log_scale =
+            (self.log_scale + delta[layout.scale_index()] as f32).clamp(lo.ln(), hi.ln());
         self.clamp(model);
     }
 }

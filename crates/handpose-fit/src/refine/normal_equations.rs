@@ -72,6 +72,11 @@ impl NormalEquations {
         self.energy
     }
 
+    /// `JᵀWe` of the residuals added: the energy's gradient.
+    pub fn gradient(&self) -> &[f64] {
+        &self.g
+    }
+
     /// The last step solved for.
     pub fn step(&self) -> &[f64] {
         &self.step
