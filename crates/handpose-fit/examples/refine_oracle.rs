@@ -80,6 +80,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 continue;
             };
             hint = Some(hand.centre);
+            if std::env::var("ANGLES").is_ok_and(|v| v == format!("{s}:{f}")) {
+                let mut in_mask = [0usize; 17];
+                let mut in_depth = [0usize; 17];
+                for (i, &m) in hand.mask.iter().enumerate() {
+                    let l = sf.labels.labels()[i];
+                    if l < 17 {
+                        if m {
+                            in_mask[l as usize] += 1;
+                        }
+                        if sf.depth.depth()[i] > 0 {
+                            in_depth[l as usize] += 1;
+                        }
+                    }
+                }
+                println!("labelled pixels with depth {in_depth:?}\nlabelled pixels in the mask {in_mask:?}\ncentre {:?} cut {}", hand.centre, hand.cut_mm);
+            }
             if std::env::var("VERBOSE").is_ok() && f == 0 {
                 println!("{} voxels", hand.points.len());
             }
