@@ -2,7 +2,7 @@
 //! optionally with rotated duplicates.
 
 use crate::error::{Error, Result};
-use crate::params::CheckedForestParams;
+use crate::params::ValidForestParams;
 use handpose_depth::{DepthFrame, LabelImage};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -36,7 +36,7 @@ pub(crate) struct StoredImage {
 /// its full-size frames in memory at once.
 #[derive(Clone, Debug)]
 pub struct TrainingSet {
-    params: CheckedForestParams,
+    params: ValidForestParams,
     pub(crate) images: Vec<StoredImage>,
     pub(crate) depth: Vec<u16>,
     pub(crate) labels: Vec<u8>,
@@ -49,7 +49,7 @@ pub struct TrainingSet {
 
 impl TrainingSet {
     /// An empty set for these parameters (they fix the label set and the rotated copies).
-    pub fn new(params: &CheckedForestParams) -> Self {
+    pub fn new(params: &ValidForestParams) -> Self {
         TrainingSet {
             params: params.clone(),
             images: Vec::new(),
@@ -63,7 +63,7 @@ impl TrainingSet {
     }
 
     /// A set holding `images` (and their rotated copies).
-    pub fn from_images(params: &CheckedForestParams, images: &[TrainingImage]) -> Result<Self> {
+    pub fn from_images(params: &ValidForestParams, images: &[TrainingImage]) -> Result<Self> {
         let mut set = TrainingSet::new(params);
         for im in images {
             set.push(&im.depth, &im.labels)?;
@@ -217,7 +217,7 @@ impl TrainingSet {
         });
     }
 
-    pub(crate) fn params(&self) -> &CheckedForestParams {
+    pub(crate) fn params(&self) -> &ValidForestParams {
         &self.params
     }
 }

@@ -4,7 +4,7 @@
 use crate::data::TrainingSet;
 use crate::error::{Error, Result};
 use crate::feature::{DepthView, Offsets, evaluate, inv_metres};
-use crate::params::{CheckedForestParams, ForestParams};
+use crate::params::{ForestParams, ValidForestParams};
 use crate::train::{TrainStats, sample_pixels, train_tree};
 use crate::walk::{Group, LANES, walk};
 use handpose_depth::{DepthFrame, LabelImage};
@@ -178,7 +178,7 @@ pub struct Forest {
 
 impl Forest {
     /// Trains a forest on `images` without progress output.
-    pub fn train(params: &CheckedForestParams, images: &[crate::TrainingImage]) -> Result<Forest> {
+    pub fn train(params: &ValidForestParams, images: &[crate::TrainingImage]) -> Result<Forest> {
         let set = TrainingSet::from_images(params, images)?;
         Ok(Forest::train_set(&set, false)?.0)
     }

@@ -34,5 +34,5 @@ pub use error::{Error, ParamsError, Result};
 pub use feature::{BACKGROUND_MM, Offsets};
 pub use forest::{DataDescription, Forest, Header, Node, Tree, argmax};
 pub use model_file::{FORMAT_VERSION, MAGIC};
-pub use params::{CheckedForestParams, ClassBalance, ForestParams, MAX_DEPTH, MAX_THRESHOLDS};
+pub use params::{ClassBalance, ForestParams, MAX_DEPTH, MAX_THRESHOLDS, ValidForestParams};
 pub use train::TrainStats;

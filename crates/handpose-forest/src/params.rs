@@ -1,4 +1,4 @@
-//! Training parameters: unchecked [`ForestParams`] → [`ForestParams::check`] → [`CheckedForestParams`].
+//! Training parameters: unchecked [`ForestParams`] → [`ForestParams::check`] → [`ValidForestParams`].
 
 use crate::error::ParamsError;
 use serde::{Deserialize, Serialize};
@@ -138,7 +138,7 @@ impl ForestParams {
     }
 
     /// Validates the parameters.
-    pub fn check(self) -> Result<CheckedForestParams, ParamsError> {
+    pub fn check(self) -> Result<ValidForestParams, ParamsError> {
         if self.trees == 0 {
             return Err(ParamsError::ZeroTrees);
         }
@@ -190,7 +190,7 @@ impl ForestParams {
                 needed,
             });
         }
-        Ok(CheckedForestParams(self))
+        Ok(ValidForestParams(self))
     }
 }
 
@@ -202,9 +202,9 @@ impl Default for ForestParams {
 
 /// Parameters that passed [`ForestParams::check`].
 #[derive(Clone, Debug, PartialEq)]
-pub struct CheckedForestParams(ForestParams);
+pub struct ValidForestParams(ForestParams);
 
-impl CheckedForestParams {
+impl ValidForestParams {
     /// The validated values.
     pub fn params(&self) -> &ForestParams {
         &self.0
@@ -225,7 +225,7 @@ impl CheckedForestParams {
     }
 }
 
-impl std::ops::Deref for CheckedForestParams {
+impl std::ops::Deref for ValidForestParams {
     type Target = ForestParams;
     fn deref(&self) -> &ForestParams {
         &self.0

@@ -18,7 +18,7 @@ use crate::data::{TrainingSet, mix};
 use crate::feature::avx2::Probes;
 use crate::feature::{DepthView, Offsets, evaluate, inv_metres};
 use crate::forest::{Node, Tree};
-use crate::params::{CheckedForestParams, ClassBalance};
+use crate::params::{ClassBalance, ValidForestParams};
 use handpose_depth::LabelImage;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::{Rng, SeedableRng};
@@ -506,7 +506,7 @@ fn progress_bar(show: bool, work: u64, tree: usize, level: usize, nodes: usize) 
 
 /// The candidates of a node, drawn from a generator seeded by (seed, tree, node): the same
 /// whatever order nodes are processed in.
-fn node_candidates(p: &CheckedForestParams, tree: usize, node: u32, ctx: &Ctx) -> Vec<Candidate> {
+fn node_candidates(p: &ValidForestParams, tree: usize, node: u32, ctx: &Ctx) -> Vec<Candidate> {
     let mut rng = Pcg64Mcg::seed_from_u64(mix(&[p.seed, 0xc4d1, tree as u64, node as u64]));
     let step = 1i32 << ctx.shift;
     let half = (p.thresholds as i32 * step) / 2;
@@ -590,7 +590,7 @@ fn score_dense(
     candidates: &[Vec<Candidate>],
     totals: &[Vec<u32>],
     ctx: &Ctx,
-    p: &CheckedForestParams,
+    p: &ValidForestParams,
     bar: &ProgressBar,
     best: &mut [Option<Split>],
 ) {

@@ -6,7 +6,7 @@ use crate::Result;
 use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
 use handpose_eval::{JointErrors, Summary};
 use handpose_fit::{Method, Status, TrackedHand, Tracker, TrackerParams};
-use handpose_forest::{CheckedForestParams, Forest, TrainingSet};
+use handpose_forest::{Forest, TrainingSet, ValidForestParams};
 use handpose_model::HandModel;
 use handpose_synth::dataset::{FrameMaker, SynthConfig, SynthFrame, plan_sequence};
 use nalgebra::Point3;
@@ -43,7 +43,7 @@ pub fn synthetic_sequence(synth: &SynthConfig, index: usize) -> Result<Vec<Synth
 /// Renders every sequence of `synth` into a forest training set (hand pixels only, as the
 /// forest sees them at run time). `progress` is called once per finished sequence.
 pub fn synthetic_training_set(
-    params: &CheckedForestParams,
+    params: &ValidForestParams,
     synth: &SynthConfig,
     progress: &dyn Fn(usize),
 ) -> Result<TrainingSet> {
@@ -64,7 +64,7 @@ pub fn synthetic_training_set(
 
 /// Trains a forest on the sequences of `synth`.
 pub fn train_synthetic_forest(
-    params: &CheckedForestParams,
+    params: &ValidForestParams,
     synth: &SynthConfig,
     progress: bool,
 ) -> Result<Forest> {
