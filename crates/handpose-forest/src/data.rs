@@ -283,7 +283,7 @@ pub(crate) fn mix(words: &[u64]) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ForestParams;
+    use crate::params::ForestParams;
     use handpose_depth::Intrinsics;
 
     fn frame(w: u32, h: u32, f: impl Fn(u32, u32) -> (u16, u8)) -> (DepthFrame, LabelImage) {

@@ -182,7 +182,7 @@ pub(crate) mod avx2 {
             };
             let d = _mm256_and_si256(d, _mm256_set1_epi32(0xffff));
             let valid = _mm256_andnot_si256(_mm256_cmpeq_epi32(d, zero), inside);
-            _mm256_blendv_epi8(_mm256_set1_epi32(crate::BACKGROUND_MM), d, valid)
+            _mm256_blendv_epi8(_mm256_set1_epi32(super::BACKGROUND_MM), d, valid)
         }
     }
 }

@@ -27,12 +27,14 @@ mod forest;
 mod model_file;
 mod params;
 mod train;
+mod tree;
 mod walk;
 
 pub use data::{TrainingImage, TrainingSet};
 pub use error::{Error, ParamsError, Result};
 pub use feature::{BACKGROUND_MM, Offsets};
-pub use forest::{DataDescription, Forest, Header, Node, Tree, argmax};
+pub use forest::{DataDescription, Forest, Header, argmax};
 pub use model_file::{FORMAT_VERSION, MAGIC};
 pub use params::{ClassBalance, ForestParams, MAX_DEPTH, MAX_THRESHOLDS, ValidForestParams};
 pub use train::TrainStats;
+pub use tree::{Node, Tree};

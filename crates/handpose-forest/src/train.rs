@@ -17,8 +17,8 @@ use crate::data::{TrainingSet, mix};
 #[cfg(target_arch = "x86_64")]
 use crate::feature::avx2::Probes;
 use crate::feature::{DepthView, Offsets, evaluate, inv_metres};
-use crate::forest::{Node, Tree};
 use crate::params::{ClassBalance, ValidForestParams};
+use crate::tree::{Node, Tree};
 use handpose_depth::LabelImage;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::{Rng, SeedableRng};

@@ -6,7 +6,7 @@
 #[cfg(target_arch = "x86_64")]
 use crate::feature::avx2::Probes;
 use crate::feature::{DepthView, evaluate};
-use crate::forest::{LEAF, Node};
+use crate::tree::{LEAF, Node};
 
 /// Pixels walked together: two AVX2 vectors, so that the cache misses of one hide behind the
 /// other's work (a deep tree does not fit the cache).
