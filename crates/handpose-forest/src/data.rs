@@ -2,6 +2,7 @@
 //! optionally with rotated duplicates.
 
 use crate::error::{Error, Result};
+use crate::feature::DepthView;
 use crate::params::ValidForestParams;
 use handpose_depth::{DepthFrame, LabelImage};
 use rand::{Rng, SeedableRng};
@@ -219,6 +220,19 @@ impl TrainingSet {
 
     pub(crate) fn params(&self) -> &ValidForestParams {
         &self.params
+    }
+
+    /// Image `img`'s crop as the window its probes read.
+    #[inline(always)]
+    pub(crate) fn view(&self, img: u32) -> DepthView<'_> {
+        let s = self.images[img as usize];
+        DepthView {
+            data: &self.depth[s.start..s.start + s.w as usize * s.h as usize],
+            x0: s.x0 as i32,
+            y0: s.y0 as i32,
+            w: s.w as u32,
+            h: s.h as u32,
+        }
     }
 }
 

@@ -1,17 +1,13 @@
-//! The trained forest: flat trees, Eq. 2 (average of the trees' distributions) and Eq. 3
-//! (argmax), training entry points.
+//! The trained forest: its trees and header, Eq. 2 (average of the trees' distributions) and
+//! Eq. 3 (argmax).
 
-use crate::data::TrainingSet;
-use crate::error::{Error, Result};
 use crate::feature::{DepthView, inv_metres};
-use crate::params::{ForestParams, ValidForestParams};
-use crate::train::{TrainStats, sample_pixels, train_tree};
+use crate::params::ForestParams;
 use crate::tree::{LEAF, Tree};
 use crate::walk::{Group, LANES, walk};
 use handpose_depth::{DepthFrame, LabelImage};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// What the model file says about the forest besides its trees.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -53,52 +49,6 @@ pub struct Forest {
 }
 
 impl Forest {
-    /// Trains a forest on `images` without progress output.
-    pub fn train(params: &ValidForestParams, images: &[crate::TrainingImage]) -> Result<Forest> {
-        let set = TrainingSet::from_images(params, images)?;
-        Ok(Forest::train_set(&set, false)?.0)
-    }
-
-    /// Trains a forest on a prepared set (the parameters are the set's). Shows a progress bar
-    /// per tree level on stderr when `progress` is set. Trees are trained one after the other,
-    /// each level in parallel.
-    pub fn train_set(set: &TrainingSet, progress: bool) -> Result<(Forest, TrainStats)> {
-        let p = set.params();
-        let evaluations = AtomicU64::new(0);
-        let mut trees = Vec::with_capacity(p.trees);
-        let mut stats = TrainStats::default();
-        for t in 0..p.trees {
-            let samples = sample_pixels(set, t);
-            if samples.is_empty() {
-                return Err(Error::NoSamples(format!(
-                    "{} images hold no pixel with depth and a label in 0..{}",
-                    set.images(),
-                    p.num_classes()
-                )));
-            }
-            stats.samples.push(samples.len());
-            let tree = train_tree(set, t, samples, progress, &evaluations);
-            stats.nodes.push(tree.nodes.len());
-            stats.leaves.push(tree.num_leaves(p.num_classes()));
-            trees.push(tree);
-        }
-        stats.feature_evaluations = evaluations.load(Ordering::Relaxed);
-        let header = Header {
-            num_classes: p.num_classes(),
-            background: p.background_label(),
-            class_names: Vec::new(),
-            params: p.params().clone(),
-            data: DataDescription {
-                description: set.description().to_owned(),
-                frames: set.frames(),
-                images: set.images(),
-                samples_per_tree: stats.samples.clone(),
-            },
-            background_mm: crate::BACKGROUND_MM,
-        };
-        Ok((Forest { header, trees }, stats))
-    }
-
     /// Number of classes (length of each pixel's distribution).
     pub fn num_classes(&self) -> usize {
         self.header.num_classes
