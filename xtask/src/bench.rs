@@ -57,7 +57,11 @@ pub fn run(args: Args) -> Result<()> {
         Some(p) => Forest::load(p).with_context(|| format!("loading {}", p.display()))?,
         None => {
             eprintln!("training a ci forest for the benchmark (pass --forest to skip)");
-            train_synthetic_forest(&spec.forest.clone().check()?, &spec.train_config()?, false)?
+            train_synthetic_forest(
+                &spec.forest.clone().check()?,
+                &spec.train_config()?,
+                &|_| {},
+            )?
         }
     };
     let forest = Arc::new(forest);

@@ -99,7 +99,8 @@ pub fn run(args: Args) -> Result<()> {
             spec.forest.trees,
             spec.forest.max_depth
         );
-        let (forest, _) = Forest::train_set(&set, true)?;
+        let bars = crate::train::LevelBars::default();
+        let (forest, _) = Forest::train_set(&set, &|e| bars.report(e))?;
         forest.save(&forest_path)?;
         (forest, Some(t.elapsed().as_secs_f64()))
     };

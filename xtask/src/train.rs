@@ -5,9 +5,12 @@
 use anyhow::{Context, Result, bail};
 use handpose_depth::io::{read_depth_png, read_label_png};
 use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
-use handpose_forest::{ClassBalance, Forest, ForestParams, TrainingSet};
+use handpose_forest::{ClassBalance, Forest, ForestParams, TrainProgress, TrainingSet};
+use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::RwLock;
 use std::time::Instant;
 
 /// The 17 bones in label order (Intel's), for reports.
@@ -216,6 +219,59 @@ const PARTS: [&str; 7] = [
     "forearm", "palm", "thumb", "index", "middle", "ring", "pinky",
 ];
 
+/// Draws the forest's training progress on stderr: a bar per tree level on a terminal, one line
+/// per level in a log (where a bar would not be drawn). Shared by `train` and `demo`.
+pub struct LevelBars {
+    // Replaced at each level's start; the training threads only read it to count.
+    bar: RwLock<ProgressBar>,
+}
+
+/// Nothing drawn until the first level starts.
+impl Default for LevelBars {
+    fn default() -> Self {
+        LevelBars {
+            bar: RwLock::new(ProgressBar::hidden()),
+        }
+    }
+}
+
+impl LevelBars {
+    /// Shows one report of [`Forest::train_set`]; pass `&|e| bars.report(e)` to it.
+    pub fn report(&self, event: TrainProgress) {
+        match event {
+            TrainProgress::LevelStarted(l) => {
+                let bar = ProgressBar::new(l.evaluations);
+                bar.set_style(
+                    ProgressStyle::with_template(
+                        "{prefix} [{bar:40}] {percent:>3}% {human_pos}/{human_len} evals, \
+                         {per_sec}, eta {eta}",
+                    )
+                    .unwrap_or_else(|_| ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+                );
+                bar.set_prefix(format!(
+                    "tree {} level {:>2} ({} nodes)",
+                    l.tree, l.level, l.scored_nodes
+                ));
+                *self.bar.write().unwrap_or_else(|e| e.into_inner()) = bar;
+            }
+            TrainProgress::Evaluated(n) => {
+                self.bar.read().unwrap_or_else(|e| e.into_inner()).inc(n);
+            }
+            TrainProgress::LevelFinished(done) => {
+                self.bar
+                    .read()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .finish_and_clear();
+                if !std::io::stderr().is_terminal() {
+                    eprintln!("{done}");
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
 /// Runs `train`.
 pub fn run(a: Args) -> Result<()> {
     let mut params = match a.preset {
@@ -328,7 +384,8 @@ pub fn run(a: Args) -> Result<()> {
     );
 
     let t1 = Instant::now();
-    let (mut forest, stats) = Forest::train_set(&set, true)?;
+    let bars = LevelBars::default();
+    let (mut forest, stats) = Forest::train_set(&set, &|e| bars.report(e))?;
     let secs = t1.elapsed().as_secs_f64();
     drop(set);
     if forest.num_classes() <= BONE_NAMES.len() + 1 {

@@ -67,7 +67,7 @@ fn training(c: &mut Criterion) {
     .expect("params");
     let set = TrainingSet::from_images(&params, &frames).expect("set");
     let evals = one_core(|| {
-        Forest::train_set(&set, false)
+        Forest::train_set(&set, &|_| {})
             .expect("train")
             .1
             .feature_evaluations
@@ -77,7 +77,7 @@ fn training(c: &mut Criterion) {
     g.throughput(Throughput::Elements(evals));
     g.bench_function(
         "one tree depth 8, 400 offsets x 50 thresholds, 50k samples, one core",
-        |b| b.iter(|| one_core(|| Forest::train_set(black_box(&set), false).expect("train"))),
+        |b| b.iter(|| one_core(|| Forest::train_set(black_box(&set), &|_| {}).expect("train"))),
     );
     g.finish();
 }

@@ -38,7 +38,7 @@ fn main() {
         .unwrap();
         let set = TrainingSet::from_images(&params, &train).unwrap();
         let (c0, t0) = (cpu_ns(), Instant::now());
-        let (forest, stats) = Forest::train_set(&set, false).unwrap();
+        let (forest, stats) = Forest::train_set(&set, &|_| {}).unwrap();
         let (c1, t1) = (cpu_ns(), t0.elapsed());
         println!(
             "train (3 trees depth 20, 100 offsets x 32 thresholds, {} samples/tree): {:.0} M evals/s of CPU ({:.2} s CPU, {:.2} s wall), {} nodes",
@@ -60,7 +60,7 @@ fn main() {
         .unwrap();
         let set2 = TrainingSet::from_images(&p2, &train[..100]).unwrap();
         let (c0, t0) = (cpu_ns(), Instant::now());
-        let (_, stats) = Forest::train_set(&set2, false).unwrap();
+        let (_, stats) = Forest::train_set(&set2, &|_| {}).unwrap();
         let (c1, t1) = (cpu_ns(), t0.elapsed());
         println!(
             "train (1 tree depth 8, 400 offsets x 50 thresholds, {} samples): {:.0} M evals/s of CPU ({:.2} s CPU, {:.2} s wall)",

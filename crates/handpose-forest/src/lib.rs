@@ -36,5 +36,5 @@ pub use feature::{BACKGROUND_MM, Offsets};
 pub use forest::{DataDescription, Forest, Header, argmax};
 pub use model_file::{FORMAT_VERSION, MAGIC};
 pub use params::{ClassBalance, ForestParams, MAX_DEPTH, MAX_THRESHOLDS, ValidForestParams};
-pub use train::TrainStats;
+pub use train::{LevelDone, TrainLevel, TrainProgress, TrainStats};
 pub use tree::{Node, Tree};

@@ -7,6 +7,7 @@
 //! seconds in release. For real work use `cargo xtask synth` and `cargo xtask train`.
 
 use handpose::experiment::{ExperimentSpec, train_synthetic_forest};
+use handpose::forest::TrainProgress;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let Some(out) = std::env::args().nth(1) else {
@@ -14,8 +15,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::process::exit(2);
     };
     let spec = ExperimentSpec::ci();
-    let forest =
-        train_synthetic_forest(&spec.forest.clone().check()?, &spec.train_config()?, true)?;
+    // One line per tree level on stderr.
+    let progress = |e: TrainProgress| {
+        if let TrainProgress::LevelFinished(level) = e {
+            eprintln!("{level}");
+        }
+    };
+    let forest = train_synthetic_forest(
+        &spec.forest.clone().check()?,
+        &spec.train_config()?,
+        &progress,
+    )?;
     forest.save(&out)?;
     println!(
         "{} nodes, {} classes, written to {out}",

@@ -6,7 +6,7 @@ use crate::Result;
 use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
 use handpose_eval::{JointErrors, Summary};
 use handpose_fit::{Method, Status, TrackedHand, Tracker, TrackerParams};
-use handpose_forest::{Forest, TrainingSet, ValidForestParams};
+use handpose_forest::{Forest, TrainProgress, TrainingSet, ValidForestParams};
 use handpose_model::HandModel;
 use handpose_synth::dataset::{FrameMaker, SynthConfig, SynthFrame, plan_sequence};
 use nalgebra::Point3;
@@ -62,11 +62,12 @@ pub fn synthetic_training_set(
     Ok(set)
 }
 
-/// Trains a forest on the sequences of `synth`.
+/// Trains a forest on the sequences of `synth`, reporting the training's progress to
+/// `progress` (see [`Forest::train_set`]).
 pub fn train_synthetic_forest(
     params: &ValidForestParams,
     synth: &SynthConfig,
-    progress: bool,
+    progress: &(dyn Fn(TrainProgress) + Sync),
 ) -> Result<Forest> {
     let set = synthetic_training_set(params, synth, &|_| {})?;
     let (forest, _stats) = Forest::train_set(&set, progress)?;

@@ -36,7 +36,7 @@ fn tracker_meets_the_recorded_synthetic_figures() {
     let forest = train_synthetic_forest(
         &spec.forest.clone().check().unwrap(),
         &spec.train_config().unwrap(),
-        false,
+        &|_| {},
     )
     .unwrap();
     let test = spec.test_config().unwrap();

@@ -7,9 +7,9 @@
 use super::bins::compute_bins;
 use super::candidate::{Split, consider};
 use super::level::Level;
+use super::progress::TrainProgress;
 use super::sample::Sample;
 use super::sweep::{Ctx, Sweep};
-use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::sync::Mutex;
 
@@ -20,11 +20,12 @@ const BLOCK: usize = 512;
 const TILE_BYTES: usize = 256 * 1024;
 
 /// Scores splittable nodes `dense` of `level` into `best` (indexed like `level.frontier`), in
-/// chunks of (node, tile) slots that fit the memory budget.
+/// chunks of (node, tile) slots that fit the memory budget; reports the evaluations done to
+/// `progress`.
 pub(super) fn score_dense(
     level: &Level,
     dense: &[usize],
-    bar: &ProgressBar,
+    progress: &(dyn Fn(TrainProgress) + Sync),
     best: &mut [Option<Split>],
 ) {
     if dense.is_empty() {
@@ -109,7 +110,7 @@ pub(super) fn score_dense(
                     let (_, ct, n) = chunk[si];
                     let mut h = hists[si].lock().unwrap_or_else(|e| e.into_inner());
                     count_bins(block, bins, nc, ct - c0, n, ctx, &mut h);
-                    bar.inc((block.len() * n) as u64);
+                    progress(TrainProgress::Evaluated((block.len() * n) as u64));
                 }
             },
         );

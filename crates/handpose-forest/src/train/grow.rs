@@ -4,6 +4,7 @@
 use super::candidate::{Candidate, Split, node_candidates};
 use super::dense::score_dense;
 use super::level::{Level, Open};
+use super::progress::{LevelDone, TrainLevel, TrainProgress};
 use super::route::route;
 use super::sample::Sample;
 use super::sorted::score_sorted;
@@ -11,18 +12,16 @@ use super::sweep::Ctx;
 use crate::data::TrainingSet;
 use crate::feature::Offsets;
 use crate::tree::{Node, Tree};
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use std::io::IsTerminal;
 use std::time::Instant;
 
-/// Trains tree `tree` on `samples` (which it reorders); returns it and the feature evaluations
-/// its training took.
+/// Trains tree `tree` on `samples` (which it reorders), reporting to `progress`; returns it and
+/// the feature evaluations its training took.
 pub(super) fn train_tree(
     set: &TrainingSet,
     tree: usize,
     mut samples: Vec<Sample>,
-    progress: bool,
+    progress: &(dyn Fn(TrainProgress) + Sync),
 ) -> (Tree, u64) {
     let p = set.params();
     let classes = p.num_classes();
@@ -63,7 +62,16 @@ pub(super) fn train_tree(
             .iter()
             .map(|&i| (frontier[i].end - frontier[i].start) as u64 * p.candidate_offsets as u64)
             .sum();
-        let bar = progress_bar(progress, work, tree, level, splittable.len());
+        let report = TrainLevel {
+            tree,
+            level,
+            open_nodes: frontier.len(),
+            scored_nodes: splittable.len(),
+            evaluations: work,
+        };
+        if work > 0 {
+            progress(TrainProgress::LevelStarted(report));
+        }
         let candidates: Vec<Vec<Candidate>> = splittable
             .iter()
             .map(|&i| node_candidates(p, tree, frontier[i].node, &ctx))
@@ -78,19 +86,14 @@ pub(super) fn train_tree(
                 splittable: &splittable,
                 candidates: &candidates,
             },
-            &bar,
+            progress,
         );
-        bar.finish_and_clear();
         evaluations += work;
-        if progress && !std::io::stderr().is_terminal() && work > 0 {
-            // No bar drawn in a log: one line a level instead.
-            eprintln!(
-                "tree {tree} level {level:>2}: {} open nodes, {} scored, {:.2} G evals, {:.1} s",
-                frontier.len(),
-                splittable.len(),
-                work as f64 / 1e9,
-                level_start.elapsed().as_secs_f64()
-            );
+        if work > 0 {
+            progress(TrainProgress::LevelFinished(LevelDone {
+                level: report,
+                elapsed: level_start.elapsed(),
+            }));
         }
 
         // Apply: split nodes get two children, the rest become leaves.
@@ -153,7 +156,7 @@ pub(super) fn train_tree(
 
 /// The best split of every open node of `level` (`None` for those not splittable): densely
 /// for the nodes with many samples, by sorting for the others.
-fn score(level: &Level, bar: &ProgressBar) -> Vec<Option<Split>> {
+fn score(level: &Level, progress: &(dyn Fn(TrainProgress) + Sync)) -> Vec<Option<Split>> {
     let mut best: Vec<Option<Split>> = vec![None; level.frontier.len()];
     // Dense when the histogram is cheaper than sorting the keys.
     let dense_min = level.ctx.bins() * level.ctx.classes / 8;
@@ -166,29 +169,15 @@ fn score(level: &Level, bar: &ProgressBar) -> Vec<Option<Split>> {
         .map(|&j| {
             let o = level.open(j);
             let r = score_sorted(level, j);
-            bar.inc((o.end - o.start) as u64 * level.candidates[j].len() as u64);
+            progress(TrainProgress::Evaluated(
+                (o.end - o.start) as u64 * level.candidates[j].len() as u64,
+            ));
             (level.splittable[j], r)
         })
         .collect();
     for (i, r) in sparse_best {
         best[i] = r;
     }
-    score_dense(level, &dense, bar, &mut best);
+    score_dense(level, &dense, progress, &mut best);
     best
-}
-
-fn progress_bar(show: bool, work: u64, tree: usize, level: usize, nodes: usize) -> ProgressBar {
-    if !show || work == 0 {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(work);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{bar:40}] {percent:>3}% {human_pos}/{human_len} evals, {per_sec}, eta {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar.set_prefix(format!("tree {tree} level {level:>2} ({nodes} nodes)"));
-    bar
 }

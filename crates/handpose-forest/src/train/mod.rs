@@ -17,6 +17,7 @@ mod candidate;
 mod dense;
 mod grow;
 mod level;
+mod progress;
 mod route;
 mod sample;
 mod sorted;
@@ -28,6 +29,7 @@ use crate::feature::BACKGROUND_MM;
 use crate::forest::{DataDescription, Forest, Header};
 use crate::params::ValidForestParams;
 use grow::train_tree;
+pub use progress::{LevelDone, TrainLevel, TrainProgress};
 use sample::sample_pixels;
 
 /// What training did, for reports and throughput figures.
@@ -47,13 +49,16 @@ impl Forest {
     /// Trains a forest on `images` without progress output.
     pub fn train(params: &ValidForestParams, images: &[TrainingImage]) -> Result<Forest> {
         let set = TrainingSet::from_images(params, images)?;
-        Ok(Forest::train_set(&set, false)?.0)
+        Ok(Forest::train_set(&set, &|_| {})?.0)
     }
 
-    /// Trains a forest on a prepared set (the parameters are the set's). Shows a progress bar
-    /// per tree level on stderr when `progress` is set. Trees are trained one after the other,
-    /// each level in parallel.
-    pub fn train_set(set: &TrainingSet, progress: bool) -> Result<(Forest, TrainStats)> {
+    /// Trains a forest on a prepared set (the parameters are the set's), reporting each tree
+    /// level's start, evaluations and end to `progress` (pass `&|_| {}` for none). Trees are
+    /// trained one after the other, each level in parallel.
+    pub fn train_set(
+        set: &TrainingSet,
+        progress: &(dyn Fn(TrainProgress) + Sync),
+    ) -> Result<(Forest, TrainStats)> {
         let p = set.params();
         let mut trees = Vec::with_capacity(p.trees);
         let mut stats = TrainStats::default();
