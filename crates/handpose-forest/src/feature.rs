@@ -169,8 +169,9 @@ pub(crate) mod avx2 {
             );
             let idx =
                 _mm256_and_si256(_mm256_add_epi32(_mm256_mullo_epi32(ly, self.w), lx), inside);
-            // SAFETY: `idx` is 0 or inside the window (masked above); the caller guarantees
-            // the 4 bytes read from it (or from the clamped start) are readable.
+            // SAFETY: the caller guarantees AVX2 (this function's `# Safety`); `idx` is 0 or
+            // inside the window (masked above), and the caller guarantees the 4 bytes read from
+            // it (or, with `CLAMP`, from the clamped start) are readable.
             let d = unsafe {
                 if CLAMP {
                     let pair = _mm256_min_epi32(idx, self.last_pair);

@@ -55,6 +55,11 @@ pub(crate) fn walk_scalar(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mu
     }
 }
 
+/// Sixteen pixels down `nodes` as two halves of eight lanes, gathering each lane's node fields.
+///
+/// # Safety
+/// The processor must support AVX2, `nodes` must not be empty and `view.data` must hold at
+/// least two values (a 4-byte gather then always has a whole pair to read).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn walk_avx2(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mut [u32; LANES]) {
@@ -62,9 +67,11 @@ unsafe fn walk_avx2(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mut [u32
     const _: () = assert!(std::mem::size_of::<Node>() == 24);
     const FIELDS: i32 = 6;
     let base = nodes.as_ptr() as *const i32;
-    // SAFETY (whole block): node gathers read dword `6 i + k`, k < 6, of a node index `i`
-    // that is 0 or clamped to the last node; depth reads are clamped (`read::<true>`) so both
-    // halves of every 4-byte gather are inside the slice.
+    // SAFETY: AVX2 is available (the caller's contract). The loads read lanes `8 h..8 h + 8`,
+    // h < 2, of the group's 16-lane arrays; node gathers read dword `6 i + k`, k < 6, of a node
+    // index `i` that is 0 or clamped to the last node (`nodes` is not empty); depth reads are
+    // clamped (`read::<true>`, `last_pair = len - 2 >= 0`) so both halves of every 4-byte
+    // gather are inside the slice; the two stores fill `leaf`'s 16 lanes.
     unsafe {
         let zero = _mm256_setzero_si256();
         let fields = _mm256_set1_epi32(FIELDS);

@@ -33,8 +33,8 @@ pub(super) fn compute_bins(
     );
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports AVX2 (checked just above), and the samples come from
-        // `set`, whose store keeps the padding the vector reads need (see the callee).
+        // SAFETY: the processor supports AVX2 (checked just above), the kernel's only
+        // requirement; its reads stay inside `set`'s store (see its `# Safety`).
         unsafe { compute_bins_avx2(set, samples, cands, ctx, bins) };
         return;
     }
@@ -63,8 +63,9 @@ fn compute_bins_scalar(
 /// Eight candidates at a time: probe coordinates, bounds, gathers of the depth, bins.
 ///
 /// # Safety
-/// The processor must support AVX2, every sample's image must be one of `set`'s, and `bins`
-/// must hold `samples.len() * cands.len()` bytes.
+/// The processor must support AVX2. The memory reads are sound for any `TrainingSet`: a
+/// gather reads the u16 pair starting at a pixel of the sample's image crop (or its first), and
+/// the store follows every image with a padding 0.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn compute_bins_avx2(
@@ -84,10 +85,12 @@ unsafe fn compute_bins_avx2(
     let (ux, uy) = (soa(&|c| c.offsets.u[0]), soa(&|c| c.offsets.u[1]));
     let (vx, vy) = (soa(&|c| c.offsets.v[0]), soa(&|c| c.offsets.v[1]));
     let lo: Vec<i32> = cands[..lanes].iter().map(|c| c.lo).collect();
-    // SAFETY: AVX2 is available (the caller's contract). Loads use in-bounds indices of the
-    // vectors above, each store writes 8 bytes at `row + c` with `c + 8 <= lanes <= nc`; the
-    // depth reads gather 4 bytes at a u16 index that is either 0 or inside the image's crop,
-    // and the store keeps a padding 0 after the last image (so `read::<false>` needs no clamp).
+    // SAFETY: AVX2 is available (the caller's contract). Loads read 8 values at `c` of the
+    // `lanes`-long vectors above with `c + 8 <= lanes`; each store writes 8 bytes at `row + c`
+    // with `c + 8 <= lanes <= nc = row.len()`; the depth reads gather 4 bytes at a u16 index
+    // that is either 0 or inside the image's crop (`Probes::read` masks it), and the store
+    // keeps a padding 0 after every image, so the pair's second half is readable too and
+    // `read::<false>` needs no clamp.
     unsafe {
         let shift_v = _mm_cvtsi32_si128(shift as i32);
         let zero = _mm256_setzero_si256();
@@ -219,8 +222,7 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             let mut vector = vec![0u8; n];
-            // SAFETY: AVX2 checked just above; the samples are `set`'s and `vector` holds one
-            // byte per (sample, candidate).
+            // SAFETY: AVX2 checked just above, the kernel's only requirement.
             unsafe { compute_bins_avx2(&set, &samples, &cands, &ctx, &mut vector) };
             assert_eq!(scalar, vector);
             return;
