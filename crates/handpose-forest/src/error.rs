@@ -1,3 +1,6 @@
+//! The forest's error types: invalid parameters, and what training, saving and loading can
+//! meet.
+
 use std::path::PathBuf;
 
 /// A parameter set that makes no sense, found by [`crate::ForestParams::check`].
@@ -63,14 +66,16 @@ pub enum ParamsError {
 /// Everything that can go wrong training, saving or loading a forest.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// Invalid parameters.
-    #[error("invalid forest parameters: {0}")]
+    /// Invalid parameters. The message leaves the parameter error to the source chain, so a
+    /// chain printer (`{:#}` of anyhow) shows it once.
+    #[error("invalid forest parameters")]
     Params(#[from] ParamsError),
     /// An error from the depth layer (reading frames).
     #[error(transparent)]
     Depth(#[from] handpose_depth::Error),
-    /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    /// Reading or writing a file failed. The message names the file only; the operating
+    /// system's error is the source, so a chain printer shows it once.
+    #[error("{path}")]
     Io {
         /// The file.
         path: PathBuf,
@@ -155,3 +160,34 @@ pub enum Error {
 
 /// The crate's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+
+    /// The whole chain as a chain printer writes it: every message, joined by ": ".
+    fn chain(e: &Error) -> String {
+        let mut out = e.to_string();
+        let mut source = e.source();
+        while let Some(s) = source {
+            out += &format!(": {s}");
+            source = s.source();
+        }
+        out
+    }
+
+    #[test]
+    fn a_chain_printer_shows_each_cause_once() {
+        let io = Error::Io {
+            path: "out.forest".into(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+        };
+        assert_eq!(chain(&io), "out.forest: no such file");
+        let params = Error::from(ParamsError::ZeroTrees);
+        assert_eq!(
+            chain(&params),
+            "invalid forest parameters: the forest needs at least one tree (trees = 0)"
+        );
+    }
+}
