@@ -125,3 +125,79 @@ unsafe fn walk_avx2(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mut [u32
         _mm256_storeu_si256(leaf.as_mut_ptr().add(8) as *mut __m256i, idx[1]);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX2 walk itself against the portable one, on a full tree of random splits over a
+    /// frame with holes and readings up to its last pixel; the public walk would fall back to
+    /// the portable code without AVX2 and compare it with itself.
+    #[test]
+    fn vector_and_scalar_walks_reach_the_same_leaves() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            use crate::feature::{Offsets, inv_metres};
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+            let (w, h) = (40u32, 30u32);
+            let data: Vec<u16> = (0..w * h)
+                .map(|i| {
+                    if i + 1 < w * h && rng.random::<f32>() < 0.3 {
+                        0
+                    } else {
+                        350 + (i * 37 % 401) as u16
+                    }
+                })
+                .collect();
+            let view = DepthView {
+                data: &data,
+                x0: 0,
+                y0: 0,
+                w,
+                h,
+            };
+            // A full tree of depth 6, breadth-first: node i's children are 2i + 1 and 2i + 2.
+            let inner = 63u32;
+            let nodes: Vec<Node> = (0..2 * inner + 1)
+                .map(|i| Node {
+                    offsets: Offsets::random(&mut rng, 8.0, 0.2),
+                    threshold: rng.random_range(-300..300),
+                    next: if i < inner {
+                        2 * i + 1
+                    } else {
+                        LEAF | (i - inner)
+                    },
+                })
+                .collect();
+            let pixels: Vec<(u32, u32)> =
+                (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).collect();
+            let mut leaves = std::collections::HashSet::new();
+            for group in pixels.chunks_exact(LANES) {
+                let mut g = Group {
+                    xs: [0.0; LANES],
+                    ys: [0.0; LANES],
+                    inv: [0.0; LANES],
+                };
+                for (j, &(x, y)) in group.iter().enumerate() {
+                    let d = data[(y * w + x) as usize];
+                    g.xs[j] = x as f32;
+                    g.ys[j] = y as f32;
+                    g.inv[j] = if d != 0 { inv_metres(d) } else { 0.0 };
+                }
+                let (mut scalar, mut vector) = ([0u32; LANES], [0u32; LANES]);
+                walk_scalar(&nodes, &view, &g, &mut scalar);
+                // SAFETY: AVX2 checked above, `nodes` is not empty and the depth holds more
+                // than two values.
+                unsafe { walk_avx2(&nodes, &view, &g, &mut vector) };
+                assert_eq!(scalar, vector, "group at {:?}", group[0]);
+                leaves.extend(scalar);
+            }
+            assert!(leaves.len() > 20, "{} leaves reached", leaves.len());
+            return;
+        }
+        eprintln!(
+            "vector_and_scalar_walks_reach_the_same_leaves: skipped, this processor has no AVX2"
+        );
+    }
+}
