@@ -8,7 +8,8 @@
 //!   everything that is not hand is 0.
 //! - Training ([`Forest::train`], [`Forest::train_set`]): breadth-first, one level at a time
 //!   over all samples, Shannon information gain over random offsets × thresholds, leaves keep
-//!   the full distribution. Deterministic for a seed, whatever the thread count.
+//!   the full distribution. Deterministic for a seed, whatever the thread count. Progress goes
+//!   to a callback ([`TrainProgress`]); the library draws nothing.
 //! - Inference: [`Forest::predict_pixels`] (Eq. 2, the averaged distributions),
 //!   [`Forest::label_frame`] (Eq. 3, argmax).
 //! - Model files ([`Forest::save`], [`Forest::load`]): a versioned header and flat trees.
