@@ -14,8 +14,14 @@
 
 mod error;
 mod extractor;
+mod hand;
+mod outliers;
 mod params;
+mod raster;
+mod region;
+mod voxel;
 
 pub use error::{Error, Result};
-pub use extractor::{Aabb, Hand, HandExtractor, Hint, OwnedHand, Rejection};
+pub use extractor::{HandExtractor, Hint};
+pub use hand::{Aabb, Hand, OwnedHand, Rejection};
 pub use params::{ExtractorParams, ValidExtractorParams};

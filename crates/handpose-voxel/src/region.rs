@@ -1,0 +1,359 @@
+//! Objects in the depth image: the nearest seed, region growing over depth continuity from it,
+//! and the object's free end (where the hand is), with the per-pixel buffers they share.
+
+use crate::ExtractorParams;
+use crate::raster::{NEIGHBOURS, Raster};
+use handpose_depth::Intrinsics;
+use nalgebra::Point3;
+
+/// The frame as the search reads it: its depth, its camera and the depth band (inclusive, mm)
+/// outside which readings are ignored.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Scan<'a> {
+    /// Row-major depth (mm, 0 = no reading).
+    pub depth: &'a [u16],
+    /// The camera.
+    pub k: &'a Intrinsics,
+    /// Nearest reading used.
+    pub lo: u16,
+    /// Farthest reading used.
+    pub hi: u16,
+}
+
+impl Scan<'_> {
+    /// The back-projection of pixel `i` (mm).
+    #[inline]
+    pub fn point(&self, raster: &Raster, i: usize) -> Point3<f32> {
+        let (x, y) = raster.xy(i);
+        self.k
+            .back_project(x as f32, y as f32, self.depth[i] as f32)
+    }
+}
+
+/// A ball in the camera frame (mm).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Sphere {
+    /// Its centre.
+    pub centre: Point3<f32>,
+    /// Its radius.
+    pub radius: f32,
+}
+
+/// The object being grown and everything the search keeps per pixel. Sized once per frame
+/// size; nothing is cleared between frames (see `generation`).
+#[derive(Debug)]
+pub(crate) struct Region {
+    raster: Raster,
+    /// Per pixel, the attempt that visited it (see `generation`).
+    stamp: Vec<u32>,
+    /// Increases with every region-growing attempt; stamps from earlier frames are below
+    /// `frame_start`, so nothing is cleared between frames.
+    generation: u32,
+    frame_start: u32,
+    /// Per pixel, its back-projection (valid on the current object's pixels only).
+    xyz: Vec<Point3<f32>>,
+    /// The current object's pixels, in the order they were reached.
+    object: Vec<u32>,
+    /// Object pixels where it leaves the growing sphere (where the arm goes on to the body).
+    roots: Vec<u32>,
+    /// Object pixels on the image border (an arm, or fingers, leaving the image).
+    border_roots: Vec<u32>,
+    /// Per pixel, hops from the roots (valid on the object's pixels only).
+    hops: Vec<u32>,
+    queue: Vec<u32>,
+}
+
+impl Region {
+    /// Buffers for a frame of no size; [`resize`](Self::resize) them before use.
+    pub fn new() -> Self {
+        Region {
+            raster: Raster::new(0, 0),
+            stamp: Vec::new(),
+            generation: 0,
+            frame_start: 0,
+            xyz: Vec::new(),
+            object: Vec::new(),
+            roots: Vec::new(),
+            border_roots: Vec::new(),
+            hops: Vec::new(),
+            queue: Vec::new(),
+        }
+    }
+
+    /// Sizes the per-pixel buffers for frames of `raster`'s size.
+    pub fn resize(&mut self, raster: Raster) {
+        let n = raster.w * raster.h;
+        self.raster = raster;
+        self.stamp = vec![0; n];
+        self.generation = 0;
+        self.xyz = vec![Point3::origin(); n];
+        self.hops = vec![u32::MAX; n];
+    }
+
+    /// Starts a frame in which at most `attempts` objects will be grown: what earlier frames
+    /// visited no longer counts as visited.
+    pub fn start_frame(&mut self, attempts: u32) {
+        // Room for the stamps of every attempt of this frame.
+        if self.generation > u32::MAX - 2 * attempts - 2 {
+            self.stamp.fill(0);
+            self.generation = 0;
+        }
+        self.frame_start = self.generation.wrapping_add(1);
+    }
+
+    /// The current object's pixels, in the order they were reached (the seed first).
+    pub fn object(&self) -> &[u32] {
+        &self.object
+    }
+
+    /// Per pixel, its back-projection (mm); valid on the current object's pixels.
+    pub fn xyz(&self) -> &[Point3<f32>] {
+        &self.xyz
+    }
+
+    /// The nearest reading of the band not visited this frame, inside `window`
+    /// `(x0, y0, x1, y1)` (end exclusive), and inside `near` when given. A seed needs three of
+    /// its four neighbours within `step` mm of its depth.
+    pub fn nearest_seed(
+        &self,
+        scan: &Scan,
+        window: (usize, usize, usize, usize),
+        near: Option<Sphere>,
+        step: f32,
+    ) -> Option<usize> {
+        let (depth, lo, hi) = (scan.depth, scan.lo, scan.hi);
+        let (w, h) = (self.raster.w, self.raster.h);
+        let (x0, y0, x1, y1) = window;
+        let mut best: Option<(u16, usize)> = None;
+        // `bound` is the best depth so far (exclusive) so most pixels cost one comparison.
+        let mut bound = hi as u32 + 1;
+        const CHUNK: usize = 32;
+        for y in y0..y1 {
+            let row = y * w;
+            let mut cx = x0;
+            while cx < x1 {
+                let cend = (cx + CHUNK).min(x1);
+                // A branch-free minimum (vectorised) skips chunks with nothing nearer.
+                let nearest = depth[row + cx..row + cend]
+                    .iter()
+                    .map(|&d| if d >= lo { d } else { u16::MAX })
+                    .min()
+                    .unwrap_or(u16::MAX);
+                let start = cx;
+                cx = cend;
+                if nearest as u32 >= bound {
+                    continue;
+                }
+                for (x, &d) in (start..cend).zip(&depth[row + start..row + cend]) {
+                    if d as u32 >= bound || d < lo {
+                        continue;
+                    }
+                    let i = row + x;
+                    if self.stamp[i] >= self.frame_start {
+                        continue;
+                    }
+                    if let Some(s) = near
+                        && (scan.k.back_project(x as f32, y as f32, d as f32) - s.centre)
+                            .norm_squared()
+                            > s.radius * s.radius
+                    {
+                        continue;
+                    }
+                    // A seed needs three of its four neighbours on the same surface: single
+                    // flying pixels never become seeds, so they cost no growing attempt.
+                    let support = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+                        .iter()
+                        .filter(|&&(dx, dy)| {
+                            let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                            nx >= 0
+                                && ny >= 0
+                                && (nx as usize) < w
+                                && (ny as usize) < h
+                                && (depth[ny as usize * w + nx as usize] as f32 - d as f32).abs()
+                                    <= step
+                        })
+                        .count();
+                    if support < 3 {
+                        continue;
+                    }
+                    best = Some((d, i));
+                    bound = d as u32;
+                }
+            }
+        }
+        best.map(|(_, i)| i)
+    }
+
+    /// Region growing from `seed` over depth continuity (`max_step_mm` and
+    /// `step_per_spacing` of `p`), inside `sphere`. Fills the object and its points; returns
+    /// its surface in mm².
+    pub fn grow(&mut self, scan: &Scan, seed: usize, sphere: &Sphere, p: &ExtractorParams) -> f32 {
+        let (depth, k, lo, hi) = (scan.depth, scan.k, scan.lo, scan.hi);
+        let centre = &sphere.centre;
+        self.generation += 1;
+        let g = self.generation;
+        let (w, h) = (self.raster.w, self.raster.h);
+        let f_mean = (k.fx * k.fy).sqrt();
+        let inv_area = 1.0 / (k.fx * k.fy);
+        let r2 = sphere.radius * sphere.radius;
+        self.object.clear();
+        self.roots.clear();
+        self.border_roots.clear();
+        self.object.push(seed as u32);
+        self.stamp[seed] = g;
+        self.xyz[seed] = scan.point(&self.raster, seed);
+        let offsets = self.raster.offsets();
+        let mut head = 0;
+        let mut area = 0.0;
+        while head < self.object.len() {
+            let i = self.object[head] as usize;
+            head += 1;
+            let d = depth[i] as f32;
+            area += d * d * inv_area;
+            let step = p.max_step_mm + p.step_per_spacing * d / f_mean;
+            let (x, y) = self.raster.xy(i);
+            let (x, y) = (x as i32, y as i32);
+            if x == 0 || y == 0 || x as usize == w - 1 || y as usize == h - 1 {
+                self.border_roots.push(i as u32);
+            }
+            let interior = x >= 2 && y >= 2 && x as usize + 2 < w && y as usize + 2 < h;
+            // Four neighbours (plus the jump): eight cost 8 % more instructions and, on NYU, gained 4
+            // of 13,353 pixels.
+            for (&(dx, dy), &off) in NEIGHBOURS[..4].iter().zip(&offsets) {
+                let (nx, ny) = (x + dx, y + dy);
+                if !interior && !self.raster.inside(nx, ny) {
+                    continue;
+                }
+                let j1 = (i as isize + off) as usize;
+                // Already in the object: the commonest case, so tested first.
+                if self.stamp[j1] == g {
+                    continue;
+                }
+                let d1 = depth[j1];
+                // A missing reading next door is jumped once, with twice the step allowed,
+                // so that a line of dropped pixels does not split a finger.
+                let (ju, dj, nx, ny, tol) = if d1 != 0 {
+                    (j1, d1, nx, ny, step)
+                } else {
+                    let (mx, my) = (nx + dx, ny + dy);
+                    if !interior && !self.raster.inside(mx, my) {
+                        continue;
+                    }
+                    let j2 = (j1 as isize + off) as usize;
+                    let d2 = depth[j2];
+                    if d2 == 0 || self.stamp[j2] == g {
+                        continue;
+                    }
+                    (j2, d2, mx, my, 2.0 * step)
+                };
+                if dj < lo || dj > hi || (dj as f32 - d).abs() > tol {
+                    continue;
+                }
+                let q = k.back_project(nx as f32, ny as f32, dj as f32);
+                if (q - centre).norm_squared() <= r2 {
+                    self.stamp[ju] = g;
+                    self.xyz[ju] = q;
+                    self.object.push(ju as u32);
+                } else if self.roots.last() != Some(&(i as u32)) {
+                    self.roots.push(i as u32);
+                }
+            }
+        }
+        area
+    }
+
+    /// The object's free end, where the hand is.
+    ///
+    /// - An object that runs out of the growing sphere (on to the body) or the image: the
+    ///   pixel geodesically farthest from those roots.
+    /// - An object with no root (a hand and forearm held up in the air) has two ends, the
+    ///   pixel farthest from the seed and the one farthest from that (straight-line
+    ///   distances: such an object is small, so no bend fools them); the one with 10 % more
+    ///   surface within `radius` wins (palm and fingers against a forearm's width), else the
+    ///   upper one in the image (a raised hand above its elbow).
+    ///
+    /// Comparing surfaces at border roots as well was tried: on `handpose-synth` frames it
+    /// lost more hands (whose fingers leave the image) than it found.
+    pub fn free_end(&mut self, radius: f32, k: &Intrinsics) -> usize {
+        if !self.roots.is_empty() || !self.border_roots.is_empty() {
+            return self.farthest_from_roots();
+        }
+        let a = self.farthest_from(self.object[0] as usize);
+        let b = self.farthest_from(a);
+        let (area_a, area_b) = (self.area_near(a, radius, k), self.area_near(b, radius, k));
+        if area_a > 1.1 * area_b {
+            a
+        } else if area_b > 1.1 * area_a {
+            b
+        } else {
+            a.min(b)
+        }
+    }
+
+    /// Breadth-first hop counts over the object from every root; returns the last pixel
+    /// reached (the farthest; among equals the one queued first, so the result is
+    /// deterministic). The object must have a root.
+    fn farthest_from_roots(&mut self) -> usize {
+        let g = self.generation;
+        let (w, h) = (self.raster.w, self.raster.h);
+        for &i in &self.object {
+            self.hops[i as usize] = u32::MAX;
+        }
+        self.queue.clear();
+        for &i in self.roots.iter().chain(&self.border_roots) {
+            if self.hops[i as usize] == u32::MAX {
+                self.hops[i as usize] = 0;
+                self.queue.push(i);
+            }
+        }
+        let offsets = self.raster.offsets();
+        let mut head = 0;
+        while head < self.queue.len() {
+            let i = self.queue[head] as usize;
+            head += 1;
+            let next = self.hops[i] + 1;
+            let (x, y) = self.raster.xy(i);
+            let (x, y) = (x as i32, y as i32);
+            // Four neighbours: city-block hops are geodesic enough to find an end.
+            let interior = x >= 1 && y >= 1 && x as usize + 1 < w && y as usize + 1 < h;
+            for (&(dx, dy), &off) in NEIGHBOURS[..4].iter().zip(&offsets) {
+                if !interior && !self.raster.inside(x + dx, y + dy) {
+                    continue;
+                }
+                let j = (i as isize + off) as usize;
+                if self.stamp[j] == g && self.hops[j] == u32::MAX {
+                    self.hops[j] = next;
+                    self.queue.push(j as u32);
+                }
+            }
+        }
+        *self.queue.last().expect("the roots are object pixels") as usize
+    }
+
+    /// The object's surface (mm²) within `radius` of pixel `i`'s point.
+    fn area_near(&self, i: usize, radius: f32, k: &Intrinsics) -> f32 {
+        let c = self.xyz[i];
+        let r2 = radius * radius;
+        let inv = 1.0 / (k.fx * k.fy);
+        self.object
+            .iter()
+            .map(|&j| self.xyz[j as usize])
+            .filter(|q| (q - c).norm_squared() <= r2)
+            .map(|q| q.z * q.z * inv)
+            .sum()
+    }
+
+    /// The object pixel farthest (3D) from pixel `i`'s point; the first in growing order
+    /// among equals.
+    fn farthest_from(&self, i: usize) -> usize {
+        let c = self.xyz[i];
+        let mut best = (-1.0f32, i);
+        for &j in &self.object {
+            let d = (self.xyz[j as usize] - c).norm_squared();
+            if d > best.0 {
+                best = (d, j as usize);
+            }
+        }
+        best.1
+    }
+}
