@@ -3,6 +3,10 @@
 //! The hulls are small (at most [`MAX_HULL_VERTICES`] points), so faces are found by brute force
 //! over point triples in f64, which cannot fail on the inputs that make incremental hull
 //! builders (parry's among them) panic: duplicates, coplanar quads, collinear runs.
+//!
+//! This is the project's only hull builder: the physics fits these bodies and the renderer
+//! (`handpose-synth`) ray-casts these faces, so the rendered hand and the fitted one are the
+//! same bodies.
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};

@@ -8,9 +8,9 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use handpose_depth::Intrinsics;
 use handpose_model::HandModel;
+use handpose_synth::Plane;
 use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
 use handpose_synth::hand::HandRenderer;
-use handpose_synth::hull::Plane;
 use handpose_synth::sampler::{PoseParams, PoseSampler};
 use handpose_synth::sensor::{Sensor, SensorParams};
 use nalgebra::{Isometry3, Point3, Vector3};

@@ -12,10 +12,9 @@
 //! - `manifest.json`: the parameters, intrinsics, frame counts and each sequence's hand.
 
 use crate::hand::{HandRenderer, support_min};
-use crate::hull::Plane;
 use crate::sampler::{PoseConfig, PoseLatent, PoseParams, PoseSampler};
 use crate::sensor::{Sensor, SensorConfig, SensorParams};
-use crate::{Error, Result};
+use crate::{Error, Plane, Result};
 use handpose_depth::labels::{JointFrame, write_joint_file};
 use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
 use handpose_model::{HandDimensions, HandModel, HandPose};
@@ -339,7 +338,6 @@ pub fn plan_sequence(config: &SynthConfig, index: usize) -> Result<SequencePlan>
     let sampler = PoseSampler::for_camera(config.pose, &p.intrinsics, p.width, p.height);
     let latents: Vec<PoseLatent> = sampler.sample_sequence(&model, p.frames, &mut rng);
     let poses: Vec<HandPose> = latents.iter().map(|l| l.to_pose(&model)).collect();
-    let hulls = crate::hand::model_hulls(&model)?;
     let arm = crate::hand::arm_hull(&model, p.scene.arm_mm)?;
     let bone_poses: Vec<[Isometry3<f32>; 17]> = poses.iter().map(|q| model.bone_poses(q)).collect();
     // The wall or table goes beyond the whole arm, not only the hand, so that it never cuts it.
@@ -350,7 +348,7 @@ pub fn plan_sequence(config: &SynthConfig, index: usize) -> Result<SequencePlan>
                 let arm_min = arm.as_ref().map_or(f32::INFINITY, |a| {
                     support_min(std::slice::from_ref(a), bp, n)
                 });
-                support_min(&hulls, bp, n).min(arm_min)
+                support_min(&model.bones, bp, n).min(arm_min)
             })
             .fold(f32::INFINITY, f32::min)
     };
@@ -413,7 +411,7 @@ pub struct SynthFrame {
 }
 
 impl FrameMaker {
-    /// A frame maker for `config`, starting with `model`'s hulls.
+    /// A frame maker for `config`, starting with `model`'s bone shapes.
     pub fn new(config: &SynthConfig, model: &HandModel) -> Result<FrameMaker> {
         let p = &config.params;
         Ok(FrameMaker {
@@ -710,9 +708,9 @@ mod tests {
         for s in 0..12 {
             let plan = plan_sequence(&cfg, s).unwrap();
             let Some(bg) = plan.background else { continue };
-            let hulls = crate::hand::model_hulls(&plan.model).unwrap();
             for pose in &plan.poses {
-                let reach = support_min(&hulls, &plan.model.bone_poses(pose), &bg.normal);
+                let reach =
+                    support_min(&plan.model.bones, &plan.model.bone_poses(pose), &bg.normal);
                 assert!(reach > bg.offset, "{}: {reach} <= {}", plan.name, bg.offset);
             }
         }

@@ -6,17 +6,9 @@ pub enum Error {
     /// Reading or writing a frame, a label image or a joint file failed.
     #[error(transparent)]
     Depth(#[from] handpose_depth::Error),
-    /// The hand model is invalid or could not be built.
+    /// The hand model (or the arm's hull) is invalid or could not be built.
     #[error(transparent)]
     Model(#[from] handpose_model::Error),
-    /// A set of points does not span a convex body with volume.
-    #[error("hull {index}: {message}")]
-    DegenerateHull {
-        /// Which hull (the bone index when it comes from a model).
-        index: usize,
-        /// What is wrong with it.
-        message: String,
-    },
     /// A parameter is out of its valid range.
     #[error("parameter {name}: {message}")]
     Param {

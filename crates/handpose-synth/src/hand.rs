@@ -1,26 +1,26 @@
-//! Rendering a posed [`HandModel`]: the model's bone hulls through the ray-casting [`Renderer`].
+//! Rendering a posed [`HandModel`]: the model's bone shapes through the ray-casting
+//! [`Renderer`].
 
-use crate::Result;
-use crate::hull::{ConvexHull, Plane};
 use crate::render::Renderer;
+use crate::{Plane, Result};
 use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
-use handpose_model::{Bone, HandModel, HandPose};
+use handpose_model::{Bone, BoneShape, HandModel, HandPose};
 use nalgebra::{Isometry3, Point3, Vector3};
 
-/// A renderer for one hand model: its 17 hulls as plane sets plus the image buffers.
+/// A renderer for one hand model: its 17 bone shapes plus the image buffers.
 #[derive(Clone, Debug)]
 pub struct HandRenderer {
-    hulls: Vec<ConvexHull>,
+    shapes: Vec<BoneShape>,
     renderer: Renderer,
     /// The rest of the arm beyond the model's forearm, and its length (mm), if drawn.
-    arm: Option<(ConvexHull, f32)>,
+    arm: Option<(BoneShape, f32)>,
 }
 
 impl HandRenderer {
     /// A renderer of `model` into `width` × `height` images seen through `intrinsics`.
     pub fn new(model: &HandModel, intrinsics: Intrinsics, width: u32, height: u32) -> Result<Self> {
         Ok(HandRenderer {
-            hulls: model_hulls(model)?,
+            shapes: model.bones.clone(),
             renderer: Renderer::new(width, height, intrinsics),
             arm: None,
         })
@@ -37,16 +37,16 @@ impl HandRenderer {
 
     /// Switches to another model (another hand shape), keeping the buffers.
     pub fn set_model(&mut self, model: &HandModel) -> Result<()> {
-        self.hulls = model_hulls(model)?;
+        self.shapes.clone_from(&model.bones);
         if let Some((_, length)) = self.arm {
             self.arm = arm_hull(model, length)?.map(|h| (h, length));
         }
         Ok(())
     }
 
-    /// The hulls in bone order.
-    pub fn hulls(&self) -> &[ConvexHull] {
-        &self.hulls
+    /// The bone shapes drawn, in bone order.
+    pub fn shapes(&self) -> &[BoneShape] {
+        &self.shapes
     }
 
     /// The underlying renderer (buffers, size, intrinsics).
@@ -68,7 +68,7 @@ impl HandRenderer {
         max_range_mm: f32,
     ) {
         self.renderer.clear(background, max_range_mm);
-        self.renderer.draw_all(&self.hulls, bone_poses);
+        self.renderer.draw_all(&self.shapes, bone_poses);
         if let Some((arm, _)) = &self.arm {
             self.renderer.draw(
                 arm,
@@ -93,8 +93,9 @@ impl HandRenderer {
 }
 
 /// The forearm's cut end (its vertices within 1 mm of the lowest z of the forearm's frame, whose
-/// +z points to the wrist) extruded `length_mm` further down -z, or `None` for a length of 0.
-pub fn arm_hull(model: &HandModel, length_mm: f32) -> Result<Option<ConvexHull>> {
+/// +z points to the wrist) extruded `length_mm` further down -z, as a shape in the forearm's
+/// frame (of the model's density), or `None` for a length of 0.
+pub fn arm_hull(model: &HandModel, length_mm: f32) -> Result<Option<BoneShape>> {
     if length_mm <= 0.0 || !length_mm.is_finite() {
         return Ok(None);
     }
@@ -107,24 +108,17 @@ pub fn arm_hull(model: &HandModel, length_mm: f32) -> Result<Option<ConvexHull>>
         .map(|p| Point3::new(p.x, p.y, z0 + 1.0))
         .collect();
     points.extend(ring.iter().map(|p| Point3::new(p.x, p.y, z0 - length_mm)));
-    Ok(Some(ConvexHull::from_points(
-        &points,
+    Ok(Some(BoneShape::new(
         Bone::Forearm.index(),
+        points,
+        model.density,
     )?))
-}
-
-/// The model's bone hulls as [`ConvexHull`]s, in bone order.
-pub fn model_hulls(model: &HandModel) -> Result<Vec<ConvexHull>> {
-    Bone::ALL
-        .iter()
-        .map(|b| ConvexHull::from_points(&model.bone(*b).hull, b.index()))
-        .collect()
 }
 
 /// Renders `pose` of `model` without background or sensor effects: depth in mm (0 = nothing)
 /// and labels (bone 0..=16, [`NO_DEPTH`](crate::NO_DEPTH) elsewhere).
 ///
-/// Builds the hulls on every call; use a [`HandRenderer`] to render many frames.
+/// Copies the bone shapes on every call; use a [`HandRenderer`] to render many frames.
 pub fn render(
     model: &HandModel,
     pose: &HandPose,
@@ -140,14 +134,14 @@ pub fn render(
 /// The smallest value of `normal · v` over every hull vertex of the posed hand: how far the
 /// hand reaches along `-normal`, for placing a wall or table just beyond it.
 pub fn support_min(
-    hulls: &[ConvexHull],
+    shapes: &[BoneShape],
     bone_poses: &[Isometry3<f32>; 17],
     normal: &Vector3<f32>,
 ) -> f32 {
-    hulls
+    shapes
         .iter()
         .zip(bone_poses)
-        .flat_map(|(h, p)| h.vertices().iter().map(move |v| p * v))
+        .flat_map(|(h, p)| h.hull.iter().map(move |v| p * v))
         .map(|v: Point3<f32>| normal.dot(&v.coords))
         .fold(f32::INFINITY, f32::min)
 }
@@ -187,6 +181,20 @@ mod tests {
     }
 
     #[test]
+    fn the_renderer_draws_the_models_own_bodies() {
+        let model = HandModel::mean();
+        let mut r = HandRenderer::new(&model, Intrinsics::ICVL, 64, 48).unwrap();
+        assert_eq!(r.shapes(), &model.bones[..]);
+        let other = HandModel::from_dimensions(&handpose_model::HandDimensions {
+            length: 170.0,
+            ..handpose_model::HandDimensions::MEAN
+        })
+        .unwrap();
+        r.set_model(&other).unwrap();
+        assert_eq!(r.shapes(), &other.bones[..]);
+    }
+
+    #[test]
     fn the_hand_render_matches_the_brute_force_reference() {
         let model = HandModel::mean();
         let mut pose = HandPose::facing_camera(Point3::new(10.0, 50.0, 350.0));
@@ -199,7 +207,7 @@ mod tests {
         let mut r = HandRenderer::new(&model, k, 320, 240).unwrap();
         let poses = model.bone_poses(&pose);
         r.render_bone_poses(&poses, None, 2000.0);
-        let (ref_d, ref_l) = render_reference(r.hulls(), &poses, None, 2000.0, &k, 320, 240);
+        let (ref_d, ref_l) = render_reference(r.shapes(), &poses, None, 2000.0, &k, 320, 240);
         let fast = r.renderer();
         let mut diff = 0;
         let mut hand = 0;

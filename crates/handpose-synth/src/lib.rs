@@ -1,8 +1,9 @@
 //! Synthetic labelled depth rendered from the hand model, with sensor realism, and the paper's
 //! nearest-bone labelling of annotated real frames.
 //!
-//! - [`hull`]: convex hulls from points, as planes (for ray casting) and triangles.
-//! - [`mod@render`]: the exact ray-casting [`Renderer`] and its brute-force reference.
+//! - [`plane`]: planes, for backgrounds and for the bodies' faces.
+//! - [`mod@render`]: the exact ray-casting [`Renderer`] of the model's bone shapes (their faces
+//!   as the model computed them) and its brute-force reference.
 //! - [`hand`]: a posed [`HandModel`](handpose_model::HandModel) through the renderer
 //!   ([`HandRenderer`], [`render()`]).
 //! - [`sensor`]: noise ∝ depth², quantisation, dropout at discontinuities, holes.
@@ -19,8 +20,8 @@
 pub mod dataset;
 mod error;
 pub mod hand;
-pub mod hull;
 pub mod nearest;
+pub mod plane;
 pub mod render;
 pub mod sampler;
 pub mod sensor;
@@ -28,5 +29,5 @@ pub mod vis;
 
 pub use error::{Error, Result};
 pub use hand::{HandRenderer, render};
-pub use hull::{ConvexHull, Plane};
+pub use plane::Plane;
 pub use render::{BACKGROUND, NO_DEPTH, Renderer};

@@ -1,5 +1,8 @@
 //! Exact depth and label rendering of convex bodies by ray casting against their planes.
 //!
+//! The bodies are the hand model's [`BoneShape`]s: their faces (as the model computed them for
+//! the physics) are the planes ray-cast here, so what is rendered is the body that is fitted.
+//!
 //! A pixel's ray `t · r` (with `r = back_project(u, v, 1)`, so `t` is the depth z in mm) is inside
 //! a convex hull where it is on the inner side of every facet plane: for each plane the
 //! inequality `t (n·r) <= d` bounds `t` from above or below, and the hit is the largest lower
@@ -7,8 +10,9 @@
 //! bounding box are tried, and the current z-buffer depth seeds the upper bound so that occluded
 //! bodies drop out after a plane or two.
 
-use crate::hull::{ConvexHull, Plane};
+use crate::Plane;
 use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
+use handpose_model::BoneShape;
 use nalgebra::{Isometry3, Point3};
 
 /// The label of a pixel that shows something other than the hand (wall, table).
@@ -107,15 +111,15 @@ impl Renderer {
         }
     }
 
-    /// Draws `hull` placed by `pose` (hull frame → camera frame, mm) with `label`, keeping the
+    /// Draws `shape` placed by `pose` (its frame → camera frame, mm) with `label`, keeping the
     /// nearer surface where it overlaps what is already drawn.
-    pub fn draw(&mut self, hull: &ConvexHull, pose: &Isometry3<f32>, label: u8) {
-        let Some((x0, x1, y0, y1)) = self.screen_box(hull, pose) else {
+    pub fn draw(&mut self, shape: &BoneShape, pose: &Isometry3<f32>, label: u8) {
+        let Some((x0, x1, y0, y1)) = self.screen_box(shape, pose) else {
             return;
         };
         self.planes.clear();
         self.planes
-            .extend(hull.planes().iter().map(|p| p.transformed(pose)));
+            .extend(shape.faces.iter().map(|f| Plane::from(f).transformed(pose)));
         let w = self.width as usize;
         for y in y0..=y1 {
             let ry = self.ray_y[y];
@@ -154,18 +158,18 @@ impl Renderer {
         }
     }
 
-    /// Draws every hull with its pose; hull `i` gets label `i`.
-    pub fn draw_all(&mut self, hulls: &[ConvexHull], poses: &[Isometry3<f32>]) {
-        for (i, (h, p)) in hulls.iter().zip(poses).enumerate() {
+    /// Draws every shape with its pose; shape `i` gets label `i`.
+    pub fn draw_all(&mut self, shapes: &[BoneShape], poses: &[Isometry3<f32>]) {
+        for (i, (h, p)) in shapes.iter().zip(poses).enumerate() {
             self.draw(h, p, i as u8);
         }
     }
 
-    /// The pixel box `(x0, x1, y0, y1)` (inclusive) the placed hull can cover, or `None` if it is
-    /// behind the camera or off the image.
+    /// The pixel box `(x0, x1, y0, y1)` (inclusive) the placed shape can cover, or `None` if it
+    /// is behind the camera or off the image.
     fn screen_box(
         &self,
-        hull: &ConvexHull,
+        shape: &BoneShape,
         pose: &Isometry3<f32>,
     ) -> Option<(usize, usize, usize, usize)> {
         let (w, h) = (self.width as f32, self.height as f32);
@@ -175,7 +179,8 @@ impl Renderer {
         let (mut u0, mut u1, mut v0, mut v1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
         let mut near = false;
         let mut any_front = false;
-        for v in hull.vertices() {
+        // Every hull point, not only the corners: the others project inside the corners' box.
+        for v in &shape.hull {
             let p = pose * v;
             if p.z <= NEAR_MM {
                 near = true;
@@ -260,11 +265,11 @@ pub fn depth_to_mm(z: f32) -> u16 {
     }
 }
 
-/// Slow reference renderer: every pixel against every triangle of every hull (Möller–Trumbore),
-/// no culling. Same conventions and outputs as [`Renderer`] after [`Renderer::clear`] and
-/// [`Renderer::draw_all`]; for tests.
+/// Slow reference renderer: every pixel against every triangle of every shape
+/// (Möller–Trumbore), no culling. Same conventions and outputs as [`Renderer`] after
+/// [`Renderer::clear`] and [`Renderer::draw_all`]; for tests.
 pub fn render_reference(
-    hulls: &[ConvexHull],
+    shapes: &[BoneShape],
     poses: &[Isometry3<f32>],
     background: Option<&Plane>,
     max_range_mm: f32,
@@ -272,14 +277,14 @@ pub fn render_reference(
     width: u32,
     height: u32,
 ) -> (Vec<f32>, Vec<u8>) {
-    let tris: Vec<(u8, [Point3<f32>; 3])> = hulls
+    let tris: Vec<(u8, [Point3<f32>; 3])> = shapes
         .iter()
         .zip(poses)
         .enumerate()
         .flat_map(|(i, (h, p))| {
-            h.triangles()
-                .into_iter()
-                .map(move |t| (i as u8, [p * t[0], p * t[1], p * t[2]]))
+            h.triangles
+                .iter()
+                .map(move |t| (i as u8, t.map(|v| p * h.hull[v as usize])))
         })
         .collect();
     let n = width as usize * height as usize;
@@ -331,7 +336,7 @@ mod tests {
     use super::*;
     use nalgebra::Vector3;
 
-    fn box_hull(sx: f32, sy: f32, sz: f32) -> ConvexHull {
+    fn box_hull(sx: f32, sy: f32, sz: f32) -> BoneShape {
         let mut v = Vec::new();
         for x in [-sx / 2.0, sx / 2.0] {
             for y in [-sy / 2.0, sy / 2.0] {
@@ -340,7 +345,7 @@ mod tests {
                 }
             }
         }
-        ConvexHull::from_points(&v, 0).unwrap()
+        BoneShape::new(0, v, 1.0).unwrap()
     }
 
     #[test]
@@ -394,7 +399,7 @@ mod tests {
                 )
             })
             .collect();
-        let blob = ConvexHull::from_points(&pts, 0).unwrap();
+        let blob = BoneShape::new(0, pts, 1.0).unwrap();
         let slab = box_hull(60.0, 8.0, 25.0);
         let hulls = vec![blob.clone(), slab, blob];
         let poses = vec![
