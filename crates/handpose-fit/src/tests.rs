@@ -137,7 +137,7 @@ mod tracker {
         crate::tracker_without_forest()
     }
 
-    fn clean_params(seed: u64, frames: usize) -> handpose_synth::dataset::SynthConfig {
+    fn clean_params(seed: u64, frames: usize) -> handpose_synth::dataset::ValidSynthParams {
         let mut p = SynthParams::icvl(seed, 1, frames);
         p.scene = SceneParams::empty();
         p.sensor = SensorParams::clean();

@@ -12,8 +12,8 @@
 //! - `manifest.json`: the parameters, intrinsics, frame counts and each sequence's hand.
 
 use crate::hand::{HandRenderer, support_min};
-use crate::sampler::{PoseConfig, PoseLatent, PoseParams, PoseSampler};
-use crate::sensor::{Sensor, SensorConfig, SensorParams};
+use crate::sampler::{PoseLatent, PoseParams, PoseSampler, ValidPoseParams};
+use crate::sensor::{Sensor, SensorParams, ValidSensorParams};
 use crate::{Error, Plane, Result};
 use handpose_depth::labels::{JointFrame, write_joint_file};
 use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
@@ -245,7 +245,7 @@ impl SynthParams {
     }
 
     /// Validates every value.
-    pub fn check(self) -> Result<SynthConfig> {
+    pub fn check(self) -> Result<ValidSynthParams> {
         if self.sequences == 0 || self.frames == 0 {
             return Err(Error::param(
                 "sequences/frames",
@@ -278,7 +278,7 @@ impl SynthParams {
         self.shape.check()?;
         self.scene.check()?;
         let sensor = self.sensor.check()?;
-        Ok(SynthConfig {
+        Ok(ValidSynthParams {
             params: self,
             pose,
             sensor,
@@ -288,13 +288,13 @@ impl SynthParams {
 
 /// Checked [`SynthParams`].
 #[derive(Clone, Debug)]
-pub struct SynthConfig {
+pub struct ValidSynthParams {
     params: SynthParams,
-    pose: PoseConfig,
-    sensor: SensorConfig,
+    pose: ValidPoseParams,
+    sensor: ValidSensorParams,
 }
 
-impl SynthConfig {
+impl ValidSynthParams {
     /// The parameters.
     pub fn params(&self) -> &SynthParams {
         &self.params
@@ -330,7 +330,7 @@ pub struct SequencePlan {
 }
 
 /// Plans sequence `index` of the dataset (deterministic for the seed).
-pub fn plan_sequence(config: &SynthConfig, index: usize) -> Result<SequencePlan> {
+pub fn plan_sequence(config: &ValidSynthParams, index: usize) -> Result<SequencePlan> {
     let p = &config.params;
     let mut rng = Pcg64Mcg::seed_from_u64(mix(p.seed, index as u64, u64::MAX));
     let dimensions = p.shape.sample(&mut rng);
@@ -412,7 +412,7 @@ pub struct SynthFrame {
 
 impl FrameMaker {
     /// A frame maker for `config`, starting with `model`'s bone shapes.
-    pub fn new(config: &SynthConfig, model: &HandModel) -> Result<FrameMaker> {
+    pub fn new(config: &ValidSynthParams, model: &HandModel) -> Result<FrameMaker> {
         let p = &config.params;
         Ok(FrameMaker {
             renderer: HandRenderer::new(model, p.intrinsics, p.width, p.height)?
@@ -533,7 +533,7 @@ pub struct Manifest {
 /// its manifest. `progress` is called once per finished frame, from any thread.
 pub fn write_dataset(
     dir: &Path,
-    config: &SynthConfig,
+    config: &ValidSynthParams,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Manifest> {
     let p = &config.params;
@@ -610,7 +610,7 @@ mod tests {
     use super::*;
     use handpose_depth::labels::read_joint_file;
 
-    fn small(seed: u64) -> SynthConfig {
+    fn small(seed: u64) -> ValidSynthParams {
         SynthParams::icvl(seed, 2, 4)
             .with_size(160, 120)
             .check()

@@ -206,20 +206,20 @@ impl Default for NearestParams {
 
 impl NearestParams {
     /// Validates the values.
-    pub fn check(self) -> Result<NearestConfig> {
+    pub fn check(self) -> Result<ValidNearestParams> {
         if !(self.hand_radius_mm.is_finite() && self.hand_radius_mm > 0.0) {
             return Err(Error::param(
                 "hand_radius_mm",
                 format!("{} must be finite and > 0", self.hand_radius_mm),
             ));
         }
-        Ok(NearestConfig(self))
+        Ok(ValidNearestParams(self))
     }
 }
 
 /// Checked [`NearestParams`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NearestConfig(NearestParams);
+pub struct ValidNearestParams(NearestParams);
 
 /// Labels `frame` by nearest bone centre: hand pixels get 0..=16, other pixels with depth
 /// [`BACKGROUND`], pixels without depth [`NO_DEPTH`].
@@ -230,7 +230,7 @@ pub fn label_by_nearest_bone(
     frame: &DepthFrame,
     skeleton: &Skeleton,
     mask: Option<&[bool]>,
-    config: &NearestConfig,
+    config: &ValidNearestParams,
 ) -> Result<LabelImage> {
     let (w, h) = (frame.width(), frame.height());
     if let Some(m) = mask

@@ -64,7 +64,7 @@ impl Default for PoseParams {
 
 impl PoseParams {
     /// Validates every value.
-    pub fn check(self) -> Result<PoseConfig> {
+    pub fn check(self) -> Result<ValidPoseParams> {
         let (near, far) = self.depth_range_mm;
         if !(near.is_finite() && far.is_finite() && near > 50.0 && far >= near) {
             return Err(Error::param(
@@ -110,15 +110,15 @@ impl PoseParams {
                 ));
             }
         }
-        Ok(PoseConfig(self))
+        Ok(ValidPoseParams(self))
     }
 }
 
 /// Checked [`PoseParams`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct PoseConfig(PoseParams);
+pub struct ValidPoseParams(PoseParams);
 
-impl PoseConfig {
+impl ValidPoseParams {
     /// The parameters.
     pub fn params(&self) -> &PoseParams {
         &self.0
@@ -245,14 +245,14 @@ impl PoseLatent {
 /// Draws poses and sequences.
 #[derive(Clone, Copy, Debug)]
 pub struct PoseSampler {
-    config: PoseConfig,
+    config: ValidPoseParams,
     /// Half field of view as tangents (x, y), for keeping the hand in the image.
     half_fov: (f32, f32),
 }
 
 impl PoseSampler {
     /// A sampler for a camera whose half field of view is `half_fov_tan` (tangent x, tangent y).
-    pub fn new(config: PoseConfig, half_fov_tan: (f32, f32)) -> PoseSampler {
+    pub fn new(config: ValidPoseParams, half_fov_tan: (f32, f32)) -> PoseSampler {
         PoseSampler {
             config,
             half_fov: half_fov_tan,
@@ -261,7 +261,7 @@ impl PoseSampler {
 
     /// A sampler for `width` × `height` images through `intrinsics`.
     pub fn for_camera(
-        config: PoseConfig,
+        config: ValidPoseParams,
         intrinsics: &handpose_depth::Intrinsics,
         width: u32,
         height: u32,
@@ -272,7 +272,7 @@ impl PoseSampler {
     }
 
     /// The configuration.
-    pub fn config(&self) -> &PoseConfig {
+    pub fn config(&self) -> &ValidPoseParams {
         &self.config
     }
 

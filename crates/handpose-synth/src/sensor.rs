@@ -105,7 +105,7 @@ impl SensorParams {
     }
 
     /// Validates every value.
-    pub fn check(self) -> Result<SensorConfig> {
+    pub fn check(self) -> Result<ValidSensorParams> {
         let finite_nonneg = |name: &'static str, v: f32| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
@@ -165,32 +165,32 @@ impl SensorParams {
                 ));
             }
         }
-        Ok(SensorConfig(self))
+        Ok(ValidSensorParams(self))
     }
 }
 
 /// Checked sensor parameters.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct SensorConfig(SensorParams);
+pub struct ValidSensorParams(SensorParams);
 
-impl SensorConfig {
+impl ValidSensorParams {
     /// The parameters.
     pub fn params(&self) -> &SensorParams {
         &self.0
     }
 }
 
-/// Applies a [`SensorConfig`] to frames, reusing its scratch buffers.
+/// Applies a [`ValidSensorParams`] to frames, reusing its scratch buffers.
 #[derive(Clone, Debug)]
 pub struct Sensor {
-    config: SensorConfig,
+    config: ValidSensorParams,
     edge: Vec<u8>,
     edge_next: Vec<u8>,
 }
 
 impl Sensor {
     /// A sensor with `config`.
-    pub fn new(config: SensorConfig) -> Sensor {
+    pub fn new(config: ValidSensorParams) -> Sensor {
         Sensor {
             config,
             edge: Vec::new(),
@@ -199,7 +199,7 @@ impl Sensor {
     }
 
     /// The configuration.
-    pub fn config(&self) -> &SensorConfig {
+    pub fn config(&self) -> &ValidSensorParams {
         &self.config
     }
 

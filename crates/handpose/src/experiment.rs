@@ -8,7 +8,7 @@ use handpose_eval::{JointErrors, Summary};
 use handpose_fit::{Method, Status, TrackedHand, Tracker, TrackerParams};
 use handpose_forest::{CheckedForestParams, Forest, TrainingSet};
 use handpose_model::HandModel;
-use handpose_synth::dataset::{FrameMaker, SynthConfig, SynthFrame, plan_sequence};
+use handpose_synth::dataset::{FrameMaker, SynthFrame, ValidSynthParams, plan_sequence};
 use nalgebra::Point3;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -30,7 +30,7 @@ pub fn hand_only(depth: &DepthFrame, labels: &LabelImage) -> DepthFrame {
 }
 
 /// Renders sequence `index` of `synth` (deterministic for the seed; frames in parallel).
-pub fn synthetic_sequence(synth: &SynthConfig, index: usize) -> Result<Vec<SynthFrame>> {
+pub fn synthetic_sequence(synth: &ValidSynthParams, index: usize) -> Result<Vec<SynthFrame>> {
     let plan = plan_sequence(synth, index)?;
     let frames = plan.poses.len();
     let maker = FrameMaker::new(synth, &plan.model)?;
@@ -44,7 +44,7 @@ pub fn synthetic_sequence(synth: &SynthConfig, index: usize) -> Result<Vec<Synth
 /// forest sees them at run time). `progress` is called once per finished sequence.
 pub fn synthetic_training_set(
     params: &CheckedForestParams,
-    synth: &SynthConfig,
+    synth: &ValidSynthParams,
     progress: &dyn Fn(usize),
 ) -> Result<TrainingSet> {
     let mut set = TrainingSet::new(params);
@@ -65,7 +65,7 @@ pub fn synthetic_training_set(
 /// Trains a forest on the sequences of `synth`.
 pub fn train_synthetic_forest(
     params: &CheckedForestParams,
-    synth: &SynthConfig,
+    synth: &ValidSynthParams,
     progress: bool,
 ) -> Result<Forest> {
     let set = synthetic_training_set(params, synth, &|_| {})?;
@@ -278,7 +278,7 @@ impl ExperimentSpec {
     }
 
     /// The checked synthetic parameters of the training set (ICVL-like, noise and background on).
-    pub fn train_config(&self) -> Result<SynthConfig> {
+    pub fn train_config(&self) -> Result<ValidSynthParams> {
         let mut p = handpose_synth::dataset::SynthParams::icvl(
             self.train_seed,
             self.train_sequences,
@@ -289,7 +289,7 @@ impl ExperimentSpec {
     }
 
     /// The checked synthetic parameters of the held-out test sequences.
-    pub fn test_config(&self) -> Result<SynthConfig> {
+    pub fn test_config(&self) -> Result<ValidSynthParams> {
         Ok(handpose_synth::dataset::SynthParams::icvl(
             self.test_seed,
             self.test_sequences,
@@ -300,7 +300,7 @@ impl ExperimentSpec {
 }
 
 /// Renders every sequence of `synth`.
-pub fn synthetic_sequences(synth: &SynthConfig) -> Result<Vec<Vec<SynthFrame>>> {
+pub fn synthetic_sequences(synth: &ValidSynthParams) -> Result<Vec<Vec<SynthFrame>>> {
     (0..synth.params().sequences)
         .map(|s| synthetic_sequence(synth, s))
         .collect()
