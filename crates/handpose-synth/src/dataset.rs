@@ -597,9 +597,9 @@ pub fn write_dataset(
         sequences: records,
     };
     let path = dir.join("manifest.json");
-    let text = serde_json::to_string_pretty(&manifest).map_err(|e| Error::Json {
+    let text = serde_json::to_string_pretty(&manifest).map_err(|error| Error::Json {
         path: path.clone(),
-        source: e,
+        error,
     })?;
     std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
     Ok(manifest)

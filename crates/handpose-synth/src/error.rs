@@ -42,22 +42,25 @@ pub enum Error {
         other_h: u32,
     },
     /// The operating system refused a read or a write.
-    #[error("{path}: {source}")]
+    ///
+    /// The reason is part of the message (and deliberately not a `source()`, so that error
+    /// chains do not print it twice).
+    #[error("{path}: {error}")]
     Io {
         /// The file or folder.
         path: PathBuf,
         /// The underlying error.
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The manifest could not be written or read as JSON.
-    #[error("{path}: {source}")]
+    ///
+    /// The reason is part of the message (and not a `source()`, as for [`Error::Io`]).
+    #[error("{path}: {error}")]
     Json {
         /// The manifest file.
         path: PathBuf,
         /// The underlying error.
-        #[source]
-        source: serde_json::Error,
+        error: serde_json::Error,
     },
 }
 
@@ -69,13 +72,29 @@ impl Error {
         }
     }
 
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
-            source,
+            error,
         }
     }
 }
 
 /// The crate's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+
+    #[test]
+    fn an_io_error_prints_its_reason_once() {
+        let e = Error::io(
+            "/nowhere/manifest.json",
+            std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+        );
+        assert_eq!(e.to_string(), "/nowhere/manifest.json: no such file");
+        assert!(e.source().is_none());
+    }
+}
