@@ -12,10 +12,9 @@
 //! - `manifest.json`: the parameters, intrinsics, frame counts and each sequence's hand.
 
 use crate::hand::{HandRenderer, support_min};
-use crate::hull::Plane;
-use crate::sampler::{PoseConfig, PoseLatent, PoseParams, PoseSampler};
-use crate::sensor::{Sensor, SensorConfig, SensorParams};
-use crate::{Error, Result};
+use crate::sampler::{PoseLatent, PoseParams, PoseSampler, ValidPoseParams};
+use crate::sensor::{Sensor, SensorParams, ValidSensorParams};
+use crate::{Error, Plane, Result};
 use handpose_depth::labels::{JointFrame, write_joint_file};
 use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
 use handpose_model::{HandDimensions, HandModel, HandPose};
@@ -246,7 +245,7 @@ impl SynthParams {
     }
 
     /// Validates every value.
-    pub fn check(self) -> Result<SynthConfig> {
+    pub fn check(self) -> Result<ValidSynthParams> {
         if self.sequences == 0 || self.frames == 0 {
             return Err(Error::param(
                 "sequences/frames",
@@ -279,7 +278,7 @@ impl SynthParams {
         self.shape.check()?;
         self.scene.check()?;
         let sensor = self.sensor.check()?;
-        Ok(SynthConfig {
+        Ok(ValidSynthParams {
             params: self,
             pose,
             sensor,
@@ -289,13 +288,13 @@ impl SynthParams {
 
 /// Checked [`SynthParams`].
 #[derive(Clone, Debug)]
-pub struct SynthConfig {
+pub struct ValidSynthParams {
     params: SynthParams,
-    pose: PoseConfig,
-    sensor: SensorConfig,
+    pose: ValidPoseParams,
+    sensor: ValidSensorParams,
 }
 
-impl SynthConfig {
+impl ValidSynthParams {
     /// The parameters.
     pub fn params(&self) -> &SynthParams {
         &self.params
@@ -331,7 +330,7 @@ pub struct SequencePlan {
 }
 
 /// Plans sequence `index` of the dataset (deterministic for the seed).
-pub fn plan_sequence(config: &SynthConfig, index: usize) -> Result<SequencePlan> {
+pub fn plan_sequence(config: &ValidSynthParams, index: usize) -> Result<SequencePlan> {
     let p = &config.params;
     let mut rng = Pcg64Mcg::seed_from_u64(mix(p.seed, index as u64, u64::MAX));
     let dimensions = p.shape.sample(&mut rng);
@@ -339,7 +338,6 @@ pub fn plan_sequence(config: &SynthConfig, index: usize) -> Result<SequencePlan>
     let sampler = PoseSampler::for_camera(config.pose, &p.intrinsics, p.width, p.height);
     let latents: Vec<PoseLatent> = sampler.sample_sequence(&model, p.frames, &mut rng);
     let poses: Vec<HandPose> = latents.iter().map(|l| l.to_pose(&model)).collect();
-    let hulls = crate::hand::model_hulls(&model)?;
     let arm = crate::hand::arm_hull(&model, p.scene.arm_mm)?;
     let bone_poses: Vec<[Isometry3<f32>; 17]> = poses.iter().map(|q| model.bone_poses(q)).collect();
     // The wall or table goes beyond the whole arm, not only the hand, so that it never cuts it.
@@ -350,7 +348,7 @@ pub fn plan_sequence(config: &SynthConfig, index: usize) -> Result<SequencePlan>
                 let arm_min = arm.as_ref().map_or(f32::INFINITY, |a| {
                     support_min(std::slice::from_ref(a), bp, n)
                 });
-                support_min(&hulls, bp, n).min(arm_min)
+                support_min(&model.bones, bp, n).min(arm_min)
             })
             .fold(f32::INFINITY, f32::min)
     };
@@ -413,8 +411,8 @@ pub struct SynthFrame {
 }
 
 impl FrameMaker {
-    /// A frame maker for `config`, starting with `model`'s hulls.
-    pub fn new(config: &SynthConfig, model: &HandModel) -> Result<FrameMaker> {
+    /// A frame maker for `config`, starting with `model`'s bone shapes.
+    pub fn new(config: &ValidSynthParams, model: &HandModel) -> Result<FrameMaker> {
         let p = &config.params;
         Ok(FrameMaker {
             renderer: HandRenderer::new(model, p.intrinsics, p.width, p.height)?
@@ -535,7 +533,7 @@ pub struct Manifest {
 /// its manifest. `progress` is called once per finished frame, from any thread.
 pub fn write_dataset(
     dir: &Path,
-    config: &SynthConfig,
+    config: &ValidSynthParams,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Manifest> {
     let p = &config.params;
@@ -599,9 +597,9 @@ pub fn write_dataset(
         sequences: records,
     };
     let path = dir.join("manifest.json");
-    let text = serde_json::to_string_pretty(&manifest).map_err(|e| Error::Json {
+    let text = serde_json::to_string_pretty(&manifest).map_err(|error| Error::Json {
         path: path.clone(),
-        source: e,
+        error,
     })?;
     std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
     Ok(manifest)
@@ -612,7 +610,7 @@ mod tests {
     use super::*;
     use handpose_depth::labels::read_joint_file;
 
-    fn small(seed: u64) -> SynthConfig {
+    fn small(seed: u64) -> ValidSynthParams {
         SynthParams::icvl(seed, 2, 4)
             .with_size(160, 120)
             .check()
@@ -710,9 +708,9 @@ mod tests {
         for s in 0..12 {
             let plan = plan_sequence(&cfg, s).unwrap();
             let Some(bg) = plan.background else { continue };
-            let hulls = crate::hand::model_hulls(&plan.model).unwrap();
             for pose in &plan.poses {
-                let reach = support_min(&hulls, &plan.model.bone_poses(pose), &bg.normal);
+                let reach =
+                    support_min(&plan.model.bones, &plan.model.bone_poses(pose), &bg.normal);
                 assert!(reach > bg.offset, "{}: {reach} <= {}", plan.name, bg.offset);
             }
         }

@@ -8,7 +8,7 @@ use handpose_eval::{JointErrors, Summary};
 use handpose_fit::{Method, Status, TrackedHand, Tracker, TrackerParams};
 use handpose_forest::{Forest, TrainProgress, TrainingSet, ValidForestParams};
 use handpose_model::HandModel;
-use handpose_synth::dataset::{FrameMaker, SynthConfig, SynthFrame, plan_sequence};
+use handpose_synth::dataset::{FrameMaker, SynthFrame, ValidSynthParams, plan_sequence};
 use nalgebra::Point3;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -30,7 +30,7 @@ pub fn hand_only(depth: &DepthFrame, labels: &LabelImage) -> DepthFrame {
 }
 
 /// Renders sequence `index` of `synth` (deterministic for the seed; frames in parallel).
-pub fn synthetic_sequence(synth: &SynthConfig, index: usize) -> Result<Vec<SynthFrame>> {
+pub fn synthetic_sequence(synth: &ValidSynthParams, index: usize) -> Result<Vec<SynthFrame>> {
     let plan = plan_sequence(synth, index)?;
     let frames = plan.poses.len();
     let maker = FrameMaker::new(synth, &plan.model)?;
@@ -44,7 +44,7 @@ pub fn synthetic_sequence(synth: &SynthConfig, index: usize) -> Result<Vec<Synth
 /// forest sees them at run time). `progress` is called once per finished sequence.
 pub fn synthetic_training_set(
     params: &ValidForestParams,
-    synth: &SynthConfig,
+    synth: &ValidSynthParams,
     progress: &dyn Fn(usize),
 ) -> Result<TrainingSet> {
     let mut set = TrainingSet::new(params);
@@ -66,7 +66,7 @@ pub fn synthetic_training_set(
 /// `progress` (see [`Forest::train_set`]).
 pub fn train_synthetic_forest(
     params: &ValidForestParams,
-    synth: &SynthConfig,
+    synth: &ValidSynthParams,
     progress: &(dyn Fn(TrainProgress) + Sync),
 ) -> Result<Forest> {
     let set = synthetic_training_set(params, synth, &|_| {})?;
@@ -279,7 +279,7 @@ impl ExperimentSpec {
     }
 
     /// The checked synthetic parameters of the training set (ICVL-like, noise and background on).
-    pub fn train_config(&self) -> Result<SynthConfig> {
+    pub fn train_config(&self) -> Result<ValidSynthParams> {
         let mut p = handpose_synth::dataset::SynthParams::icvl(
             self.train_seed,
             self.train_sequences,
@@ -290,7 +290,7 @@ impl ExperimentSpec {
     }
 
     /// The checked synthetic parameters of the held-out test sequences.
-    pub fn test_config(&self) -> Result<SynthConfig> {
+    pub fn test_config(&self) -> Result<ValidSynthParams> {
         Ok(handpose_synth::dataset::SynthParams::icvl(
             self.test_seed,
             self.test_sequences,
@@ -301,7 +301,7 @@ impl ExperimentSpec {
 }
 
 /// Renders every sequence of `synth`.
-pub fn synthetic_sequences(synth: &SynthConfig) -> Result<Vec<Vec<SynthFrame>>> {
+pub fn synthetic_sequences(synth: &ValidSynthParams) -> Result<Vec<Vec<SynthFrame>>> {
     (0..synth.params().sequences)
         .map(|s| synthetic_sequence(synth, s))
         .collect()
