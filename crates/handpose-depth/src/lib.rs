@@ -2,7 +2,6 @@
 //!
 //! Every depth in this crate is in millimetres as `u16`, with 0 meaning "no reading". Every 3D
 //! point is in millimetres in the camera frame (x right, z forward, y as the [`Intrinsics`] say).
-#![warn(missing_docs)]
 
 mod dataset;
 mod error;

@@ -19,7 +19,6 @@
 //! }
 //! # Ok::<(), handpose_eval::Error>(())
 //! ```
-#![warn(missing_docs)]
 
 mod contour;
 mod error;

@@ -11,7 +11,6 @@
 //!
 //! Units: mm throughout, also inside the physics world (see [`world`]). `docs/fit.md` in the
 //! repository has the design and the measured figures.
-#![warn(missing_docs)]
 
 mod align;
 mod convert;

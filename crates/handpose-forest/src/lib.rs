@@ -18,7 +18,6 @@
 //! let params = ForestParams::ci().check().unwrap();
 //! assert_eq!(params.num_classes(), 17);
 //! ```
-#![warn(missing_docs)]
 
 mod data;
 mod error;

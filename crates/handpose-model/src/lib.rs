@@ -13,7 +13,6 @@
 //!   [`HandModel::benchmark_joints`]; the inverse [`HandModel::pose_from_bone_poses`].
 //!
 //! Frames, limits and the benchmark mappings are documented in `docs/model.md`.
-#![warn(missing_docs)]
 
 mod anthropometry;
 mod bone;

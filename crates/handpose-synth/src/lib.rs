@@ -14,7 +14,6 @@
 //!
 //! Labels: 0..=16 the bones (the project's order), [`BACKGROUND`] (17) a reading that is not
 //! the hand, [`NO_DEPTH`] (255) no reading. See `docs/synth.md`.
-#![warn(missing_docs)]
 
 pub mod dataset;
 mod error;

@@ -10,7 +10,6 @@
 //! of hand size around its centre. An object that fills the sphere (a wall, a table), or goes
 //! on beyond it along a long cut, or is too small, is "no hand". `docs/segmentation.md` in the
 //! repository has the details and the measured figures.
-#![warn(missing_docs)]
 
 mod error;
 mod extractor;

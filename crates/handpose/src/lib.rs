@@ -45,7 +45,6 @@
 //!
 //! - `openni2`: capture from OpenNI2 devices and `.oni` playback (needs `libopenni2-dev`).
 //! - `v4l2`: capture from V4L2 depth cameras streaming `Z16`.
-#![warn(missing_docs)]
 
 #[doc(inline)]
 pub use handpose_depth as depth;
