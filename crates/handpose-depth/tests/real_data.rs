@@ -1,16 +1,19 @@
-//! The readers on the real files in `shared/data` (see its SOURCES.md).
+//! The readers on the real files in `shared/data` (see its SOURCES.md). Each test first makes
+//! sure the data is there (`require_data!`): without it, it says so and skips.
 
 use handpose_depth::io::{DepthUnit, read_depth_png, read_depth_png_with, read_nyu_png};
 use handpose_depth::labels::read_joint_file;
 use handpose_depth::{Dataset, Error, Intrinsics, LabelledSource, NyuSequence};
+use handpose_testdata::require_data;
 use std::path::PathBuf;
 
 fn data(rel: &str) -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).join(rel)
+    handpose_testdata::default_data_dir().join(rel)
 }
 
 #[test]
 fn icvl_test_ground_truth_has_702_and_894_frames_in_range() {
+    require_data!("icvl/groundtruth");
     let mut lo = [f32::INFINITY; 3];
     let mut hi = [f32::NEG_INFINITY; 3];
     for (file, frames, seq) in [
@@ -54,6 +57,7 @@ fn icvl_test_ground_truth_has_702_and_894_frames_in_range() {
 
 #[test]
 fn nyu_frame_is_640x480_mm_and_ground_truth_line_1_lands_on_the_hand() {
+    require_data!("nyu");
     let k = Dataset::Nyu.intrinsics();
     let f = read_nyu_png(data("nyu/frames/depth_1_0000001.png"), &k).unwrap();
     assert_eq!((f.width(), f.height()), (640, 480));
@@ -79,12 +83,14 @@ fn nyu_frame_is_640x480_mm_and_ground_truth_line_1_lands_on_the_hand() {
 
 #[test]
 fn the_nyu_colour_image_is_not_taken_for_depth() {
+    require_data!("nyu/frames/rgb_1_0000001.png");
     let e = read_nyu_png(data("nyu/frames/rgb_1_0000001.png"), &Intrinsics::NYU).unwrap_err();
     assert!(e.to_string().contains("colour image"), "{e}");
 }
 
 #[test]
 fn bighand_frame_decodes_with_hand_depths() {
+    require_data!("hands2017/image_D00000030.png");
     let f = read_depth_png(data("hands2017/image_D00000030.png"), &Intrinsics::BIGHAND).unwrap();
     assert_eq!((f.width(), f.height()), (640, 480));
     let (lo, hi) = f.depth_range().unwrap();
@@ -97,6 +103,7 @@ fn bighand_frame_decodes_with_hand_depths() {
 
 #[test]
 fn sr305_frames_decode_in_eighths_of_a_millimetre() {
+    require_data!("sr305_ondris");
     let mut frames = 0;
     let seqs = [
         "sr305_ondris/20210326-230536",
@@ -132,6 +139,7 @@ fn sr305_frames_decode_in_eighths_of_a_millimetre() {
 
 #[test]
 fn the_nyu_sequence_pairs_frame_1_with_line_1_and_reports_the_missing_rest() {
+    require_data!("nyu");
     let mut seq = NyuSequence::open(
         data("nyu/groundtruth/nyu_test_groundtruth_label.txt"),
         data("nyu/groundtruth/nyu_test_list.txt"),
@@ -151,7 +159,7 @@ fn the_nyu_sequence_pairs_frame_1_with_line_1_and_reports_the_missing_rest() {
 #[test]
 fn an_sr305_sequence_replays_and_records_exactly() {
     use handpose_depth::{DepthSource, FrameFiles, FrameFormat, Recorder, Recording};
-    let dir = data("sr305_ondris/20210326-231615");
+    let dir = require_data!("sr305_ondris/20210326-231615");
     let src = FrameFiles::folder(&dir, Intrinsics::SR305)
         .unwrap()
         .with_format(FrameFormat::Png(DepthUnit::SR305));

@@ -459,16 +459,14 @@ mod tests {
     use super::*;
     use std::path::PathBuf;
 
-    fn shared(rel: &str) -> PathBuf {
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).join(rel)
-    }
     fn fixture(rel: &str) -> PathBuf {
         PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data")).join(rel)
     }
 
     #[test]
     fn the_kinect_recording_has_one_image_node_and_no_depth() {
-        let info = read_oni_info(shared("oni/recording.oni")).unwrap();
+        let recording = handpose_testdata::require_data!("oni/recording.oni");
+        let info = read_oni_info(recording).unwrap();
         assert_eq!(info.version, (1, 0, 1, 0));
         assert_eq!(info.nodes.len(), 1, "{info:?}");
         let n = &info.nodes[0];
@@ -521,7 +519,8 @@ mod tests {
 
     #[test]
     fn foreign_truncated_and_corrupt_files_are_errors() {
-        let good = std::fs::read(shared("oni/recording.oni")).unwrap();
+        let recording = handpose_testdata::require_data!("oni/recording.oni");
+        let good = std::fs::read(recording).unwrap();
         let p = Path::new("x.oni");
         let e = parse_oni_info(b"\x89PNG\r\n\x1a\n", p).unwrap_err();
         assert!(e.to_string().contains("NI10"), "{e}");

@@ -174,12 +174,6 @@ mod tests {
 
     #[test]
     fn recordings_without_depth_and_corrupt_frames_are_errors() {
-        let shared = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/data/oni/recording.oni"
-        );
-        let e = OniFile::open(shared).unwrap_err();
-        assert!(e.to_string().contains("no depth stream"), "{e}");
         let dir = crate::io::test_util::tmp();
         let mut bytes = std::fs::read(fixture()).unwrap();
         // Cut the first frame's payload short by overwriting its end with a table escape.
@@ -191,5 +185,9 @@ mod tests {
         std::fs::write(&p, bytes).unwrap();
         let e = OniFile::open(&p).unwrap().next().unwrap().unwrap_err();
         assert!(e.to_string().contains("frame 1"), "{e}");
+        // Last, as it needs the real data (an image-only Kinect recording).
+        let shared = handpose_testdata::require_data!("oni/recording.oni");
+        let e = OniFile::open(shared).unwrap_err();
+        assert!(e.to_string().contains("no depth stream"), "{e}");
     }
 }

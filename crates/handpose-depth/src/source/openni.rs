@@ -14,6 +14,9 @@ use std::sync::OnceLock;
 
 // The `openni2` crate has no call that waits with a timeout, so this one comes straight from
 // libOpenNI2, which `openni2-sys` already links.
+// SAFETY: the declaration is OniCAPI.h's `OniStatus oniWaitForAnyStream(OniStreamHandle*
+// pStreams, int numStreams, int* pStreamIndex, int timeout)`: the handle is an opaque pointer
+// and `OniStatus` a C enum, an `int` in the C ABI.
 unsafe extern "C" {
     fn oniWaitForAnyStream(
         streams: *mut *mut std::ffi::c_void,
@@ -287,7 +290,9 @@ impl OpenNiCamera {
         }
         let mut handle = self.stream.handle() as *mut std::ffi::c_void;
         let mut ready = -1;
-        // SAFETY: one valid stream handle, owned by `self.stream` for the whole call.
+        // SAFETY: `handle` is an array of one valid stream handle (count 1), kept alive by
+        // `self.stream` for the whole call; `handle` and `ready` are locals that outlive it, and
+        // the library reads the one and writes the other.
         let rc = unsafe { oniWaitForAnyStream(&mut handle, 1, &mut ready, self.timeout_ms) };
         match rc {
             ONI_STATUS_OK => {}
@@ -369,11 +374,6 @@ impl DepthSource for OpenNiCamera {
 mod tests {
     use super::*;
     use crate::io::test_util::tmp;
-    use std::path::PathBuf;
-
-    fn shared(rel: &str) -> PathBuf {
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).join(rel)
-    }
 
     #[test]
     fn initialises_and_lists_devices() {
@@ -400,14 +400,17 @@ mod tests {
 
     #[test]
     fn a_recording_without_depth_is_refused_clearly() {
-        let e = OpenNiCamera::open_file(shared("oni/recording.oni")).unwrap_err();
+        let oni = handpose_testdata::require_data!("oni/recording.oni");
+        let e = OpenNiCamera::open_file(oni).unwrap_err();
         let msg = e.to_string();
         assert!(
             msg.contains("recording.oni") && msg.contains("no depth stream"),
             "{msg}"
         );
         assert!(msg.contains("Image1 (image, codec JPEG"), "{msg}");
-        let e = OpenNiCamera::open_file(shared("oni/missing.oni")).unwrap_err();
+        let e =
+            OpenNiCamera::open_file(handpose_testdata::default_data_dir().join("oni/missing.oni"))
+                .unwrap_err();
         assert!(matches!(e, Error::Io { .. }), "{e:?}");
     }
 
