@@ -295,8 +295,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("wrote {out}/model-side-curled.png");
 
     // The Intel model in its own stored pose, seen from its camera, for comparison.
-    let data = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
-    let ipath = format!("{data}/models/intel_hand_tracking_samples/model_hand.json");
+    let ipath = handpose_testdata::default_data_dir()
+        .join("models/intel_hand_tracking_samples/model_hand.json");
     if let Ok(intel) = HandModel::from_intel_json(&ipath) {
         let poses = handpose_model::intel_json_pose(&ipath, &intel)?;
         // Re-centre on its palm, keeping the camera's orientation.

@@ -1,16 +1,23 @@
-//! Intel's model_hand.json as a second, independent model, and its stored poses.
+//! Intel's model_hand.json as a second, independent model, and its stored poses. Each test
+//! first makes sure the data is there (`require_data!`): without it, it says so and skips.
 
 use handpose_model::{HandModel, Joint, intel_json_pose, read_intel_pose_file};
+use handpose_testdata::require_data;
 use nalgebra::{Isometry3, Point3};
+use std::path::PathBuf;
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
+const INTEL: &str = "models/intel_hand_tracking_samples";
 
-fn model_path() -> String {
-    format!("{DATA}/models/intel_hand_tracking_samples/model_hand.json")
+fn model_path() -> PathBuf {
+    handpose_testdata::default_data_dir()
+        .join(INTEL)
+        .join("model_hand.json")
 }
 
-fn seq_path() -> String {
-    format!("{DATA}/models/intel_hand_tracking_samples/hand_data_example.pose")
+fn seq_path() -> PathBuf {
+    handpose_testdata::default_data_dir()
+        .join(INTEL)
+        .join("hand_data_example.pose")
 }
 
 fn gaps(m: &HandModel, poses: &[Isometry3<f32>; 17]) -> [f32; 16] {
@@ -22,6 +29,7 @@ fn gaps(m: &HandModel, poses: &[Isometry3<f32>; 17]) -> [f32; 16] {
 
 #[test]
 fn intel_model_loads_in_millimetres() {
+    require_data!(INTEL);
     let m = HandModel::from_intel_json(model_path()).unwrap();
     // SOURCES.md: the forearm body is about 9.6 x 8.1 x 25.7 cm.
     let f = &m.bones[0].hull;
@@ -48,6 +56,7 @@ fn intel_model_loads_in_millimetres() {
 
 #[test]
 fn intel_stored_pose_keeps_its_joints_together_and_fk_reproduces_it() {
+    require_data!(INTEL);
     let m = HandModel::from_intel_json(model_path()).unwrap();
     let stored = intel_json_pose(model_path(), &m).unwrap();
     let g = gaps(&m, &stored);
@@ -87,6 +96,7 @@ fn intel_stored_pose_keeps_its_joints_together_and_fk_reproduces_it() {
 
 #[test]
 fn intel_pose_sequence_reads_and_stays_near_its_limits() {
+    require_data!(INTEL);
     let m = HandModel::from_intel_json(model_path()).unwrap();
     let seq = read_intel_pose_file(seq_path(), &m).unwrap();
     assert_eq!(seq.len(), 69);

@@ -160,10 +160,8 @@ fn abduction_turns_radially_and_wrist_flexion_swings_the_forearm_palmar() {
 
 #[test]
 fn the_intel_model_at_rest_keeps_its_anchors_together() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/models/intel_hand_tracking_samples/model_hand.json"
-    );
+    let path =
+        handpose_testdata::require_data!("models/intel_hand_tracking_samples/model_hand.json");
     let m = HandModel::from_intel_json(path).unwrap();
     let poses = m.bone_poses(&HandPose::facing_camera(Point3::new(0.0, 50.0, 400.0)));
     for j in Joint::ALL {

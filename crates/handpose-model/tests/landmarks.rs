@@ -5,9 +5,10 @@ use handpose_model::{
     Bone, Finger, HandModel, HandPose, Joint, JointAngles, Landmark, benchmark_joint_names,
     icvl_bone_points,
 };
+use handpose_testdata::require_data;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
+const ICVL_GT: &str = "icvl/groundtruth";
 
 fn median(mut v: Vec<f32>) -> f32 {
     v.sort_by(f32::total_cmp);
@@ -61,12 +62,14 @@ fn landmarks_follow_the_bones_they_ride_on() {
     assert!((m.landmark(tip, &a) - m.landmark(tip, &b)).norm() > 10.0);
 }
 
-/// ICVL's 16 joints in 3D (mm), all 1596 test frames.
+/// ICVL's 16 joints in 3D (mm), all 1596 test frames (the tests check first that they are
+/// there: `require_data!`).
 fn icvl_ground_truth() -> Vec<[Point3<f32>; 16]> {
+    let dir = handpose_testdata::default_data_dir().join(ICVL_GT);
     let k = Intrinsics::ICVL;
     let mut out = Vec::new();
     for s in 1..=2 {
-        let p = format!("{DATA}/icvl/groundtruth/test_seq_{s}.txt");
+        let p = dir.join(format!("test_seq_{s}.txt"));
         for f in read_joint_file(&p, 16).unwrap() {
             out.push(std::array::from_fn(|i| k.uvd_to_xyz(&f.joints[i])));
         }
@@ -76,6 +79,7 @@ fn icvl_ground_truth() -> Vec<[Point3<f32>; 16]> {
 
 #[test]
 fn icvl_finger_joints_are_pip_dip_and_tip_as_the_ground_truth_shows() {
+    require_data!(ICVL_GT);
     let gt = icvl_ground_truth();
     assert_eq!(gt.len(), 1596);
     let m = HandModel::mean();
@@ -123,6 +127,7 @@ fn icvl_finger_joints_are_pip_dip_and_tip_as_the_ground_truth_shows() {
 
 #[test]
 fn icvl_palm_sits_where_the_ground_truth_puts_it() {
+    require_data!(ICVL_GT);
     let gt = icvl_ground_truth();
     let m = HandModel::mean();
     let rest = m.icvl_joints(&m.bone_poses(&HandPose::rest(Isometry3::identity())));
@@ -177,6 +182,7 @@ fn icvl_bone_points_recover_the_models_bone_centres() {
 
 #[test]
 fn icvl_bone_points_on_real_frames_are_finite_and_ordered() {
+    require_data!(ICVL_GT);
     for j in icvl_ground_truth() {
         let p = icvl_bone_points(&j);
         assert!(p.iter().all(|q| q.coords.iter().all(|c| c.is_finite())));

@@ -5,15 +5,13 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
+/// The built-in model and Intel's; without the data, the built-in one alone (the skip of the
+/// Intel part is printed).
 fn models() -> Vec<HandModel> {
-    let intel = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/models/intel_hand_tracking_samples/model_hand.json"
-    );
-    vec![
-        HandModel::mean(),
-        HandModel::from_intel_json(intel).unwrap(),
-    ]
+    let intel = handpose_testdata::require("models/intel_hand_tracking_samples/model_hand.json");
+    std::iter::once(HandModel::mean())
+        .chain(intel.map(|path| HandModel::from_intel_json(path).unwrap()))
+        .collect()
 }
 
 #[test]
