@@ -220,11 +220,8 @@ mod tests {
     /// its own file: every bone shows, at the depth of that recording (about 0.5 m).
     #[test]
     fn intels_model_renders_in_its_own_pose() {
-        let dir = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/data/models/intel_hand_tracking_samples"
-        );
-        let json = format!("{dir}/model_hand.json");
+        let dir = handpose_testdata::require_data!("models/intel_hand_tracking_samples");
+        let json = dir.join("model_hand.json");
         let model = HandModel::from_intel_json(&json).unwrap();
         let poses = handpose_model::intel_json_pose(&json, &model).unwrap();
         // The recording's camera (hand_data_example.json).

@@ -433,13 +433,12 @@ mod tests {
     /// NYU test frame 1 with its ground truth (line 1): the paper's labelling of real data.
     #[test]
     fn the_real_nyu_frame_is_labelled_finger_by_finger() {
-        let data = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/nyu");
+        let data = handpose_testdata::require_data!("nyu");
         let k = Intrinsics::NYU;
         let frame =
-            handpose_depth::io::read_nyu_png(format!("{data}/frames/depth_1_0000001.png"), &k)
-                .unwrap();
+            handpose_depth::io::read_nyu_png(data.join("frames/depth_1_0000001.png"), &k).unwrap();
         let gt = handpose_depth::labels::read_joint_file(
-            format!("{data}/groundtruth/nyu_test_groundtruth_label.txt"),
+            data.join("groundtruth/nyu_test_groundtruth_label.txt"),
             14,
         )
         .unwrap();
