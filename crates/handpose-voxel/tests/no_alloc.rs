@@ -19,20 +19,27 @@ thread_local! {
     static WATCHING: Cell<bool> = const { Cell::new(false) };
 }
 
+// SAFETY: every call goes on unchanged to `System`, which keeps `GlobalAlloc`'s contract; the
+// counting around it neither allocates nor unwinds (an atomic add, and a `const` thread-local
+// with no destructor, which stays readable even while a thread is torn down).
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if WATCHING.with(|w| w.get()) {
             ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
         }
+        // SAFETY: our caller's guarantee for `alloc` (a layout of non-zero size) is `System`'s.
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` was allocated by this allocator with `layout`, so by `System` (every
+        // allocation here is `System`'s).
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         if WATCHING.with(|w| w.get()) {
             ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
         }
+        // SAFETY: as for `dealloc`, and our caller guarantees `new_size` fits `realloc`'s terms.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -73,6 +80,8 @@ fn warm_extractor_does_not_allocate() {
     assert_eq!(found, 12);
     assert_eq!(n, 0, "{n} allocations in 27 warm QVGA calls");
 
+    handpose_testdata::require_data!("nyu");
+    handpose_testdata::require_data!("hands2017");
     let vga = [frames::nyu(), frames::bighand()];
     let mut ex = HandExtractor::new(ExtractorParams::vga().check().unwrap());
     for f in &vga {

@@ -7,6 +7,7 @@ mod common;
 use common::frames;
 use handpose_depth::labels::read_joint_file;
 use handpose_depth::{DepthFrame, Intrinsics};
+use handpose_testdata::require_data;
 use handpose_voxel::{ExtractorParams, Hand, HandExtractor, Hint};
 use nalgebra::Point3;
 
@@ -58,6 +59,7 @@ fn assert_plausible(name: &str, hand: &Hand) {
 
 #[test]
 fn nyu_hand_is_found_where_its_ground_truth_joints_are() {
+    require_data!("nyu");
     let f = frames::nyu();
     let mut ex = extractor(&f);
     let gt = read_joint_file(
@@ -108,6 +110,7 @@ fn nyu_hand_is_found_where_its_ground_truth_joints_are() {
 
 #[test]
 fn bighand_hand_not_elbow_is_found() {
+    require_data!("hands2017");
     let f = frames::bighand();
     let mut ex = extractor(&f);
     let hand = ex
@@ -125,6 +128,7 @@ fn bighand_hand_not_elbow_is_found() {
 
 #[test]
 fn every_sr305_frame_has_a_hand_of_plausible_size() {
+    require_data!("sr305_ondris");
     let all = frames::sr305();
     // SOURCES.md lists 20 frames; 19 are stored (231615/120.png is missing).
     assert!(all.len() >= 19, "{} SR305 frames", all.len());
@@ -140,6 +144,8 @@ fn every_sr305_frame_has_a_hand_of_plausible_size() {
 
 #[test]
 fn real_frames_are_segmented_deterministically() {
+    require_data!("nyu");
+    require_data!("hands2017");
     let f = frames::nyu();
     let mut a = extractor(&f);
     let mut b = extractor(&f);
@@ -162,6 +168,7 @@ fn real_frames_are_segmented_deterministically() {
 
 #[test]
 fn sr305_sequences_track_with_the_previous_centre_as_hint() {
+    require_data!("sr305_ondris");
     let all = frames::sr305();
     let mut free = extractor(&all[0].1);
     let mut tracked = extractor(&all[0].1);

@@ -5,9 +5,10 @@
 use handpose_depth::{DepthFrame, Intrinsics};
 use std::path::PathBuf;
 
-/// `shared/data`, located as the team rules say.
+/// The data folder as handpose-testdata finds it; a test checks first with `require_data!` that
+/// what it reads is there.
 pub fn data_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
+    handpose_testdata::default_data_dir()
 }
 
 /// NYU's RGB-packed depth: depth in mm = (G << 8) | B.
