@@ -2,23 +2,16 @@
 
 use handpose_depth::Dataset;
 use handpose_eval::{PredictionSpec, ScoreRequest, plot, score_files};
-use std::path::PathBuf;
-
-fn data() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/icvl"
-    ))
-}
 
 #[test]
 fn figures_of_two_published_methods_are_written_in_both_formats() {
-    let r = data().join("results");
+    let data = handpose_testdata::require_data!("icvl");
+    let r = data.join("results");
     let request = ScoreRequest {
         frames: "0..702".parse().unwrap(),
         ..ScoreRequest::new(
             Dataset::Icvl,
-            data().join("groundtruth/test_seq_1.txt"),
+            data.join("groundtruth/test_seq_1.txt"),
             vec![
                 format!(
                     "V2V-PoseNet={}",

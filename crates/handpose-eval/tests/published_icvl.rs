@@ -6,13 +6,12 @@ use handpose_eval::{
     FrameRange, JointFormat, JointSequence, PredictionSpec, ScoreRequest, score_files,
     score_sequences,
 };
+use handpose_testdata::require_data;
 use std::path::PathBuf;
 
+/// ICVL's folder in the data; each test checks first with `require_data!` that it is there.
 fn data() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/icvl"
-    ))
+    handpose_testdata::default_data_dir().join("icvl")
 }
 
 fn gt_all() -> PathBuf {
@@ -111,6 +110,7 @@ fn assert_close(what: &str, got: f64, want: f64) {
 
 #[test]
 fn every_published_icvl_file_scores_as_the_table_says() {
+    require_data!("icvl");
     let k241 = Intrinsics {
         fx: 241.42,
         fy: 241.42,
@@ -192,6 +192,7 @@ fn every_published_icvl_file_scores_as_the_table_says() {
 
 #[test]
 fn issue_checks_v2v_all_frames_and_lrf_sequence_one() {
+    require_data!("icvl");
     let v2v = ScoreRequest::new(
         Dataset::Icvl,
         gt_all(),
@@ -234,6 +235,7 @@ fn issue_checks_v2v_all_frames_and_lrf_sequence_one() {
 
 #[test]
 fn sequence_two_file_scores_the_tail_of_the_predictions() {
+    require_data!("icvl");
     let mut r = ScoreRequest::new(
         Dataset::Icvl,
         data().join("groundtruth/test_seq_2.txt"),
@@ -259,6 +261,7 @@ fn sequence_two_file_scores_the_tail_of_the_predictions() {
 
 #[test]
 fn densereg_original_xyz_release_agrees_with_its_uvd_conversion() {
+    require_data!("icvl");
     let results = data().join("results");
     let r = ScoreRequest {
         predictions: vec![
