@@ -11,7 +11,10 @@ use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
 use image::{Rgb, RgbImage};
 use std::sync::Arc;
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
+/// `rel` in the data folder, as handpose-testdata finds it at run time.
+fn data(rel: &str) -> std::path::PathBuf {
+    handpose_testdata::default_data_dir().join(rel)
+}
 const OUT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/img");
 
 fn colour(l: u8) -> Rgb<u8> {
@@ -128,12 +131,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..k
     };
     let nyu = read_nyu_png(
-        format!("{DATA}/nyu/frames/depth_1_0000001.png"),
+        data("nyu/frames/depth_1_0000001.png"),
         &down(Intrinsics::NYU),
     )?;
     picture(&mut t, &halve(&nyu), 10, "nyu")?;
     let bh = read_depth_png(
-        format!("{DATA}/hands2017/image_D00000030.png"),
+        data("hands2017/image_D00000030.png"),
         &down(Intrinsics::BIGHAND),
     )?;
     picture(&mut t, &halve(&bh), 10, "bighand")?;

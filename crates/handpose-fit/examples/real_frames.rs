@@ -13,7 +13,10 @@ use handpose_fit::{Forest, Status, Tracker, TrackerParams};
 use handpose_model::HandModel;
 use std::sync::Arc;
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
+/// `rel` in the data folder, as handpose-testdata finds it at run time.
+fn data(rel: &str) -> std::path::PathBuf {
+    handpose_testdata::default_data_dir().join(rel)
+}
 
 fn halve(f: &DepthFrame) -> DepthFrame {
     if std::env::var("FULL").is_ok() {
@@ -47,10 +50,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // NYU frame 1 and the first ground-truth line.
     let k = down(Intrinsics::NYU);
-    let nyu = read_nyu_png(format!("{DATA}/nyu/frames/depth_1_0000001.png"), &k)?;
-    let gt_line = std::fs::read_to_string(format!(
-        "{DATA}/nyu/groundtruth/nyu_test_groundtruth_label.txt"
-    ))?;
+    let nyu = read_nyu_png(data("nyu/frames/depth_1_0000001.png"), &k)?;
+    let gt_line = std::fs::read_to_string(data("nyu/groundtruth/nyu_test_groundtruth_label.txt"))?;
     let nums: Vec<f32> = gt_line
         .lines()
         .next()
@@ -86,7 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // The SR305 frames and the BigHand frame: no ground truth here, the fit error says how
     // well the model explains the cloud.
-    let mut sr: Vec<_> = std::fs::read_dir(format!("{DATA}/sr305_ondris"))?
+    let mut sr: Vec<_> = std::fs::read_dir(data("sr305_ondris"))?
         .flatten()
         .filter(|e| e.path().is_dir())
         .flat_map(|d| std::fs::read_dir(d.path()).into_iter().flatten().flatten())
@@ -115,7 +116,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         errs.iter().sum::<f32>() / errs.len().max(1) as f32
     );
     let bh = read_depth_png(
-        format!("{DATA}/hands2017/image_D00000030.png"),
+        data("hands2017/image_D00000030.png"),
         &down(Intrinsics::BIGHAND),
     )?;
     let out = converge(&mut t, &halve(&bh), 10);
