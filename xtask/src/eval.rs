@@ -50,7 +50,7 @@ pub struct Args {
     #[arg(long)]
     pub pred_out: Option<PathBuf>,
     /// Published ICVL results to set beside ours in the report.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/icvl/results"))]
+    #[arg(long, default_value_os_t = handpose_testdata::default_data_dir().join("icvl/results"))]
     pub published: PathBuf,
     /// No progress bar.
     #[arg(long)]
@@ -503,7 +503,7 @@ mod tests {
     fn published_results_line_up_with_sequence_two_frames() {
         // The first two frames of test sequence 2 (lines 703-704 of the combined ground truth):
         // V2V-PoseNet's errors there must equal what `score` computes on the same lines.
-        let data = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/icvl");
+        let data = &handpose_testdata::require_data!("icvl");
         let all = Path::new(data).join("groundtruth/icvl_test_groundtruth_label.txt");
         let all = JointSequence::read(all, Dataset::Icvl, JointFormat::Uvd).unwrap();
         let seq2 = Path::new(data).join("groundtruth/test_seq_2.txt");

@@ -32,8 +32,9 @@ pub struct Args {
     /// Also write the nearest-bone labelling of the real NYU test frame 1 here.
     #[arg(long, default_value = "docs/img/synth-nyu-labels.png")]
     pub nyu_out: PathBuf,
-    /// The shared data folder (holds nyu/frames and nyu/groundtruth).
-    #[arg(long, default_value = "../shared/data")]
+    /// The shared data folder (holds nyu/frames and nyu/groundtruth); by default
+    /// `HANDPOSE_DATA`, else `shared/data` beside the checkout.
+    #[arg(long, default_value_os_t = handpose_testdata::default_data_dir())]
     pub data: PathBuf,
 }
 
