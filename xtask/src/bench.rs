@@ -3,10 +3,10 @@
 
 use anyhow::{Context, Result};
 use handpose::experiment::{ExperimentSpec, RunStats, synthetic_sequence, train_synthetic_forest};
-use handpose::fit::{Tracker, TrackerParams};
 use handpose::forest::Forest;
 use handpose::model::HandModel;
 use handpose::synth::dataset::SynthFrame;
+use handpose::track::{Tracker, TrackerParams};
 use rayon::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;

@@ -1,7 +1,7 @@
 //! Command-line vocabulary shared by several commands.
 
 use handpose::depth::Intrinsics;
-use handpose::fit::Method;
+use handpose::track::Method;
 
 /// Camera presets for `--camera`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

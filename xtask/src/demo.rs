@@ -11,11 +11,11 @@ use handpose::eval::plot::{Series, frame_errors, joint_error_bars, success_curve
 use handpose::experiment::{
     ExperimentSpec, MethodRun, run_method, synthetic_sequences, synthetic_training_set,
 };
-use handpose::fit::{Method, Tracker, TrackerParams};
 use handpose::forest::Forest;
 use handpose::model::HandModel;
 use handpose::overlay::Overlay;
 use handpose::synth::dataset::write_dataset;
+use handpose::track::{Method, Tracker, TrackerParams};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

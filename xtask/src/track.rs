@@ -9,9 +9,9 @@ use handpose::depth::{
     DepthSource, FrameFiles, FrameFormat, IcvlSequence, Intrinsics, LabelledSource, Recorder,
     Recording,
 };
-use handpose::fit::Status;
 use handpose::overlay::Overlay;
 use handpose::record::FrameRecord;
+use handpose::track::Status;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -19,9 +19,12 @@ pub enum Error {
     /// From `handpose-voxel`.
     #[error(transparent)]
     Voxel(#[from] handpose_voxel::Error),
-    /// From `handpose-fit` (the tracker).
+    /// From `handpose-fit` (the hand world).
     #[error(transparent)]
     Fit(#[from] handpose_fit::Error),
+    /// From `handpose-track` (the tracker).
+    #[error(transparent)]
+    Track(#[from] handpose_track::Error),
     /// From `handpose-eval`.
     #[error(transparent)]
     Eval(#[from] handpose_eval::Error),

@@ -5,10 +5,10 @@
 use crate::Result;
 use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
 use handpose_eval::{JointErrors, Summary};
-use handpose_fit::{Method, Status, TrackedHand, Tracker, TrackerParams};
 use handpose_forest::{CheckedForestParams, Forest, TrainingSet};
 use handpose_model::HandModel;
 use handpose_synth::dataset::{FrameMaker, SynthConfig, SynthFrame, plan_sequence};
+use handpose_track::{Method, Status, TrackedHand, Tracker, TrackerParams};
 use nalgebra::Point3;
 use rayon::prelude::*;
 use std::sync::Arc;

@@ -26,7 +26,7 @@
 //!   rigid-body simulation with joint limits and self-collision             [fit, model]
 //!        │
 //!        ▼
-//!   TrackedHand: 17 bone poses and centroids, ICVL / NYU / MSRA joints      [fit, eval]
+//!   TrackedHand: 17 bone poses and centroids, ICVL / NYU / MSRA joints      [track, eval]
 //! ```
 //!
 //! ## Layers
@@ -38,7 +38,8 @@
 //! | [`synth`] | `handpose-synth` | synthetic labelled depth with sensor realism |
 //! | [`forest`] | `handpose-forest` | training and inference of the randomised decision forest |
 //! | [`voxel`] | `handpose-voxel` | segmentation, point cloud, voxel grid |
-//! | [`fit`] | `handpose-fit` | the rigid-body fit and the tracker |
+//! | [`fit`] | `handpose-fit` | the rigid-body fit of the model to labelled points |
+//! | [`track`] | `handpose-track` | the tracker: segmentation → voxels → forest → fit per frame, initialisation, recovery, hand size |
 //! | [`eval`] | `handpose-eval` | the benchmarks' metrics and plots |
 //!
 //! ## Features
@@ -59,6 +60,8 @@ pub use handpose_forest as forest;
 pub use handpose_model as model;
 #[doc(inline)]
 pub use handpose_synth as synth;
+#[doc(inline)]
+pub use handpose_track as track;
 #[doc(inline)]
 pub use handpose_voxel as voxel;
 

@@ -3,9 +3,9 @@
 
 use crate::Result;
 use handpose_depth::{DepthFrame, LabelImage};
-use handpose_fit::{Status, TrackedHand, Tracker};
 use handpose_synth::HandRenderer;
 use handpose_synth::vis::{depth_to_rgb, grid, label_colour, labels_to_rgb};
+use handpose_track::{Status, TrackedHand, Tracker};
 use image::RgbImage;
 
 /// Draws overlays; owns the renderer of the model so that frames reuse its buffers.

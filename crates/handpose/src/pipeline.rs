@@ -3,9 +3,9 @@
 
 use crate::{Error, Result};
 use handpose_depth::{DepthFrame, DepthSource};
-use handpose_fit::{Method, TrackedHand, Tracker, TrackerParams};
 use handpose_forest::Forest;
 use handpose_model::HandModel;
+use handpose_track::{Method, TrackedHand, Tracker, TrackerParams};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 

@@ -5,8 +5,8 @@
 use handpose::experiment::{
     ExperimentSpec, run_method, synthetic_sequences, train_synthetic_forest,
 };
-use handpose::fit::{Method, TrackerParams};
 use handpose::model::HandModel;
+use handpose::track::{Method, TrackerParams};
 use std::sync::Arc;
 
 #[derive(serde::Deserialize)]

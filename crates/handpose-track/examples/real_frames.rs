@@ -1,7 +1,7 @@
 //! The tracker on the real frames in `shared/data`: the NYU test frame 1 against its ground
 //! truth (NYU's 14 joints), the 20 SR305 frames and the BigHand frame (fit error only).
 //!
-//! `cargo run --release -p handpose-fit --example real_frames -- FOREST`
+//! `cargo run --release -p handpose-track --example real_frames -- FOREST`
 //!
 //! The forest was trained on 320×240 frames through ICVL's intrinsics (f ≈ 241 px); the 640×480
 //! frames are halved (f ≈ 238–294 px) so that its pixel offsets mean about the same. The
@@ -9,8 +9,9 @@
 
 use handpose_depth::io::{read_depth_png, read_nyu_png};
 use handpose_depth::{Dataset, DepthFrame, Intrinsics, YAxis};
-use handpose_fit::{Forest, Status, Tracker, TrackerParams};
+use handpose_forest::Forest;
 use handpose_model::HandModel;
+use handpose_track::{Status, Tracker, TrackerParams};
 use std::sync::Arc;
 
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
@@ -22,7 +23,7 @@ fn halve(f: &DepthFrame) -> DepthFrame {
     f.downsampled(2)
 }
 
-fn converge(t: &mut Tracker, f: &DepthFrame, frames: usize) -> handpose_fit::TrackedHand {
+fn converge(t: &mut Tracker, f: &DepthFrame, frames: usize) -> handpose_track::TrackedHand {
     t.reset();
     let mut out = t.track(f).expect("readable frame");
     for _ in 1..frames {

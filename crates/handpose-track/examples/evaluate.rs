@@ -1,13 +1,13 @@
 //! Accuracy, convergence and per-stage times of the tracker and both baselines on fresh
 //! synthetic sequences (noise and backgrounds; a seed not used for any training set).
 //!
-//! `cargo run --release -p handpose-fit --example evaluate -- FOREST [SEQUENCES] [FRAMES] [SEED]`
+//! `cargo run --release -p handpose-track --example evaluate -- FOREST [SEQUENCES] [FRAMES] [SEED]`
 
 use handpose_depth::Intrinsics;
-use handpose_fit::{Method, Status, Tracker, TrackerParams};
 use handpose_forest::Forest;
 use handpose_model::HandModel;
 use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
+use handpose_track::{Method, Status, Tracker, TrackerParams};
 use std::sync::Arc;
 use std::time::Duration;
 

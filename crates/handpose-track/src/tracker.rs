@@ -1,10 +1,12 @@
 //! The tracker: segmentation → voxels → forest labels → rigid-body fit, frame after frame.
 
-use crate::align::kabsch;
-use crate::fit::{Binding, FitError, FitParams, Fitter};
-use crate::world::{BODIES, HandSpec, HandWorld, WorldParams};
+use crate::geometry::{ModelGeometry, scaled_model};
+use crate::method::Method;
+use crate::params::{TrackerParams, ValidTrackerParams};
+use crate::tracked_hand::{StageTimings, Status, TrackedHand};
 use crate::{Error, Result};
 use handpose_depth::{DepthFrame, LabelImage};
+use handpose_fit::{BODIES, Binding, FitError, Fitter, HandSpec, HandWorld, kabsch};
 use handpose_forest::Forest;
 use handpose_model::{Bone, HandModel, HandPose};
 use handpose_voxel::{ExtractorParams, HandExtractor, Hint, Rejection};
@@ -12,278 +14,10 @@ use nalgebra::{Isometry3, Point3};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// Which estimator the tracker runs; all three share the segmentation and the machinery.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Method {
-    /// The paper: forest labels bind voxels to bodies, the rigid-body fit converges on them.
-    Combined,
-    /// Forest only: each joint from its bones' label centroids, no physics.
-    ForestOnly,
-    /// Model only (Melax): each voxel bound to its nearest body, no forest after the start.
-    ModelOnly,
-}
-
-impl Method {
-    /// All three, paper first.
-    pub const ALL: [Method; 3] = [Method::Combined, Method::ForestOnly, Method::ModelOnly];
-
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Combined => "combined",
-            Method::ForestOnly => "forest-only",
-            Method::ModelOnly => "model-only",
-        }
-    }
-}
-
-/// Tracker settings, unchecked; [`TrackerParams::check`] validates them.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TrackerParams {
-    /// The estimator.
-    pub method: Method,
-    /// Constraints and convergence loop.
-    pub fit: FitParams,
-    /// The simulation.
-    pub world: WorldParams,
-    /// Segmentation; `None` picks `ExtractorParams::for_size` of the first frame.
-    pub extractor: Option<ExtractorParams>,
-    /// Scale of the model (1 = the model as given): the user's hand size when known, else the
-    /// starting point of the online estimate.
-    pub hand_scale: f32,
-    /// Estimate the hand's scale online from the fit error.
-    pub estimate_scale: bool,
-    /// Smallest and largest scale the estimate may reach.
-    pub scale_range: (f32, f32),
-    /// Frames after the first initialisation during which the scale is searched every
-    /// third frame; afterwards it is re-checked every `scale_recheck_frames` frames.
-    pub calibration_frames: usize,
-    /// Frames between scale re-checks after calibration (0 = never).
-    pub scale_recheck_frames: usize,
-    /// A fit error (`FitError::total`, mm) above this tries a re-initialisation.
-    pub recover_error_mm: f32,
-    /// The palm's labels this far (mm) from the model's palm count as a jump: re-initialise.
-    pub jump_mm: f32,
-    /// Fewer labelled voxels than this is "no hand".
-    pub min_voxels: usize,
-}
-
-impl Default for TrackerParams {
-    fn default() -> Self {
-        TrackerParams {
-            method: Method::Combined,
-            fit: FitParams::default(),
-            world: WorldParams::default(),
-            extractor: None,
-            hand_scale: 1.0,
-            estimate_scale: true,
-            scale_range: (0.75, 1.3),
-            calibration_frames: 30,
-            scale_recheck_frames: 30,
-            recover_error_mm: 14.0,
-            jump_mm: 50.0,
-            min_voxels: 30,
-        }
-    }
-}
-
-impl TrackerParams {
-    /// The same settings with another method.
-    pub fn with_method(mut self, method: Method) -> Self {
-        self.method = method;
-        self
-    }
-
-    /// Validates every parameter; the error names the first that is out of range.
-    pub fn check(self) -> Result<ValidTrackerParams> {
-        let bad = |name: &'static str, message: String| Err(Error::Param { name, message });
-        let f = &self.fit;
-        let pos = |x: f32| x.is_finite() && x > 0.0;
-        if !pos(f.gain) || f.gain > 2.0 {
-            return bad("fit.gain", format!("{} is not in (0, 2]", f.gain));
-        }
-        for (name, x) in [
-            ("fit.nominal_points", f.nominal_points),
-            ("fit.point_cap_mm", f.point_cap_mm),
-            ("fit.body_cap_mm", f.body_cap_mm),
-            ("fit.settle_mm", f.settle_mm),
-            ("world.dt", self.world.dt),
-            ("hand_scale", self.hand_scale),
-            ("recover_error_mm", self.recover_error_mm),
-            ("jump_mm", self.jump_mm),
-        ] {
-            if !pos(x) {
-                return bad(name, format!("{x} is not a positive number"));
-            }
-        }
-        if f.iterations == 0 || f.min_iterations > f.iterations || f.init_iterations == 0 {
-            return bad(
-                "fit.iterations",
-                format!(
-                    "need 1 <= min_iterations ({}) <= iterations ({}) and init_iterations ({}) >= 1",
-                    f.min_iterations, f.iterations, f.init_iterations
-                ),
-            );
-        }
-        if f.max_points_per_body == 0 {
-            return bad("fit.max_points_per_body", "must be at least 1".into());
-        }
-        let (lo, hi) = self.scale_range;
-        if !(pos(lo) && pos(hi) && lo <= self.hand_scale && self.hand_scale <= hi) {
-            return bad(
-                "scale_range",
-                format!(
-                    "({lo}, {hi}) must be positive and hold hand_scale {}",
-                    self.hand_scale
-                ),
-            );
-        }
-        if let Some(e) = &self.extractor {
-            e.check().map_err(|e| Error::Param {
-                name: "extractor",
-                message: e.to_string(),
-            })?;
-        }
-        Ok(ValidTrackerParams(self))
-    }
-}
-
-/// Checked [`TrackerParams`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct ValidTrackerParams(TrackerParams);
-
-impl ValidTrackerParams {
-    /// The parameters.
-    pub fn get(&self) -> &TrackerParams {
-        &self.0
-    }
-}
-
-/// What happened on a frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Status {
-    /// The model followed the hand from the previous frame.
-    Tracked,
-    /// The model was placed from the labels (first frame, or after a lost hand).
-    Initialised,
-    /// The fit had failed or the hand jumped; the model was placed again from the labels.
-    Recovered,
-    /// No hand in the frame; the pose fields hold the last estimate.
-    NoHand,
-}
-
-/// Wall-clock time of each stage of one frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct StageTimings {
-    /// Segmentation, back-projection and voxel grid.
-    pub segmentation: Duration,
-    /// Forest labelling of the voxels.
-    pub forest: Duration,
-    /// Fit (constraints, simulation, fit error) or, forest-only, the centroids.
-    pub fit: Duration,
-}
-
-impl StageTimings {
-    /// Sum of the stages.
-    pub fn total(&self) -> Duration {
-        self.segmentation + self.forest + self.fit
-    }
-}
-
-/// The tracker's answer for one frame.
-#[derive(Clone, Debug)]
-pub struct TrackedHand {
-    /// What happened.
-    pub status: Status,
-    /// Why there was no hand (with [`Status::NoHand`] from the segmentation).
-    pub rejection: Option<Rejection>,
-    /// World (camera) pose of each of the 17 bones, mm.
-    pub bone_poses: [Isometry3<f32>; 17],
-    /// The same as a hand pose (palm root and joint rotations).
-    pub pose: HandPose,
-    /// Bone centroids (the paper's output points), mm.
-    pub centroids: [Point3<f32>; 17],
-    /// ICVL's 16 joints, camera frame, mm.
-    pub joints: [Point3<f32>; 16],
-    /// The same joints as (u, v, d): pixels, pixels, mm.
-    pub joints_uvd: [Point3<f32>; 16],
-    /// The fit's error against this frame's labelled voxels.
-    pub fit_error: FitError,
-    /// The model scale in use (the hand-size estimate).
-    pub scale: f32,
-    /// Voxels of the segmented hand.
-    pub voxels: usize,
-    /// Constraint points used by the fit.
-    pub constraints: usize,
-    /// Simulation steps run.
-    pub steps: usize,
-    /// Per-stage wall-clock times.
-    pub timings: StageTimings,
-}
-
 /// Where the voxels' labels come from.
 enum Labels<'a> {
     Forest,
     Oracle(&'a LabelImage),
-}
-
-/// Geometry derived from the model at one scale.
-struct ModelGeometry {
-    model: HandModel,
-    rest: [Isometry3<f32>; BODIES],
-    rest_centroids: [Point3<f32>; BODIES],
-    /// About half a bone's thickness: how far a volume centroid lies behind its visible surface.
-    radius: [f32; BODIES],
-    /// Each ICVL joint as `c_a + t·(c_b − c_a)` of two bone centroids, at rest.
-    icvl_pairs: [(usize, usize, f32); 16],
-}
-
-impl ModelGeometry {
-    fn new(model: HandModel) -> ModelGeometry {
-        let rest = model.bone_poses(&HandPose::rest(Isometry3::identity()));
-        let rest_centroids = model.bone_centroids(&rest);
-        let radius = std::array::from_fn(|b| {
-            let h = &model.bones[b].hull;
-            let ext = |k: usize| {
-                let (lo, hi) = h
-                    .iter()
-                    .fold((f32::MAX, f32::MIN), |(l, u), p| (l.min(p[k]), u.max(p[k])));
-                hi - lo
-            };
-            0.25 * (ext(0) + ext(1)).min(60.0)
-        });
-        let joints = model.icvl_joints(&rest);
-        let pair = |j: usize| -> (usize, usize) {
-            match j {
-                0 => (1, 8),
-                1 => (2, 3),
-                2 | 3 => (3, 4),
-                _ => {
-                    let f = (j - 1) / 3; // finger 1..=4
-                    let b = 2 + 3 * f;
-                    if (j - 1).is_multiple_of(3) {
-                        (b, b + 1)
-                    } else {
-                        (b + 1, b + 2)
-                    }
-                }
-            }
-        };
-        let icvl_pairs = std::array::from_fn(|j| {
-            let (a, b) = pair(j);
-            let (ca, cb) = (rest_centroids[a], rest_centroids[b]);
-            let d = cb - ca;
-            let t = (joints[j] - ca).dot(&d) / d.norm_squared().max(1e-6);
-            (a, b, t)
-        });
-        ModelGeometry {
-            model,
-            rest,
-            rest_centroids,
-            radius,
-            icvl_pairs,
-        }
-    }
 }
 
 /// The tracker. Owns the forest, the model, the world and every buffer (no allocation per
@@ -316,7 +50,7 @@ impl Tracker {
         model: HandModel,
         params: ValidTrackerParams,
     ) -> Result<Tracker> {
-        let params = params.0;
+        let params = params.into_inner();
         let scaled = scaled_model(&model, params.hand_scale)?;
         let geo = ModelGeometry::new(scaled);
         let fitter = build_fitter(&geo.model, &params)?;
@@ -770,20 +504,11 @@ impl Tracker {
     }
 }
 
-fn scaled_model(model: &HandModel, s: f32) -> Result<HandModel> {
-    if (s - 1.0).abs() < 1e-6 {
-        return Ok(model.clone());
-    }
-    model
-        .scaled(s, s)
-        .map_err(|e| Error::Model(format!("scaling the hand by {s}: {e}")))
-}
-
+/// A fitter in a fresh world of `model`.
 fn build_fitter(model: &HandModel, params: &TrackerParams) -> Result<Fitter> {
     let world = HandWorld::new(&HandSpec::from_model(model), &params.world)?;
     Ok(Fitter::new(world, params.fit.clone()))
 }
-
 /// An empty forest (no trees, 18 classes) for trackers fed with given labels only
 /// ([`Tracker::track_labelled`]) or running [`Method::ModelOnly`] after an oracle start.
 pub fn tracker_without_forest() -> Forest {

@@ -3,9 +3,10 @@
 //! `/work/data-cache/default.forest`); without one, only the oracle benchmark runs.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use handpose_fit::{Forest, Tracker, TrackerParams};
+use handpose_forest::Forest;
 use handpose_model::HandModel;
 use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
+use handpose_track::{Tracker, TrackerParams};
 use std::hint::black_box;
 
 fn frames() -> Vec<handpose_synth::dataset::SynthFrame> {
@@ -41,7 +42,7 @@ fn bench(c: &mut Criterion) {
         });
     }
     let mut t = Tracker::new(
-        handpose_fit::tracker_without_forest(),
+        handpose_track::tracker_without_forest(),
         HandModel::mean(),
         params(),
     )

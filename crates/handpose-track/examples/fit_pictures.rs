@@ -1,13 +1,14 @@
 //! Pictures as the paper's Fig. 3 / Fig. 8: depth | forest labels | converged model, for a few
 //! synthetic held-out frames and the real NYU and BigHand frames, into `docs/img/fit-*.png`.
 //!
-//! `cargo run --release -p handpose-fit --example fit_pictures -- [FOREST]`
+//! `cargo run --release -p handpose-track --example fit_pictures -- [FOREST]`
 
 use handpose_depth::io::{read_depth_png, read_nyu_png};
 use handpose_depth::{DepthFrame, Intrinsics, YAxis};
-use handpose_fit::{Forest, Tracker, TrackerParams};
+use handpose_forest::Forest;
 use handpose_model::HandModel;
 use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
+use handpose_track::{Tracker, TrackerParams};
 use image::{Rgb, RgbImage};
 use std::sync::Arc;
 

@@ -1,0 +1,132 @@
+//! The tracker's settings and their validation.
+
+use crate::method::Method;
+use crate::{Error, Result};
+use handpose_fit::{FitParams, WorldParams};
+use handpose_voxel::ExtractorParams;
+
+/// Tracker settings, unchecked; [`TrackerParams::check`] validates them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackerParams {
+    /// The estimator.
+    pub method: Method,
+    /// Constraints and convergence loop.
+    pub fit: FitParams,
+    /// The simulation.
+    pub world: WorldParams,
+    /// Segmentation; `None` picks `ExtractorParams::for_size` of the first frame.
+    pub extractor: Option<ExtractorParams>,
+    /// Scale of the model (1 = the model as given): the user's hand size when known, else the
+    /// starting point of the online estimate.
+    pub hand_scale: f32,
+    /// Estimate the hand's scale online from the fit error.
+    pub estimate_scale: bool,
+    /// Smallest and largest scale the estimate may reach.
+    pub scale_range: (f32, f32),
+    /// Frames after the first initialisation during which the scale is searched every
+    /// third frame; afterwards it is re-checked every `scale_recheck_frames` frames.
+    pub calibration_frames: usize,
+    /// Frames between scale re-checks after calibration (0 = never).
+    pub scale_recheck_frames: usize,
+    /// A fit error (`FitError::total`, mm) above this tries a re-initialisation.
+    pub recover_error_mm: f32,
+    /// The palm's labels this far (mm) from the model's palm count as a jump: re-initialise.
+    pub jump_mm: f32,
+    /// Fewer labelled voxels than this is "no hand".
+    pub min_voxels: usize,
+}
+
+impl Default for TrackerParams {
+    fn default() -> Self {
+        TrackerParams {
+            method: Method::Combined,
+            fit: FitParams::default(),
+            world: WorldParams::default(),
+            extractor: None,
+            hand_scale: 1.0,
+            estimate_scale: true,
+            scale_range: (0.75, 1.3),
+            calibration_frames: 30,
+            scale_recheck_frames: 30,
+            recover_error_mm: 14.0,
+            jump_mm: 50.0,
+            min_voxels: 30,
+        }
+    }
+}
+
+impl TrackerParams {
+    /// The same settings with another method.
+    pub fn with_method(mut self, method: Method) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// Validates every parameter; the error names the first that is out of range.
+    pub fn check(self) -> Result<ValidTrackerParams> {
+        let bad = |name: &'static str, message: String| Err(Error::Param { name, message });
+        let f = &self.fit;
+        let pos = |x: f32| x.is_finite() && x > 0.0;
+        if !pos(f.gain) || f.gain > 2.0 {
+            return bad("fit.gain", format!("{} is not in (0, 2]", f.gain));
+        }
+        for (name, x) in [
+            ("fit.nominal_points", f.nominal_points),
+            ("fit.point_cap_mm", f.point_cap_mm),
+            ("fit.body_cap_mm", f.body_cap_mm),
+            ("fit.settle_mm", f.settle_mm),
+            ("world.dt", self.world.dt),
+            ("hand_scale", self.hand_scale),
+            ("recover_error_mm", self.recover_error_mm),
+            ("jump_mm", self.jump_mm),
+        ] {
+            if !pos(x) {
+                return bad(name, format!("{x} is not a positive number"));
+            }
+        }
+        if f.iterations == 0 || f.min_iterations > f.iterations || f.init_iterations == 0 {
+            return bad(
+                "fit.iterations",
+                format!(
+                    "need 1 <= min_iterations ({}) <= iterations ({}) and init_iterations ({}) >= 1",
+                    f.min_iterations, f.iterations, f.init_iterations
+                ),
+            );
+        }
+        if f.max_points_per_body == 0 {
+            return bad("fit.max_points_per_body", "must be at least 1".into());
+        }
+        let (lo, hi) = self.scale_range;
+        if !(pos(lo) && pos(hi) && lo <= self.hand_scale && self.hand_scale <= hi) {
+            return bad(
+                "scale_range",
+                format!(
+                    "({lo}, {hi}) must be positive and hold hand_scale {}",
+                    self.hand_scale
+                ),
+            );
+        }
+        if let Some(e) = &self.extractor {
+            e.check().map_err(|e| Error::Param {
+                name: "extractor",
+                message: e.to_string(),
+            })?;
+        }
+        Ok(ValidTrackerParams(self))
+    }
+}
+
+/// Checked [`TrackerParams`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidTrackerParams(TrackerParams);
+
+impl ValidTrackerParams {
+    /// The parameters.
+    pub fn get(&self) -> &TrackerParams {
+        &self.0
+    }
+
+    pub(crate) fn into_inner(self) -> TrackerParams {
+        self.0
+    }
+}

@@ -1,0 +1,138 @@
+//! Tests of the tracker on clean synthetic sequences with the renderer's labels (an oracle, so
+//! that they measure the tracking and not the forest).
+
+use crate::{Method, Status, Tracker, TrackerParams};
+use handpose_depth::{DepthFrame, Intrinsics};
+use handpose_forest::Forest;
+use handpose_model::HandModel;
+use handpose_synth::dataset::{FrameMaker, SceneParams, SynthParams, plan_sequence};
+use handpose_synth::sensor::SensorParams;
+
+/// An empty forest stands in where the labels come from the renderer.
+pub(crate) fn no_forest() -> Forest {
+    crate::tracker_without_forest()
+}
+
+fn clean_params(seed: u64, frames: usize) -> handpose_synth::dataset::SynthConfig {
+    let mut p = SynthParams::icvl(seed, 1, frames);
+    p.scene = SceneParams::empty();
+    p.sensor = SensorParams::clean();
+    p.check().unwrap()
+}
+
+fn mean_err(a: &[nalgebra::Point3<f32>; 16], uvd: &[nalgebra::Point3<f32>]) -> f32 {
+    let k = Intrinsics::ICVL;
+    a.iter()
+        .zip(uvd)
+        .map(|(p, q)| (p - k.uvd_to_xyz(q)).norm())
+        .sum::<f32>()
+        / 16.0
+}
+
+#[test]
+fn tracks_a_clean_synthetic_sequence_with_oracle_labels() {
+    let config = clean_params(7, 40);
+    let plan = plan_sequence(&config, 0).unwrap();
+    let mut maker = FrameMaker::new(&config, &plan.model).unwrap();
+    // The tracker gets the mean hand; the sequence's hand differs in size.
+    let params = TrackerParams::default().check().unwrap();
+    let mut t = Tracker::new(no_forest(), HandModel::mean(), params).unwrap();
+    let mut errs = Vec::new();
+    for f in 0..config.params().frames {
+        let sf = maker.make(&plan, 0, f);
+        let out = t.track_labelled(&sf.depth, &sf.labels).unwrap();
+        assert_ne!(out.status, Status::NoHand, "frame {f}");
+        errs.push(mean_err(&out.joints, &sf.joints_uvd));
+    }
+    let mean = errs[5..].iter().sum::<f32>() / (errs.len() - 5) as f32;
+    eprintln!(
+        "errors {errs:.1?} mean after 5: {mean:.2} scale {}",
+        t.scale()
+    );
+    // Measured 16.8 mm with the mean model (the sequence's hand is 0.9× and found as
+    // 0.93–0.97×); most of it is fingers the camera does not see. Bound with a margin.
+    assert!(mean < 22.0, "{mean}");
+}
+
+/// Runs `frames` frames of sequence `seed` (clean, no background) with oracle labels and
+/// returns the tracker and the per-frame mean joint errors.
+fn run(
+    seed: u64,
+    frames: usize,
+    params: TrackerParams,
+) -> (Tracker, Vec<f32>, Vec<[nalgebra::Point3<f32>; 16]>) {
+    let config = clean_params(seed, frames);
+    let plan = plan_sequence(&config, 0).unwrap();
+    let mut maker = FrameMaker::new(&config, &plan.model).unwrap();
+    let mut t = Tracker::new(no_forest(), HandModel::mean(), params.check().unwrap()).unwrap();
+    let mut errs = Vec::new();
+    let mut joints = Vec::new();
+    for f in 0..frames {
+        let sf = maker.make(&plan, 0, f);
+        let out = t.track_labelled(&sf.depth, &sf.labels).unwrap();
+        errs.push(mean_err(&out.joints, &sf.joints_uvd));
+        joints.push(out.joints);
+    }
+    (t, errs, joints)
+}
+
+#[test]
+fn identical_input_gives_identical_output() {
+    let (_, e1, j1) = run(3, 12, TrackerParams::default());
+    let (_, e2, j2) = run(3, 12, TrackerParams::default());
+    assert_eq!(e1, e2);
+    assert_eq!(j1, j2);
+}
+
+#[test]
+fn joint_limits_hold_and_bodies_do_not_interpenetrate() {
+    let (t, _, _) = run(5, 20, TrackerParams::default());
+    let model = t.model();
+    let pose = model.pose_from_bone_poses(&t.fitter_world().bone_poses());
+    // Impulse joints are soft under the data springs: the limits hold to about 12° here
+    // (measured: a ring PIP at 11° of abduction against a locked axis); 15° is the bound.
+    let v = model.limit_violations(&pose, 15f32.to_radians());
+    assert!(v.is_empty(), "{v:?}");
+    // Contacts between the shrunk collision hulls: measured under 1 mm.
+    let pen = t.fitter_world().max_penetration();
+    assert!(pen < 2.0, "penetration {pen} mm");
+}
+
+#[test]
+fn bad_input_gets_a_typed_answer() {
+    let bad = TrackerParams {
+        hand_scale: -1.0,
+        ..TrackerParams::default()
+    };
+    assert!(matches!(
+        bad.check(),
+        Err(crate::Error::Param {
+            name: "hand_scale",
+            ..
+        })
+    ));
+    let params = TrackerParams::default().check().unwrap();
+    let mut t = Tracker::new(no_forest(), HandModel::mean(), params).unwrap();
+    let frame = DepthFrame::empty(320, 240, Intrinsics::ICVL);
+    let labels = handpose_depth::LabelImage::filled(10, 10, 0);
+    assert!(matches!(
+        t.track_labelled(&frame, &labels),
+        Err(crate::Error::Frame(_))
+    ));
+    // A flat wall is not a hand.
+    let wall = DepthFrame::new(320, 240, vec![600; 320 * 240], Intrinsics::ICVL).unwrap();
+    let out = t.track(&wall).unwrap();
+    assert_eq!(out.status, Status::NoHand);
+}
+
+#[test]
+fn an_empty_frame_is_no_hand_not_an_error() {
+    let params = TrackerParams::default().check().unwrap();
+    let mut t = Tracker::new(no_forest(), HandModel::mean(), params).unwrap();
+    let out = t
+        .track(&DepthFrame::empty(320, 240, Intrinsics::ICVL))
+        .unwrap();
+    assert_eq!(out.status, Status::NoHand);
+    assert!(out.rejection.is_some());
+    let _ = Method::ALL;
+}
