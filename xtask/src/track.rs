@@ -79,7 +79,7 @@ pub fn open_source(
         "v4l2" => open_v4l2(arg, camera, unit)?,
         "dir" => {
             let dir = Path::new(arg);
-            if dir.join("manifest.json").is_file() && !dir.join("Depth").is_dir() {
+            if Recording::is_recording(dir) {
                 Box::new(Recording::open(dir).with_context(|| format!("opening recording {arg}"))?)
             } else {
                 let k = camera.map_or(Intrinsics::ICVL, Camera::intrinsics);
@@ -213,7 +213,7 @@ pub fn run(args: Args) -> Result<()> {
         let fps = frames as f64 / started.elapsed().as_secs_f64().max(1e-9);
         bar.set_message(format!(
             "frame {frames}  {fps:.1} fps  {:?}  fit error {:.1} mm  scale {:.2}",
-            hand.status, hand.fit_error.total, hand.scale
+            hand.status, hand.residual.total, hand.scale
         ));
         bar.tick();
     }

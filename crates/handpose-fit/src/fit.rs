@@ -10,10 +10,12 @@
 //! voxels cannot overpower the joints.
 
 use crate::world::{BODIES, HandWorld};
+use crate::{Error, Result};
 use handpose_depth::{DepthFrame, Intrinsics};
 use nalgebra::{Isometry3, Point3, Vector3};
 
-/// Settings of the constraints and of the convergence loop.
+/// Settings of the constraints and of the convergence loop, unchecked; [`FitParams::check`]
+/// validates them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FitParams {
     /// Spring gain as a fraction of the stiffest stable explicit spring (`0.1` in the notes).
@@ -62,6 +64,54 @@ impl Default for FitParams {
     }
 }
 
+impl FitParams {
+    /// Validates every parameter; the error names the first that is out of range.
+    pub fn check(self) -> Result<ValidFitParams> {
+        let bad = |name: &'static str, message: String| Err(Error::Param { name, message });
+        let pos = |x: f32| x.is_finite() && x > 0.0;
+        if !pos(self.gain) || self.gain > 2.0 {
+            return bad("gain", format!("{} is not in (0, 2]", self.gain));
+        }
+        for (name, x) in [
+            ("nominal_points", self.nominal_points),
+            ("point_cap_mm", self.point_cap_mm),
+            ("body_cap_mm", self.body_cap_mm),
+            ("settle_mm", self.settle_mm),
+        ] {
+            if !pos(x) {
+                return bad(name, format!("{x} is not a positive number"));
+            }
+        }
+        if self.iterations == 0
+            || self.min_iterations > self.iterations
+            || self.init_iterations == 0
+        {
+            return bad(
+                "iterations",
+                format!(
+                    "need 1 <= min_iterations ({}) <= iterations ({}) and init_iterations ({}) >= 1",
+                    self.min_iterations, self.iterations, self.init_iterations
+                ),
+            );
+        }
+        if self.max_points_per_body == 0 {
+            return bad("max_points_per_body", "must be at least 1".into());
+        }
+        Ok(ValidFitParams(self))
+    }
+}
+
+/// Checked [`FitParams`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidFitParams(FitParams);
+
+impl ValidFitParams {
+    /// The parameters.
+    pub fn get(&self) -> &FitParams {
+        &self.0
+    }
+}
+
 /// How voxels find their body.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Binding {
@@ -71,9 +121,10 @@ pub enum Binding {
     Nearest,
 }
 
-/// The fit's own measure of how well the model explains the cloud (mm).
+/// The fit's residual: how far the model is from explaining the cloud (mm). Not an error
+/// against the ground truth, which the fit never sees.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct FitError {
+pub struct FitResidual {
     /// Mean point-to-surface distance of the constraint points.
     pub mean_distance: f32,
     /// Mean over bones of the largest distance of the bone's points (the 90th percentile, so
@@ -108,10 +159,10 @@ pub struct Fitter {
 
 impl Fitter {
     /// A fitter around a built world.
-    pub fn new(world: HandWorld, params: FitParams) -> Fitter {
+    pub fn new(world: HandWorld, params: ValidFitParams) -> Fitter {
         Fitter {
             world,
-            params,
+            params: params.0,
             pts: Vec::with_capacity(BODIES * 64),
             body: Vec::with_capacity(BODIES * 64),
             weight: Vec::with_capacity(BODIES * 64),
@@ -388,13 +439,13 @@ impl Fitter {
         steps
     }
 
-    /// The fit error of the current pose against the current constraints (recomputing each
+    /// The residual of the current pose against the current constraints (recomputing each
     /// point's distance) and, when given, the masked depth frame (non-hand = 0).
-    pub fn fit_error(
+    pub fn residual(
         &mut self,
         model: &handpose_model::HandModel,
         masked: Option<&DepthFrame>,
-    ) -> FitError {
+    ) -> FitResidual {
         let poses = self.world.bone_poses();
         self.dist.clear();
         for i in 0..self.pts.len() {
@@ -431,7 +482,7 @@ impl Fitter {
             0.0
         };
         let free_space = masked.map_or(0.0, |f| free_space_penalty(model, &poses, f));
-        FitError {
+        FitResidual {
             mean_distance,
             bone_worst,
             free_space,

@@ -6,7 +6,9 @@
 //! the cloud while joints with limits, self-collision and momentum keep the pose plausible.
 //!
 //! - [`HandWorld`]: the rapier world built from a [`handpose_model::HandModel`].
-//! - [`Fitter`]: point-to-surface constraints (Eq. 4) and the convergence loop.
+//! - [`Fitter`]: point-to-surface constraints (Eq. 4), the convergence loop and the
+//!   [`FitResidual`] that says how well the pose explains the cloud;
+//!   [`FitParams`] → [`FitParams::check`] → [`ValidFitParams`].
 //! - [`kabsch`]: the rigid alignment that places the rest model on the labels' centroids.
 //!
 //! The points and their labels come from outside (the tracker in `handpose-track` gets them
@@ -26,8 +28,8 @@ pub mod world;
 
 pub use align::kabsch;
 pub use error::{Error, Result};
-pub use fit::{Binding, FitError, FitParams, Fitter};
-pub use world::{BODIES, BodySpec, HandSpec, HandWorld, JointSpec, WorldParams};
+pub use fit::{Binding, FitParams, FitResidual, Fitter, ValidFitParams};
+pub use world::{BODIES, BodyJoint, BodySpec, HandSpec, HandWorld, WorldParams};
 
 #[cfg(test)]
 mod tests;

@@ -3,6 +3,7 @@
 
 use crate::fit::{Binding, FitParams, Fitter};
 use crate::world::{BODIES, HandSpec, HandWorld, WorldParams};
+use crate::{BodyJoint, Error};
 use handpose_depth::Intrinsics;
 use handpose_model::{HandModel, HandPose, Joint, JointAngles};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -110,7 +111,7 @@ fn converges_from_a_perturbed_start_on_an_oracle_cloud() {
     let (pts, labels) = oracle_cloud(&spec, &truth, 2);
     let weights = vec![1.0; pts.len()];
     let world = HandWorld::new(&spec, &WorldParams::default()).unwrap();
-    let mut fitter = Fitter::new(world, FitParams::default());
+    let mut fitter = Fitter::new(world, FitParams::default().check().unwrap());
     let start = model.bone_poses(&perturbed(&truth_pose, Vector3::new(12.0, -10.0, 8.0), 0.2));
     fitter.world.set_bone_poses(&start);
     let e0 = mean_joint_error(&model, &start, &truth);
@@ -122,4 +123,39 @@ fn converges_from_a_perturbed_start_on_an_oracle_cloud() {
     }
     eprintln!("start {e0:.1} mm, per frame {errs:.1?}");
     assert!(*errs.last().unwrap() < 6.0, "{errs:?}");
+}
+
+#[test]
+fn bad_params_and_bad_worlds_get_typed_errors() {
+    let bad = FitParams {
+        gain: 0.0,
+        ..FitParams::default()
+    };
+    assert!(matches!(
+        bad.check(),
+        Err(Error::Param { name: "gain", .. })
+    ));
+    let model = HandModel::mean();
+    let build = |spec: &HandSpec| HandWorld::new(spec, &WorldParams::default());
+    let mut flat = HandSpec::from_model(&model);
+    flat.bodies[3].hull.truncate(2);
+    assert!(matches!(
+        build(&flat),
+        Err(Error::Model(handpose_model::Error::DegenerateHull {
+            bone: 3,
+            ..
+        }))
+    ));
+    let mut stray = HandSpec::from_model(&model);
+    stray.joints.push(BodyJoint {
+        child: 40,
+        ..stray.joints[0].clone()
+    });
+    assert!(matches!(
+        build(&stray),
+        Err(Error::Model(handpose_model::Error::MissingBone {
+            bone: 40,
+            ..
+        }))
+    ));
 }

@@ -6,8 +6,9 @@
 //! kg (density 1e-6 kg/mm³, water), forces in kg·mm/s². Poses cross the boundary as nalgebra
 //! `Isometry3<f32>` and are converted to rapier's glam types only here.
 
+use crate::Result;
 use crate::convert::{iso, p, pose, v};
-use crate::{Error, Result};
+use handpose_model::Error as ModelError;
 use handpose_model::{Bone, HandModel, HandPose};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::dynamics::{
@@ -33,9 +34,10 @@ pub struct BodySpec {
     pub hull: Vec<Point3<f32>>,
 }
 
-/// A joint between two bodies: both bodies' joint frames and the angular limits.
+/// A joint of the simulation between two bodies: both bodies' joint frames and the angular
+/// limits (the model's own joint description is `handpose_model::JointSpec`).
 #[derive(Clone, Debug)]
-pub struct JointSpec {
+pub struct BodyJoint {
     /// Parent body index.
     pub parent: usize,
     /// Child body index.
@@ -55,7 +57,7 @@ pub struct HandSpec {
     /// The 17 bodies.
     pub bodies: Vec<BodySpec>,
     /// The joints (a tree over the bodies).
-    pub joints: Vec<JointSpec>,
+    pub joints: Vec<BodyJoint>,
     /// Bodies excluded from all self-collision (the thumb's metacarpal, as the reference tracker).
     pub no_collision: Vec<usize>,
     /// Poses of the bodies in the model's rest pose (world frame, mm): the pose the joints are
@@ -98,7 +100,7 @@ impl HandSpec {
             joints: model
                 .joints
                 .iter()
-                .map(|j| JointSpec {
+                .map(|j| BodyJoint {
                     parent: j.parent,
                     child: j.child,
                     frame_parent: Isometry3::from_parts(
@@ -149,12 +151,18 @@ pub struct HandWorld {
 impl HandWorld {
     /// Builds the world; errors name the body whose hull is degenerate.
     pub fn new(spec: &HandSpec, params: &WorldParams) -> Result<Self> {
-        if spec.bodies.len() != BODIES || spec.rest.len() != BODIES {
-            return Err(Error::Model(format!(
-                "the hand needs {BODIES} bodies and rest poses, found {} and {}",
-                spec.bodies.len(),
-                spec.rest.len()
-            )));
+        for (what, found) in [
+            ("bodies", spec.bodies.len()),
+            ("rest poses", spec.rest.len()),
+        ] {
+            if found != BODIES {
+                return Err(ModelError::Count {
+                    what,
+                    expected: BODIES,
+                    found,
+                }
+                .into());
+            }
         }
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
@@ -168,12 +176,11 @@ impl HandWorld {
         // Pairs that must not collide: parent–child, siblings, grandparent–grandchild.
         let mut excluded = [0u32; BODIES];
         let mut parent_of = [usize::MAX; BODIES];
-        for j in &spec.joints {
-            if j.parent >= BODIES || j.child >= BODIES {
-                return Err(Error::Model(format!(
-                    "joint {}–{} names a body beyond {BODIES}",
-                    j.parent, j.child
-                )));
+        for (joint, j) in spec.joints.iter().enumerate() {
+            for (which, bone) in [("parent", j.parent), ("child", j.child)] {
+                if bone >= BODIES {
+                    return Err(ModelError::MissingBone { joint, which, bone }.into());
+                }
             }
             parent_of[j.child] = j.parent;
         }
@@ -211,10 +218,10 @@ impl HandWorld {
             let shape = (finite && pts.len() >= 4)
                 .then(|| ConvexPolyhedron::from_convex_hull(&pts))
                 .flatten()
-                .ok_or_else(|| Error::Model(format!("body {i}: degenerate convex hull")))?;
+                .ok_or_else(|| degenerate(i, "no convex hull"))?;
             let mprops = shape.mass_properties(DENSITY);
             if mprops.mass().is_nan() || mprops.mass() <= 0.0 {
-                return Err(Error::Model(format!("body {i}: hull has no volume")));
+                return Err(degenerate(i, "the hull has no volume").into());
             }
             let c = p(mprops.local_com);
             let r = body
@@ -246,7 +253,7 @@ impl HandWorld {
                 InteractionTestMode::And,
             );
             let collider = ColliderBuilder::convex_hull(&shrunk)
-                .ok_or_else(|| Error::Model(format!("body {i}: degenerate collision hull")))?
+                .ok_or_else(|| degenerate(i, "no collision hull"))?
                 .density(0.0)
                 .friction(0.0)
                 .collision_groups(groups);
@@ -448,6 +455,13 @@ impl HandWorld {
             }
         }
         worst
+    }
+}
+
+fn degenerate(bone: usize, reason: &str) -> ModelError {
+    ModelError::DegenerateHull {
+        bone,
+        reason: reason.to_owned(),
     }
 }
 

@@ -41,12 +41,7 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
-    let mut t = Tracker::new(
-        handpose_track::tracker_without_forest(),
-        HandModel::mean(),
-        params(),
-    )
-    .unwrap();
+    let mut t = Tracker::without_forest(HandModel::mean(), params()).unwrap();
     let mut i = 0;
     c.bench_function("pipeline/frame (oracle labels + fit)", |b| {
         b.iter(|| {

@@ -58,7 +58,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 params.fit.iterations = v as usize;
             }
             if let Some(v) = env("RECOVER_MM") {
-                params.recover_error_mm = v;
+                params.recover_residual_mm = v;
             }
             let params = params.check()?;
             let mut t = Tracker::new(forest.clone(), HandModel::mean(), params)?;

@@ -101,7 +101,7 @@ fn picture(
     img.save(&path)?;
     println!(
         "{path}: {:?}, fit error {:.1} mm",
-        out.status, out.fit_error.total
+        out.status, out.residual.total
     );
     Ok(())
 }

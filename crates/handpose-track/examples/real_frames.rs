@@ -79,7 +79,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             e.iter().sum::<f32>() / e.len() as f32,
             e.iter().cloned().fold(0.0, f32::max),
             e.len(),
-            out.fit_error.total,
+            out.residual.total,
             out.scale,
             out.voxels
         );
@@ -105,7 +105,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             none += 1;
             why = why.or(out.rejection);
         } else {
-            errs.push(out.fit_error.total);
+            errs.push(out.residual.total);
         }
     }
     println!(
@@ -122,7 +122,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = converge(&mut t, &halve(&bh), 10);
     println!(
         "BigHand frame: {:?}, fit error {:.1} mm, scale {:.2}",
-        out.status, out.fit_error.total, out.scale
+        out.status, out.residual.total, out.scale
     );
     Ok(())
 }

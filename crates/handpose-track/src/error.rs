@@ -11,10 +11,14 @@ pub enum Error {
         /// What was expected and what was found.
         message: String,
     },
+    /// Tracking with the forest's labels, on a tracker made without a forest
+    /// ([`Tracker::without_forest`](crate::Tracker::without_forest)).
+    #[error("this tracker has no forest: give it one, or labels with each frame")]
+    NoForest,
     /// The frame does not fit the tracker (e.g. a size that changed).
     #[error("frame: {0}")]
     Frame(String),
-    /// From the fit (the hand world).
+    /// From the fit (its parameters, the hand world).
     #[error(transparent)]
     Fit(#[from] handpose_fit::Error),
     /// From the segmentation.

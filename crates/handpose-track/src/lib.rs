@@ -5,8 +5,8 @@
 //!
 //! - [`Tracker`]: the per-frame loop and its state; [`Method`] selects the paper's method or a
 //!   baseline; [`TrackerParams`] → [`TrackerParams::check`] → [`ValidTrackerParams`].
-//! - [`TrackedHand`]: one frame's answer (status, bone poses, centroids, ICVL joints, fit error,
-//!   per-stage times).
+//! - [`TrackedHand`]: one frame's answer (status, bone poses, centroids, ICVL joints, the fit's
+//!   residual, per-stage times).
 //!
 //! Units: mm throughout. `docs/fit.md` in the repository has the design and the measured figures.
 #![warn(missing_docs)]
@@ -22,7 +22,7 @@ pub use error::{Error, Result};
 pub use method::Method;
 pub use params::{TrackerParams, ValidTrackerParams};
 pub use tracked_hand::{StageTimings, Status, TrackedHand};
-pub use tracker::{Tracker, tracker_without_forest};
+pub use tracker::Tracker;
 
 #[cfg(test)]
 mod tests;

@@ -2,7 +2,7 @@
 
 use crate::method::Method;
 use crate::{Error, Result};
-use handpose_fit::{FitParams, WorldParams};
+use handpose_fit::{FitParams, ValidFitParams, WorldParams};
 use handpose_voxel::ExtractorParams;
 
 /// Tracker settings, unchecked; [`TrackerParams::check`] validates them.
@@ -28,8 +28,8 @@ pub struct TrackerParams {
     pub calibration_frames: usize,
     /// Frames between scale re-checks after calibration (0 = never).
     pub scale_recheck_frames: usize,
-    /// A fit error (`FitError::total`, mm) above this tries a re-initialisation.
-    pub recover_error_mm: f32,
+    /// A fit residual (`FitResidual::total`, mm) above this tries a re-initialisation.
+    pub recover_residual_mm: f32,
     /// The palm's labels this far (mm) from the model's palm count as a jump: re-initialise.
     pub jump_mm: f32,
     /// Fewer labelled voxels than this is "no hand".
@@ -48,7 +48,7 @@ impl Default for TrackerParams {
             scale_range: (0.75, 1.3),
             calibration_frames: 30,
             scale_recheck_frames: 30,
-            recover_error_mm: 14.0,
+            recover_residual_mm: 14.0,
             jump_mm: 50.0,
             min_voxels: 30,
         }
@@ -65,36 +65,17 @@ impl TrackerParams {
     /// Validates every parameter; the error names the first that is out of range.
     pub fn check(self) -> Result<ValidTrackerParams> {
         let bad = |name: &'static str, message: String| Err(Error::Param { name, message });
-        let f = &self.fit;
+        let fit = self.fit.clone().check()?;
         let pos = |x: f32| x.is_finite() && x > 0.0;
-        if !pos(f.gain) || f.gain > 2.0 {
-            return bad("fit.gain", format!("{} is not in (0, 2]", f.gain));
-        }
         for (name, x) in [
-            ("fit.nominal_points", f.nominal_points),
-            ("fit.point_cap_mm", f.point_cap_mm),
-            ("fit.body_cap_mm", f.body_cap_mm),
-            ("fit.settle_mm", f.settle_mm),
             ("world.dt", self.world.dt),
             ("hand_scale", self.hand_scale),
-            ("recover_error_mm", self.recover_error_mm),
+            ("recover_residual_mm", self.recover_residual_mm),
             ("jump_mm", self.jump_mm),
         ] {
             if !pos(x) {
                 return bad(name, format!("{x} is not a positive number"));
             }
-        }
-        if f.iterations == 0 || f.min_iterations > f.iterations || f.init_iterations == 0 {
-            return bad(
-                "fit.iterations",
-                format!(
-                    "need 1 <= min_iterations ({}) <= iterations ({}) and init_iterations ({}) >= 1",
-                    f.min_iterations, f.iterations, f.init_iterations
-                ),
-            );
-        }
-        if f.max_points_per_body == 0 {
-            return bad("fit.max_points_per_body", "must be at least 1".into());
         }
         let (lo, hi) = self.scale_range;
         if !(pos(lo) && pos(hi) && lo <= self.hand_scale && self.hand_scale <= hi) {
@@ -112,21 +93,24 @@ impl TrackerParams {
                 message: e.to_string(),
             })?;
         }
-        Ok(ValidTrackerParams(self))
+        Ok(ValidTrackerParams { params: self, fit })
     }
 }
 
 /// Checked [`TrackerParams`].
 #[derive(Clone, Debug, PartialEq)]
-pub struct ValidTrackerParams(TrackerParams);
+pub struct ValidTrackerParams {
+    params: TrackerParams,
+    fit: ValidFitParams,
+}
 
 impl ValidTrackerParams {
     /// The parameters.
     pub fn get(&self) -> &TrackerParams {
-        &self.0
+        &self.params
     }
 
-    pub(crate) fn into_inner(self) -> TrackerParams {
-        self.0
+    pub(crate) fn into_parts(self) -> (TrackerParams, ValidFitParams) {
+        (self.params, self.fit)
     }
 }

@@ -3,15 +3,9 @@
 
 use crate::{Method, Status, Tracker, TrackerParams};
 use handpose_depth::{DepthFrame, Intrinsics};
-use handpose_forest::Forest;
 use handpose_model::HandModel;
 use handpose_synth::dataset::{FrameMaker, SceneParams, SynthParams, plan_sequence};
 use handpose_synth::sensor::SensorParams;
-
-/// An empty forest stands in where the labels come from the renderer.
-pub(crate) fn no_forest() -> Forest {
-    crate::tracker_without_forest()
-}
 
 fn clean_params(seed: u64, frames: usize) -> handpose_synth::dataset::SynthConfig {
     let mut p = SynthParams::icvl(seed, 1, frames);
@@ -36,7 +30,7 @@ fn tracks_a_clean_synthetic_sequence_with_oracle_labels() {
     let mut maker = FrameMaker::new(&config, &plan.model).unwrap();
     // The tracker gets the mean hand; the sequence's hand differs in size.
     let params = TrackerParams::default().check().unwrap();
-    let mut t = Tracker::new(no_forest(), HandModel::mean(), params).unwrap();
+    let mut t = Tracker::without_forest(HandModel::mean(), params).unwrap();
     let mut errs = Vec::new();
     for f in 0..config.params().frames {
         let sf = maker.make(&plan, 0, f);
@@ -64,7 +58,7 @@ fn run(
     let config = clean_params(seed, frames);
     let plan = plan_sequence(&config, 0).unwrap();
     let mut maker = FrameMaker::new(&config, &plan.model).unwrap();
-    let mut t = Tracker::new(no_forest(), HandModel::mean(), params.check().unwrap()).unwrap();
+    let mut t = Tracker::without_forest(HandModel::mean(), params.check().unwrap()).unwrap();
     let mut errs = Vec::new();
     let mut joints = Vec::new();
     for f in 0..frames {
@@ -111,26 +105,44 @@ fn bad_input_gets_a_typed_answer() {
             ..
         })
     ));
+    let bad_fit = TrackerParams {
+        fit: handpose_fit::FitParams {
+            iterations: 0,
+            ..Default::default()
+        },
+        ..TrackerParams::default()
+    };
+    assert!(matches!(
+        bad_fit.check(),
+        Err(crate::Error::Fit(handpose_fit::Error::Param {
+            name: "iterations",
+            ..
+        }))
+    ));
     let params = TrackerParams::default().check().unwrap();
-    let mut t = Tracker::new(no_forest(), HandModel::mean(), params).unwrap();
+    let mut t = Tracker::without_forest(HandModel::mean(), params).unwrap();
     let frame = DepthFrame::empty(320, 240, Intrinsics::ICVL);
     let labels = handpose_depth::LabelImage::filled(10, 10, 0);
     assert!(matches!(
         t.track_labelled(&frame, &labels),
         Err(crate::Error::Frame(_))
     ));
+    // Without a forest only given labels can be tracked.
+    assert!(matches!(t.track(&frame), Err(crate::Error::NoForest)));
     // A flat wall is not a hand.
     let wall = DepthFrame::new(320, 240, vec![600; 320 * 240], Intrinsics::ICVL).unwrap();
-    let out = t.track(&wall).unwrap();
+    let none = handpose_depth::LabelImage::filled(320, 240, handpose_depth::LabelImage::NONE);
+    let out = t.track_labelled(&wall, &none).unwrap();
     assert_eq!(out.status, Status::NoHand);
 }
 
 #[test]
 fn an_empty_frame_is_no_hand_not_an_error() {
     let params = TrackerParams::default().check().unwrap();
-    let mut t = Tracker::new(no_forest(), HandModel::mean(), params).unwrap();
+    let mut t = Tracker::without_forest(HandModel::mean(), params).unwrap();
+    let none = handpose_depth::LabelImage::filled(320, 240, handpose_depth::LabelImage::NONE);
     let out = t
-        .track(&DepthFrame::empty(320, 240, Intrinsics::ICVL))
+        .track_labelled(&DepthFrame::empty(320, 240, Intrinsics::ICVL), &none)
         .unwrap();
     assert_eq!(out.status, Status::NoHand);
     assert!(out.rejection.is_some());

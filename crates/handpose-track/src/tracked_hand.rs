@@ -1,6 +1,6 @@
 //! The tracker's answer for one frame: status, pose, joints, fit error and stage timings.
 
-use handpose_fit::FitError;
+use handpose_fit::FitResidual;
 use handpose_model::HandPose;
 use handpose_voxel::Rejection;
 use nalgebra::{Isometry3, Point3};
@@ -26,7 +26,7 @@ pub struct StageTimings {
     pub segmentation: Duration,
     /// Forest labelling of the voxels.
     pub forest: Duration,
-    /// Fit (constraints, simulation, fit error) or, forest-only, the centroids.
+    /// Fit (constraints, simulation, residual) or, forest-only, the centroids.
     pub fit: Duration,
 }
 
@@ -54,8 +54,8 @@ pub struct TrackedHand {
     pub joints: [Point3<f32>; 16],
     /// The same joints as (u, v, d): pixels, pixels, mm.
     pub joints_uvd: [Point3<f32>; 16],
-    /// The fit's error against this frame's labelled voxels.
-    pub fit_error: FitError,
+    /// The fit's residual against this frame's labelled voxels.
+    pub residual: FitResidual,
     /// The model scale in use (the hand-size estimate).
     pub scale: f32,
     /// Voxels of the segmented hand.

@@ -6,7 +6,9 @@ use crate::params::{TrackerParams, ValidTrackerParams};
 use crate::tracked_hand::{StageTimings, Status, TrackedHand};
 use crate::{Error, Result};
 use handpose_depth::{DepthFrame, LabelImage};
-use handpose_fit::{BODIES, Binding, FitError, Fitter, HandSpec, HandWorld, kabsch};
+use handpose_fit::{
+    BODIES, Binding, FitResidual, Fitter, HandSpec, HandWorld, ValidFitParams, WorldParams, kabsch,
+};
 use handpose_forest::Forest;
 use handpose_model::{Bone, HandModel, HandPose};
 use handpose_voxel::{ExtractorParams, HandExtractor, Hint, Rejection};
@@ -16,16 +18,17 @@ use std::time::{Duration, Instant};
 
 /// Where the voxels' labels come from.
 enum Labels<'a> {
-    Forest,
+    Forest(&'a Forest),
     Oracle(&'a LabelImage),
 }
 
-/// The tracker. Owns the forest, the model, the world and every buffer (no allocation per
-/// frame once it has seen a frame, except when the hand-size search rebuilds the world).
+/// The tracker. Owns the forest (if any), the model, the world and every buffer (no allocation
+/// per frame once it has seen a frame, except when the hand-size search rebuilds the world).
 pub struct Tracker {
-    forest: Arc<Forest>,
+    forest: Option<Arc<Forest>>,
     base_model: HandModel,
     params: TrackerParams,
+    fit: ValidFitParams,
     geo: ModelGeometry,
     fitter: Fitter,
     extractor: Option<HandExtractor>,
@@ -50,10 +53,24 @@ impl Tracker {
         model: HandModel,
         params: ValidTrackerParams,
     ) -> Result<Tracker> {
-        let params = params.into_inner();
+        Tracker::build(Some(forest.into()), model, params)
+    }
+
+    /// A tracker without a forest, for frames that come with their labels
+    /// ([`Tracker::track_labelled`]); [`Tracker::track`] then answers [`Error::NoForest`].
+    pub fn without_forest(model: HandModel, params: ValidTrackerParams) -> Result<Tracker> {
+        Tracker::build(None, model, params)
+    }
+
+    fn build(
+        forest: Option<Arc<Forest>>,
+        model: HandModel,
+        params: ValidTrackerParams,
+    ) -> Result<Tracker> {
+        let (params, fit) = params.into_parts();
         let scaled = scaled_model(&model, params.hand_scale)?;
         let geo = ModelGeometry::new(scaled);
-        let fitter = build_fitter(&geo.model, &params)?;
+        let fitter = build_fitter(&geo.model, &params.world, &fit)?;
         let extractor = match &params.extractor {
             Some(e) => Some(HandExtractor::new(e.check().map_err(|e| Error::Param {
                 name: "extractor",
@@ -62,8 +79,9 @@ impl Tracker {
             None => None,
         };
         Ok(Tracker {
-            forest: forest.into(),
+            forest,
             base_model: model,
+            fit,
             scale: params.hand_scale,
             scale_step: 0.08,
             params,
@@ -108,9 +126,9 @@ impl Tracker {
         *self.fitter.counts()
     }
 
-    /// The forest.
-    pub fn forest(&self) -> &Forest {
-        &self.forest
+    /// The forest, if the tracker has one.
+    pub fn forest(&self) -> Option<&Forest> {
+        self.forest.as_deref()
     }
 
     /// Labels of the last frame's voxels (bone, or 255 for none), in voxel order.
@@ -132,9 +150,10 @@ impl Tracker {
         self.fitter.world.stop();
     }
 
-    /// Tracks one frame, labelling the voxels with the forest.
+    /// Tracks one frame, labelling the voxels with the forest ([`Error::NoForest`] without one).
     pub fn track(&mut self, frame: &DepthFrame) -> Result<TrackedHand> {
-        self.track_impl(frame, Labels::Forest)
+        let forest = self.forest.clone().ok_or(Error::NoForest)?;
+        self.track_impl(frame, Labels::Forest(&forest))
     }
 
     /// Tracks one frame with given per-pixel labels instead of the forest's (an oracle, e.g.
@@ -168,7 +187,6 @@ impl Tracker {
         }
         let Tracker {
             extractor,
-            forest,
             dist,
             points,
             labels,
@@ -194,7 +212,7 @@ impl Tracker {
         weights.clear();
         let t1 = Instant::now();
         match source {
-            Labels::Forest => {
+            Labels::Forest(forest) => {
                 let c = forest.num_classes();
                 dist.resize(hand.pixels.len() * c, 0.0);
                 forest.predict_pixels(hand.masked_depth, hand.pixels, dist);
@@ -257,7 +275,7 @@ impl Tracker {
     fn no_hand(&mut self, rejection: Option<Rejection>, t: Duration) -> TrackedHand {
         let mut out = match &self.last {
             Some(l) => l.clone(),
-            None => self.output(&self.geo.rest.clone(), FitError::default(), 0, None),
+            None => self.output(&self.geo.rest.clone(), FitResidual::default(), 0, None),
         };
         out.status = Status::NoHand;
         out.rejection = rejection;
@@ -334,7 +352,7 @@ impl Tracker {
         if method == Method::ForestOnly {
             return Ok(self.forest_only(frame));
         }
-        let fp = self.params.fit.clone();
+        let fp = self.fit.get().clone();
         let mut status = Status::Tracked;
         let mut steps = 0;
         if !self.initialised {
@@ -367,12 +385,12 @@ impl Tracker {
             fp.init_iterations
         };
         steps += self.fitter.converge(iters, Some(masked), &self.geo.radius);
-        let mut err = self.fitter.fit_error(&self.geo.model, Some(masked));
+        let mut err = self.fitter.residual(&self.geo.model, Some(masked));
 
         // Recovery: a poor fit tries the labels' placement and keeps whichever explains more.
         if method == Method::Combined
             && status == Status::Tracked
-            && err.total > self.params.recover_error_mm
+            && err.total > self.params.recover_residual_mm
             && let Some(start) = self.aligned_rest()
         {
             let kept = self.fitter.world.bone_poses();
@@ -380,7 +398,7 @@ impl Tracker {
             steps += self
                 .fitter
                 .converge(fp.init_iterations, Some(masked), &self.geo.radius);
-            let e2 = self.fitter.fit_error(&self.geo.model, Some(masked));
+            let e2 = self.fitter.residual(&self.geo.model, Some(masked));
             if e2.total < err.total {
                 err = e2;
                 status = Status::Recovered;
@@ -403,7 +421,7 @@ impl Tracker {
     /// The online hand-size estimate: on some frames, the model at a slightly smaller and a
     /// slightly larger scale is posed like the current fit, converged on the same constraints,
     /// and kept if its fit error is lower.
-    fn search_scale(&mut self, masked: &DepthFrame, err: &mut FitError) -> Result<()> {
+    fn search_scale(&mut self, masked: &DepthFrame, err: &mut FitResidual) -> Result<()> {
         let n = self.frames_since_init;
         let calibrating = n < self.params.calibration_frames;
         let due = if calibrating {
@@ -421,21 +439,21 @@ impl Tracker {
             .model
             .pose_from_bone_poses(&self.fitter.world.bone_poses());
         let (lo, hi) = self.params.scale_range;
-        let mut best: Option<(f32, FitError, ModelGeometry, Fitter)> = None;
+        let mut best: Option<(f32, FitResidual, ModelGeometry, Fitter)> = None;
         for s in [self.scale * (1.0 - step), self.scale * (1.0 + step)] {
             if s < lo || s > hi {
                 continue;
             }
             let geo = ModelGeometry::new(scaled_model(&self.base_model, s)?);
-            let mut f = build_fitter(&geo.model, &self.params)?;
+            let mut f = build_fitter(&geo.model, &self.params.world, &self.fit)?;
             f.world.set_bone_poses(&geo.model.bone_poses(&pose));
             f.set_points(&self.points, &self.labels, &self.weights, Binding::Labelled);
             f.converge(
-                self.params.fit.init_iterations / 2,
+                self.fit.get().init_iterations / 2,
                 Some(masked),
                 &geo.radius,
             );
-            let e = f.fit_error(&geo.model, Some(masked));
+            let e = f.residual(&geo.model, Some(masked));
             if best.as_ref().is_none_or(|b| e.total < b.1.total) {
                 best = Some((s, e, geo, f));
             }
@@ -465,7 +483,7 @@ impl Tracker {
             let (a, b, t) = self.geo.icvl_pairs[j];
             c[a] + (c[b] - c[a]) * t
         });
-        let mut out = self.output(&placed, FitError::default(), 0, Some(frame));
+        let mut out = self.output(&placed, FitResidual::default(), 0, Some(frame));
         out.centroids = c;
         out.joints = joints;
         out.joints_uvd = joints.map(|p| frame.intrinsics.xyz_to_uvd(&p));
@@ -476,7 +494,7 @@ impl Tracker {
     fn output(
         &self,
         poses: &[Isometry3<f32>; BODIES],
-        fit_error: FitError,
+        residual: FitResidual,
         steps: usize,
         frame: Option<&DepthFrame>,
     ) -> TrackedHand {
@@ -494,7 +512,7 @@ impl Tracker {
             centroids: model.bone_centroids(poses),
             joints,
             joints_uvd,
-            fit_error,
+            residual,
             scale: self.scale,
             voxels: 0,
             constraints: 0,
@@ -505,27 +523,7 @@ impl Tracker {
 }
 
 /// A fitter in a fresh world of `model`.
-fn build_fitter(model: &HandModel, params: &TrackerParams) -> Result<Fitter> {
-    let world = HandWorld::new(&HandSpec::from_model(model), &params.world)?;
-    Ok(Fitter::new(world, params.fit.clone()))
-}
-/// An empty forest (no trees, 18 classes) for trackers fed with given labels only
-/// ([`Tracker::track_labelled`]) or running [`Method::ModelOnly`] after an oracle start.
-pub fn tracker_without_forest() -> Forest {
-    Forest {
-        header: handpose_forest::Header {
-            num_classes: BODIES + 1,
-            background: Some(BODIES as u8),
-            class_names: Vec::new(),
-            params: handpose_forest::ForestParams::ci(),
-            data: handpose_forest::DataDescription {
-                description: "none: labels are given with each frame".into(),
-                frames: 0,
-                images: 0,
-                samples_per_tree: Vec::new(),
-            },
-            background_mm: handpose_forest::BACKGROUND_MM,
-        },
-        trees: Vec::new(),
-    }
+fn build_fitter(model: &HandModel, world: &WorldParams, fit: &ValidFitParams) -> Result<Fitter> {
+    let world = HandWorld::new(&HandSpec::from_model(model), world)?;
+    Ok(Fitter::new(world, fit.clone()))
 }

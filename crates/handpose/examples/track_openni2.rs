@@ -23,7 +23,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (frame, hand) = result?;
         println!(
             "frame {:5}  {:?}  fit error {:5.1} mm  scale {:.2}",
-            frame.index, hand.status, hand.fit_error.total, hand.scale
+            frame.index, hand.status, hand.residual.total, hand.scale
         );
     }
     Ok(())

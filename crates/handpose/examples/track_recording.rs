@@ -19,7 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::process::exit(2);
     };
     let dir = Path::new(&dir);
-    let source: Box<dyn DepthSource> = if dir.join("manifest.json").is_file() {
+    let source: Box<dyn DepthSource> = if Recording::is_recording(dir) {
         Box::new(Recording::open(dir)?)
     } else {
         Box::new(FrameFiles::folder(dir, Intrinsics::ICVL)?)
@@ -35,7 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             palm.x,
             palm.y,
             palm.z,
-            hand.fit_error.total,
+            hand.residual.total,
             hand.timings.total().as_secs_f64() * 1e3
         );
     }

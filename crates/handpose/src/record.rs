@@ -43,7 +43,7 @@ pub struct FrameRecord {
     pub icvl_joints_mm: Vec<[f32; 3]>,
     /// ICVL's 16 joints as `(u, v, d)`; empty with no hand.
     pub icvl_joints_uvd: Vec<[f32; 3]>,
-    /// The fit error (mm) that recovery minimises.
+    /// The fit residual (mm) that recovery minimises (named `fit_error_mm` in the file format).
     pub fit_error_mm: f32,
     /// The hand scale in use.
     pub scale: f32,
@@ -101,7 +101,7 @@ impl FrameRecord {
             } else {
                 Vec::new()
             },
-            fit_error_mm: hand.fit_error.total,
+            fit_error_mm: hand.residual.total,
             scale: hand.scale,
             voxels: hand.voxels,
             timings_ms: TimingRecord {
