@@ -40,14 +40,16 @@ pub struct Args {
 }
 
 /// A short stable name for the experiment's settings, so that a cached forest is only reused
-/// for the settings it was trained with.
-fn settings_key(spec: &ExperimentSpec) -> String {
-    let text = format!("{spec:?}");
-    // FNV-1a: stable across runs and platforms, unlike std's hasher.
-    let h = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+/// for the settings it was trained with: a hash of what the data and the forest are made from
+/// (both synthetic sets' parameters and the forest's), as the files record them.
+fn settings_key(spec: &ExperimentSpec) -> Result<String> {
+    let settings = serde_json::json!({
+        "train": spec.train_config()?.params(),
+        "test": spec.test_config()?.params(),
+        "forest": spec.forest,
     });
-    format!("{h:016x}")
+    let h = handpose::depth::seed::hash_bytes(&serde_json::to_vec(&settings)?);
+    Ok(format!("{h:016x}"))
 }
 
 /// Runs `demo`.
@@ -58,7 +60,7 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         ExperimentSpec::demo()
     };
-    let key = settings_key(&spec);
+    let key = settings_key(&spec)?;
     let dir = &args.dir;
     let report = dir.join("report");
     std::fs::create_dir_all(report.join("overlays"))

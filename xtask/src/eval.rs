@@ -10,6 +10,7 @@ use handpose_depth::{Dataset, IcvlSequence, Intrinsics};
 use handpose_eval::{FrameRange, JointFormat, JointSequence, Scored, plot, score_sequences};
 use handpose_forest::Forest;
 use handpose_model::HandModel;
+use handpose_synth::dataset::Manifest;
 use handpose_track::{Method, Tracker, TrackerParams};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
@@ -212,13 +213,15 @@ fn intrinsics_for(args: &Args) -> Result<Intrinsics> {
         .unwrap_or(Path::new("."))
         .join("manifest.json");
     if manifest.is_file() {
-        let text = std::fs::read_to_string(&manifest)?;
-        let v: serde_json::Value = serde_json::from_str(&text)
-            .with_context(|| format!("{} is not JSON", manifest.display()))?;
-        if let Some(k) = v.get("intrinsics") {
-            return serde_json::from_value(k.clone())
-                .with_context(|| format!("{}: intrinsics", manifest.display()));
-        }
+        let text = std::fs::read_to_string(&manifest)
+            .with_context(|| format!("reading {}", manifest.display()))?;
+        let m: Manifest = serde_json::from_str(&text).with_context(|| {
+            format!(
+                "{} is not a synthetic dataset's manifest",
+                manifest.display()
+            )
+        })?;
+        return Ok(m.intrinsics);
     }
     Ok(args.dataset.intrinsics())
 }

@@ -50,7 +50,7 @@ pub struct Args {
 
 fn guess(path: &Path) -> Result<Format> {
     if path.is_dir() {
-        return Ok(if path.join("manifest.json").is_file() {
+        return Ok(if Recording::is_recording(path) {
             Format::Recording
         } else {
             Format::Folder

@@ -258,13 +258,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     // Hold out whole sequences, chosen by a seeded shuffle.
     let mut order: Vec<usize> = (0..seqs.len()).collect();
-    let mut state = a.seed ^ 0x5eed;
-    for i in (1..order.len()).rev() {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        order.swap(i, (state >> 33) as usize % (i + 1));
-    }
+    handpose_depth::seed::shuffle(&mut order, a.seed ^ 0x5eed);
     let held = if a.holdout > 0.0 && seqs.len() > 1 {
         ((a.holdout * seqs.len() as f64).round() as usize).clamp(1, seqs.len() - 1)
     } else {

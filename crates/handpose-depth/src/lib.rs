@@ -10,6 +10,7 @@ mod frame;
 mod intrinsics;
 pub mod io;
 pub mod labels;
+pub mod seed;
 pub mod source;
 
 pub use dataset::Dataset;

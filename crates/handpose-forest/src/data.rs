@@ -266,19 +266,8 @@ fn rotate(
     }
 }
 
-/// A 64-bit hash of a few words (SplitMix64 steps): independent seeds per tree, node and image.
-pub(crate) fn mix(words: &[u64]) -> u64 {
-    let mut h = 0x9E37_79B9_7F4A_7C15u64;
-    for &w in words {
-        h ^= w;
-        h = h.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = h;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        h = z ^ (z >> 31);
-    }
-    h
-}
+/// Independent seeds per tree, node and image.
+pub(crate) use handpose_depth::seed::mix;
 
 #[cfg(test)]
 mod tests {

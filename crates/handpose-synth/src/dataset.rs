@@ -302,15 +302,13 @@ impl SynthConfig {
     }
 }
 
-/// A 64-bit mix (SplitMix64's finaliser) so that nearby (seed, sequence, frame) triples give
-/// unrelated streams.
+/// A seed per (seed, sequence, frame) triple. The triple's combination is older than
+/// [`handpose_depth::seed::mix`] and stays as it is: every synthetic frame depends on it.
 fn mix(seed: u64, a: u64, b: u64) -> u64 {
-    let mut z = seed
-        ^ a.wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ b.wrapping_mul(0xC2B2_AE3D_27D4_EB4F).rotate_left(29);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    handpose_depth::seed::finalise(
+        seed ^ a.wrapping_mul(handpose_depth::seed::GOLDEN)
+            ^ b.wrapping_mul(0xC2B2_AE3D_27D4_EB4F).rotate_left(29),
+    )
 }
 
 /// One planned sequence: its hand, its background and its poses.

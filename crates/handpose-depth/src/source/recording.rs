@@ -172,6 +172,13 @@ pub struct Recording {
 }
 
 impl Recording {
+    /// Whether `dir` holds a recording rather than a dataset: a `manifest.json` and no `Depth/`
+    /// folder (a synthetic dataset in the ICVL layout has a manifest of its own).
+    pub fn is_recording(dir: impl AsRef<Path>) -> bool {
+        let dir = dir.as_ref();
+        dir.join(MANIFEST).is_file() && !dir.join("Depth").is_dir()
+    }
+
     /// Reads `dir/manifest.json`.
     pub fn open(dir: impl AsRef<Path>) -> Result<Self> {
         let dir = dir.as_ref().to_path_buf();
