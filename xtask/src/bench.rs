@@ -2,11 +2,11 @@
 //! on one core and on all cores over a batch of frames.
 
 use anyhow::{Context, Result};
-use handpose::experiment::{ExperimentSpec, RunStats, synthetic_sequence, train_synthetic_forest};
 use handpose::forest::Forest;
 use handpose::model::HandModel;
 use handpose::synth::dataset::SynthFrame;
 use handpose::track::{Tracker, TrackerParams};
+use handpose_experiment::{ExperimentSpec, RunStats, synthetic_sequence, train_synthetic_forest};
 use rayon::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;

@@ -5,21 +5,20 @@
 
 use anyhow::{Context, Result};
 use handpose::depth::Dataset;
-use handpose::depth::{JointFrame, labels::write_joint_file};
+use handpose::depth::labels::write_joint_file;
 use handpose::eval::joint_names;
 use handpose::eval::plot::{Series, frame_errors, joint_error_bars, success_curves};
-use handpose::experiment::{
-    ExperimentSpec, MethodRun, run_method, synthetic_sequences, synthetic_training_set,
-};
 use handpose::forest::Forest;
-use handpose::model::HandModel;
-use handpose::overlay::Overlay;
 use handpose::synth::dataset::write_dataset;
-use handpose::track::{Method, Tracker, TrackerParams};
+use handpose::track::Method;
+use handpose_experiment::overlay::Overlay;
+use handpose_experiment::{
+    ExperimentSpec, MethodRun, TrackerSetup, run_method, synthetic_sequences,
+    synthetic_training_set, synthetic_truth,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::Instant;
 
 /// Arguments of `demo`.
@@ -105,60 +104,53 @@ pub fn run(args: Args) -> Result<()> {
         forest.save(&forest_path)?;
         (forest, Some(t.elapsed().as_secs_f64()))
     };
-    let forest = Arc::new(forest);
-
-    let model = HandModel::mean();
-    let params = TrackerParams::default();
+    let setup = TrackerSetup::new(forest);
     let k = test_cfg.params().intrinsics;
+    let truth = synthetic_truth(&sequences, &k);
     let mut runs: Vec<MethodRun> = Vec::new();
+    // Overlays of the combined method, every Nth frame of each sequence.
+    let mut overlay = Overlay::new();
+    let mut overlays = Vec::new();
     for method in Method::ALL {
         eprintln!(
             "tracking {total_frames} frames with the {} method",
             method.name()
         );
-        runs.push(run_method(
-            forest.clone(),
-            &model,
-            &params,
-            method,
-            &sequences,
-            &k,
-        )?);
-    }
-
-    // Overlays of the combined method (a fresh tracker replays the same run: it is deterministic).
-    let mut tracker = Tracker::new(forest.clone(), model.clone(), params.clone().check()?)?;
-    let mut overlay = Overlay::new();
-    let mut overlays = Vec::new();
-    let mut names = Vec::with_capacity(total_frames);
-    for (s, frames) in sequences.iter().enumerate() {
-        tracker.reset();
-        for (i, f) in frames.iter().enumerate() {
-            let hand = tracker.track(&f.depth)?;
-            let name = format!("synth_{s:03}/image_{i:04}.png");
-            if i % args.overlay_every.max(1) == 0 {
+        let (mut s, mut i) = (0, 0);
+        let mut draw = |f: &&handpose::synth::dataset::SynthFrame,
+                        hand: &handpose::track::TrackedHand,
+                        tracker: &handpose::track::Tracker|
+         -> handpose_experiment::Result<()> {
+            if method == Method::Combined && i % args.overlay_every.max(1) == 0 {
                 let p = report
                     .join("overlays")
                     .join(format!("synth_{s:03}_{i:04}.png"));
-                overlay.draw(&f.depth, &hand, &tracker)?.save(&p)?;
+                overlay.draw(&f.depth, hand, tracker)?.save(&p)?;
                 overlays.push(p);
             }
-            names.push(name);
-        }
+            i += 1;
+            if i == sequences[s].len() {
+                (s, i) = (s + 1, 0);
+            }
+            Ok(())
+        };
+        runs.push(run_method(
+            &setup,
+            method,
+            sequences.iter().map(|seq| seq.iter().map(Ok)),
+            &truth,
+            Dataset::Icvl,
+            &k,
+            &mut draw,
+        )?);
     }
 
     let figures = write_plots(&report, &runs)?;
     for r in &runs {
-        let lines: Vec<JointFrame> = r
-            .predictions_uvd
-            .iter()
-            .zip(&names)
-            .map(|(j, name)| JointFrame {
-                name: Some(name.clone()),
-                joints: j.clone(),
-            })
-            .collect();
-        write_joint_file(report.join(format!("{}.txt", r.method.name())), &lines)?;
+        write_joint_file(
+            report.join(format!("{}.txt", r.method.name())),
+            &r.predictions,
+        )?;
     }
     let md = write_report(
         &report,
@@ -193,42 +185,56 @@ fn summary_table(runs: &[MethodRun]) -> String {
             s,
             "| {} | {:.2} | {:.1} % | {:.0} |",
             r.method.name(),
-            r.summary.mean_error_mm,
-            100.0 * r.summary.frames_within_40mm,
-            r.fps
+            r.scored.summary.mean_error_mm,
+            100.0 * r.scored.summary.frames_within_40mm,
+            r.stats.fps()
         );
     }
     s
 }
 
+/// One named series per method.
+fn series<'a>(names: &[&'a str], values: Vec<&'a [f64]>) -> Vec<Series<'a>> {
+    names
+        .iter()
+        .zip(values)
+        .map(|(&name, values)| Series { name, values })
+        .collect()
+}
+
 fn write_plots(report: &Path, runs: &[MethodRun]) -> Result<Vec<PathBuf>> {
     let names: Vec<&str> = runs.iter().map(|r| r.method.name()).collect();
-    let series = |f: &dyn Fn(&MethodRun) -> &[f64]| -> Vec<Series<'_>> {
-        runs.iter()
-            .zip(&names)
-            .map(|(r, n)| Series {
-                name: n,
-                values: f(r),
-            })
-            .collect()
-    };
+    let frame_means: Vec<Vec<f64>> = runs
+        .iter()
+        .map(|r| r.scored.errors.per_frame_mean())
+        .collect();
     let mut out = success_curves(
         &report.join("success"),
         "Synthetic held-out sequence: frames whose worst joint is within D",
         "Fraction of frames within distance",
-        &series(&|r| &r.summary.max_frame_curve),
+        &series(
+            &names,
+            runs.iter()
+                .map(|r| r.scored.summary.max_frame_curve.as_slice())
+                .collect(),
+        ),
     )?;
     out.extend(joint_error_bars(
         &report.join("joints"),
         "Synthetic held-out sequence: mean error per ICVL joint",
         joint_names(Dataset::Icvl),
-        &series(&|r| &r.summary.per_joint_mean_mm),
+        &series(
+            &names,
+            runs.iter()
+                .map(|r| r.scored.summary.per_joint_mean_mm.as_slice())
+                .collect(),
+        ),
     )?);
     out.extend(frame_errors(
         &report.join("frames"),
         "Synthetic held-out sequence: per-frame mean joint error and its cumulative moving average",
         0,
-        &series(&|r| &r.frame_mean_mm),
+        &series(&names, frame_means.iter().map(Vec::as_slice).collect()),
     )?);
     Ok(out)
 }
@@ -278,11 +284,11 @@ fn write_report(
             md,
             "| {} | {:.3}, {:.3}, {:.3} | {} | {} | {:.3} |",
             r.method.name(),
-            r.ms_per_stage[0],
-            r.ms_per_stage[1],
-            r.ms_per_stage[2],
-            r.no_hand_frames,
-            r.initialisations,
+            r.stats.ms_per_stage()[0],
+            r.stats.ms_per_stage()[1],
+            r.stats.ms_per_stage()[2],
+            r.stats.no_hand_frames(),
+            r.stats.initialisations(),
             r.final_scale
         );
     }

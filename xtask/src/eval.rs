@@ -4,19 +4,18 @@
 
 use crate::cli::MethodArg;
 use anyhow::{Context, Result, bail};
-use handpose::experiment::RunStats;
-use handpose_depth::labels::{JointFrame, write_joint_file};
-use handpose_depth::{Dataset, IcvlSequence, Intrinsics};
-use handpose_eval::{FrameRange, JointFormat, JointSequence, Scored, plot, score_sequences};
-use handpose_forest::Forest;
-use handpose_model::HandModel;
-use handpose_synth::dataset::Manifest;
-use handpose_track::{Method, Tracker, TrackerParams};
+use handpose::depth::labels::{JointFrame, write_joint_file};
+use handpose::depth::{Dataset, IcvlSequence, Intrinsics, LabelledSource};
+use handpose::eval::{FrameRange, JointFormat, JointSequence, Scored, plot};
+use handpose::forest::Forest;
+use handpose::synth::dataset::Manifest;
+use handpose::track::Method;
+use handpose_experiment::published::published_beside;
+use handpose_experiment::run::labelled_frames;
+use handpose_experiment::{MethodRun, TrackerSetup, run_method};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::time::Instant;
 
 /// Arguments of `eval`.
 #[derive(clap::Args)]
@@ -58,22 +57,9 @@ pub struct Args {
     pub quiet: bool,
 }
 
-/// What the tracker did over a run.
-struct Stats {
-    /// Frames per second of `Tracker::track` alone (no file reading), one thread.
-    fps: f64,
-    /// Mean ms per frame in segmentation, forest and fit.
-    ms_per_stage: [f64; 3],
-    no_hand: usize,
-    initialisations: usize,
-    final_scale: f32,
-}
-
-/// One method's run: its score and what the tracker did.
+/// One method's run (its score and what the tracker did) and where its predictions went.
 struct Run {
-    method: Method,
-    scored: Scored,
-    stats: Stats,
+    run: MethodRun,
     pred_file: Option<PathBuf>,
 }
 
@@ -99,7 +85,7 @@ pub fn run(args: Args) -> Result<()> {
         seq.resolve(i)
             .with_context(|| format!("frame {i} of {}", args.labels.display()))?;
     }
-    let forest = Arc::new(
+    let setup = TrackerSetup::new(
         Forest::load(&args.forest).with_context(|| format!("loading {}", args.forest.display()))?,
     );
     let entries: Vec<JointFrame> = seq.entries()[range.clone()].to_vec();
@@ -110,8 +96,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut runs = Vec::new();
     for &m in &args.method {
         let method: Method = m.into();
-        let (predictions, stats) =
-            pool.install(|| track(&args, &seq, range.clone(), forest.clone(), method))?;
+        let mut run = pool.install(|| track(&args, &seq, range.clone(), &gt, &setup, method))?;
         let pred_file = match &args.pred_out {
             Some(p) => {
                 let path = if args.method.len() > 1 {
@@ -123,51 +108,48 @@ pub fn run(args: Args) -> Result<()> {
                     std::fs::create_dir_all(parent)
                         .with_context(|| format!("creating {}", parent.display()))?;
                 }
-                write_joint_file(&path, &predictions)
+                write_joint_file(&path, &run.predictions)
                     .with_context(|| format!("writing {}", path.display()))?;
                 Some(path)
             }
             None => None,
         };
         let name = format!("ours ({})", method.name());
-        let pred_path = pred_file.clone().unwrap_or_else(|| PathBuf::from(&name));
-        let pred =
-            JointSequence::from_frames(pred_path, predictions, &intrinsics, JointFormat::Uvd);
-        let mut scored = score_sequences(args.dataset, &gt, &pred, FrameRange::ALL, &name)?;
+        let summary = &mut run.scored.summary;
+        summary.file = pred_file
+            .as_ref()
+            .map_or_else(|| name.clone(), |p| p.display().to_string());
+        summary.name = name;
         // Frame numbers in the summary refer to the labels file.
-        scored.summary.first_frame = range.start;
-        scored.summary.worst_frame.0 += range.start;
-        runs.push(Run {
-            method,
-            scored,
-            stats,
-            pred_file,
-        });
+        summary.first_frame = range.start;
+        summary.worst_frame.0 += range.start;
+        runs.push(Run { run, pred_file });
     }
     for r in &runs {
-        let st = &r.stats;
+        let st = &r.run.stats;
         if args.json {
-            let mut v = serde_json::to_value(&r.scored.summary)?;
+            let mut v = serde_json::to_value(&r.run.scored.summary)?;
             let o = v.as_object_mut().expect("a summary is an object");
-            o.insert("method".into(), r.method.name().into());
-            o.insert("fps".into(), st.fps.into());
+            o.insert("method".into(), r.run.method.name().into());
+            o.insert("fps".into(), st.fps().into());
+            let ms = st.ms_per_stage();
             o.insert(
                 "ms_per_stage".into(),
                 serde_json::json!({
-                    "segmentation": st.ms_per_stage[0],
-                    "forest": st.ms_per_stage[1],
-                    "fit": st.ms_per_stage[2],
+                    "segmentation": ms[0],
+                    "forest": ms[1],
+                    "fit": ms[2],
                 }),
             );
-            o.insert("no_hand_frames".into(), st.no_hand.into());
-            o.insert("initialisations".into(), st.initialisations.into());
-            o.insert("final_scale".into(), (st.final_scale as f64).into());
+            o.insert("no_hand_frames".into(), st.no_hand_frames().into());
+            o.insert("initialisations".into(), st.initialisations().into());
+            o.insert("final_scale".into(), (r.run.final_scale as f64).into());
             if let Some(p) = &r.pred_file {
                 o.insert("predictions".into(), p.display().to_string().into());
             }
             println!("{}", serde_json::to_string(&v)?);
         } else {
-            let s = &r.scored.summary;
+            let s = &r.run.scored.summary;
             println!(
                 "{}: {} frames, mean {:.2} mm, {:.1} % of frames with worst joint within 40 mm, \
                  {:.1} fps (one thread), {} no-hand, {} (re)initialisations",
@@ -175,9 +157,9 @@ pub fn run(args: Args) -> Result<()> {
                 s.frames,
                 s.mean_error_mm,
                 100.0 * s.frames_within_40mm,
-                st.fps,
-                st.no_hand,
-                st.initialisations
+                st.fps(),
+                st.no_hand_frames(),
+                st.initialisations()
             );
         }
     }
@@ -238,17 +220,16 @@ fn with_suffix(p: &Path, suffix: &str) -> PathBuf {
     p.with_file_name(name)
 }
 
-/// Tracks frames `range` with `method`; returns the predictions (named as the labels file
-/// names them) and the run's counts.
+/// Tracks frames `range` with `method` through the experiments' run-and-score loop, with a
+/// progress bar; the predictions are named as the labels file names the frames.
 fn track(
     args: &Args,
     seq: &IcvlSequence,
     range: std::ops::Range<usize>,
-    forest: Arc<Forest>,
+    gt: &JointSequence,
+    setup: &TrackerSetup,
     method: Method,
-) -> Result<(Vec<JointFrame>, Stats)> {
-    let params = TrackerParams::default().with_method(method).check()?;
-    let mut tracker = Tracker::new(forest, HandModel::mean(), params)?;
+) -> Result<MethodRun> {
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -259,88 +240,21 @@ fn track(
             .progress_chars("=> "),
     );
     bar.set_prefix(method.name());
-    let mut predictions = Vec::with_capacity(range.len());
-    let mut run = RunStats::default();
-    for i in range.clone() {
-        let lf = seq.load(i).with_context(|| format!("frame {i}"))?;
-        let t = Instant::now();
-        let hand = tracker
-            .track(&lf.frame)
-            .with_context(|| format!("tracking frame {i}"))?;
-        run.add(t.elapsed(), &hand);
-        predictions.push(JointFrame {
-            name: seq.entries()[i].name.clone(),
-            joints: hand.joints_uvd.to_vec(),
-        });
-        bar.inc(1);
-    }
+    let frames = labelled_frames(|i| seq.load(i), range);
+    let run = run_method(
+        setup,
+        method,
+        [frames],
+        gt,
+        args.dataset,
+        &seq.intrinsics(),
+        &mut |_, _, _| {
+            bar.inc(1);
+            Ok(())
+        },
+    )?;
     bar.finish_and_clear();
-    let stats = Stats {
-        fps: run.fps(),
-        ms_per_stage: run.ms_per_stage(),
-        no_hand: run.no_hand_frames(),
-        initialisations: run.initialisations(),
-        final_scale: tracker.scale(),
-    };
-    Ok((predictions, stats))
-}
-
-/// The published ICVL result files and the names the literature gives their methods.
-const PUBLISHED: [(&str, &str); 17] = [
-    ("LRF (CVPR14)", "CVPR14_LRF_Results.txt"),
-    ("DeepPrior", "CVWW15_ICVL_Prior.txt"),
-    ("DeepPrior-Refine", "CVWW15_ICVL_Prior-Refinement.txt"),
-    ("DeepModel", "IJCAI16_ICVL_DeepModel.txt"),
-    ("Guo baseline", "ICIP17_ICVL_Guo_Basic.txt"),
-    ("REN 4x6x6", "ICIP17_ICVL_REN_4x6x6.txt"),
-    ("REN 9x6x6", "JVCI18_ICVL_REN_9x6x6.txt"),
-    ("DenseReg", "CVPR18_ICVL_denseReg.txt"),
-    ("SHPR-Net", "Access18_ICVL_SHPR_Net.txt"),
-    ("Hand PointNet", "CVPR18_ICVL_HandPointNet.txt"),
-    ("Pose-REN", "NEUCOM18_ICVL_Pose_REN.txt"),
-    ("CrossInfoNet", "CVPR19_ICVL_CrossInfoNet.txt"),
-    ("A2J", "A2J_icvl_646_epoch12_UVD.txt"),
-    ("Point-to-Point", "ECCV18_ICVL_Point-to-Point.txt"),
-    ("V2V-PoseNet", "CVPR18_ICVL_V2V_PoseNet.txt"),
-    ("SRNet", "TMM21_ICVL_SRNet.txt"),
-    ("TriHorn-Net", "ArXiv_ICVL_TriHorn_Net.txt"),
-];
-
-/// ICVL test sequence 1 has 702 frames; the published files list sequence 2 after it.
-const ICVL_SEQ1_FRAMES: usize = 702;
-
-/// Where the labels file's frames sit in the published files (`test_seq_1/…` from 0,
-/// `test_seq_2/…` from 702), or `None` if it is not an ICVL test sequence.
-fn icvl_test_offset(gt: &JointSequence) -> Option<usize> {
-    let first = gt.names.first()?.as_deref()?.replace('\\', "/");
-    let base = |n: &str| first.contains(&format!("test_seq_{n}/"));
-    if base("1") {
-        Some(0)
-    } else if base("2") {
-        Some(ICVL_SEQ1_FRAMES)
-    } else {
-        None
-    }
-}
-
-/// Scores the published results on the same frames as ours (those that cover them).
-fn published_beside(args: &Args, gt: &JointSequence, first_frame: usize) -> Vec<Scored> {
-    let Some(offset) = icvl_test_offset(gt) else {
-        return Vec::new();
-    };
-    let start = offset + first_frame;
-    let frames = FrameRange {
-        start,
-        end: Some(start + gt.len()),
-    };
-    PUBLISHED
-        .iter()
-        .filter_map(|(name, file)| {
-            let path = args.published.join(file);
-            let pred = JointSequence::read(&path, Dataset::Icvl, JointFormat::Uvd).ok()?;
-            score_sequences(Dataset::Icvl, gt, &pred, frames, name).ok()
-        })
-        .collect()
+    Ok(run)
 }
 
 /// Writes `report.md` and its figures into `dir`; returns the report's path.
@@ -352,8 +266,8 @@ fn write_report(
     runs: &[Run],
 ) -> Result<PathBuf> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let published = published_beside(args, gt, first_frame);
-    let mut all: Vec<Scored> = runs.iter().map(|r| r.scored.clone()).collect();
+    let published = published_beside(&args.published, gt, first_frame);
+    let mut all: Vec<Scored> = runs.iter().map(|r| r.run.scored.clone()).collect();
     all.extend(published.iter().cloned());
     let figures = plot::write_figures(dir, "eval-", args.dataset, &all)?;
     // The per-frame figure with every published method shows only averages; ours alone keeps
@@ -361,7 +275,7 @@ fn write_report(
     let ours_figs = if published.is_empty() {
         Vec::new()
     } else {
-        let ours_only: Vec<Scored> = runs.iter().map(|r| r.scored.clone()).collect();
+        let ours_only: Vec<Scored> = runs.iter().map(|r| r.run.scored.clone()).collect();
         plot::write_figures(dir, "eval-ours-", args.dataset, &ours_only)?
     };
     let mut md = String::new();
@@ -385,7 +299,7 @@ fn write_report(
         joints ≤ 40 mm | fps (1 thread) | ms seg / forest / fit | no hand | (re)inits |"
     )?;
     writeln!(md, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")?;
-    let row = |md: &mut String, s: &handpose_eval::Summary, extra: &str| {
+    let row = |md: &mut String, s: &handpose::eval::Summary, extra: &str| {
         writeln!(
             md,
             "| {} | {} | {:.2} | {:.1} % | {:.1} % | {:.1} % | {extra} |",
@@ -398,17 +312,18 @@ fn write_report(
         )
     };
     for r in runs {
-        let st = &r.stats;
+        let st = &r.run.stats;
+        let ms = st.ms_per_stage();
         let extra = format!(
             "{:.1} | {:.1} / {:.1} / {:.1} | {} | {}",
-            st.fps,
-            st.ms_per_stage[0],
-            st.ms_per_stage[1],
-            st.ms_per_stage[2],
-            st.no_hand,
-            st.initialisations
+            st.fps(),
+            ms[0],
+            ms[1],
+            ms[2],
+            st.no_hand_frames(),
+            st.initialisations()
         );
-        row(&mut md, &r.scored.summary, &extra)?;
+        row(&mut md, &r.run.scored.summary, &extra)?;
     }
     for p in &published {
         row(&mut md, &p.summary, " | | | ")?;
@@ -440,16 +355,16 @@ fn write_report(
         writeln!(md, "### {title}\n\n![{title}]({stem}.png)\n")?;
     }
     writeln!(md, "## Per-joint mean error (mm)\n")?;
-    let names = handpose_eval::joint_names(args.dataset);
+    let names = handpose::eval::joint_names(args.dataset);
     write!(md, "| joint |")?;
     for r in runs {
-        write!(md, " {} |", r.scored.summary.name)?;
+        write!(md, " {} |", r.run.scored.summary.name)?;
     }
     writeln!(md, "\n|---|{}", "---:|".repeat(runs.len()))?;
     for (j, n) in names.iter().enumerate() {
         write!(md, "| {n} |")?;
         for r in runs {
-            write!(md, " {:.2} |", r.scored.summary.per_joint_mean_mm[j])?;
+            write!(md, " {:.2} |", r.run.scored.summary.per_joint_mean_mm[j])?;
         }
         writeln!(md)?;
     }
@@ -468,27 +383,6 @@ fn write_report(
 mod tests {
     use super::*;
 
-    fn named(first: &str) -> JointSequence {
-        let frames = vec![JointFrame {
-            name: Some(first.to_owned()),
-            joints: vec![nalgebra::Point3::new(160.0, 120.0, 300.0); 16],
-        }];
-        JointSequence::from_frames("gt.txt", frames, &Intrinsics::ICVL, JointFormat::Uvd)
-    }
-
-    #[test]
-    fn icvl_test_sequences_are_found_by_their_image_names() {
-        assert_eq!(
-            icvl_test_offset(&named("test_seq_1/image_0000.png")),
-            Some(0)
-        );
-        assert_eq!(
-            icvl_test_offset(&named("Depth\\test_seq_2\\image_0003.png")),
-            Some(702)
-        );
-        assert_eq!(icvl_test_offset(&named("synth_000/image_0000.png")), None);
-    }
-
     #[test]
     fn several_methods_get_one_prediction_file_each() {
         let p = Path::new("out/pred.txt");
@@ -500,49 +394,5 @@ mod tests {
             with_suffix(Path::new("pred"), "model-only"),
             PathBuf::from("pred-model-only")
         );
-    }
-
-    #[test]
-    fn published_results_line_up_with_sequence_two_frames() {
-        // The first two frames of test sequence 2 (lines 703-704 of the combined ground truth):
-        // V2V-PoseNet's errors there must equal what `score` computes on the same lines.
-        let data = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/icvl");
-        let all = Path::new(data).join("groundtruth/icvl_test_groundtruth_label.txt");
-        let all = JointSequence::read(all, Dataset::Icvl, JointFormat::Uvd).unwrap();
-        let seq2 = Path::new(data).join("groundtruth/test_seq_2.txt");
-        let mut gt = JointSequence::read(seq2, Dataset::Icvl, JointFormat::Uvd).unwrap();
-        gt.names.truncate(2);
-        gt.xyz.truncate(2);
-        let args = Args {
-            dataset: Dataset::Icvl,
-            labels: PathBuf::new(),
-            forest: PathBuf::new(),
-            method: vec![],
-            frames: None,
-            intrinsics: None,
-            json: false,
-            report: None,
-            pred_out: None,
-            published: Path::new(data).join("results"),
-            quiet: true,
-        };
-        let published = published_beside(&args, &gt, 0);
-        assert_eq!(
-            published.len(),
-            15,
-            "the two sequence-1-only files are left out"
-        );
-        let v2v = published
-            .iter()
-            .find(|s| s.summary.name == "V2V-PoseNet")
-            .unwrap();
-        let file = Path::new(data).join("results/CVPR18_ICVL_V2V_PoseNet.txt");
-        let pred = JointSequence::read(file, Dataset::Icvl, JointFormat::Uvd).unwrap();
-        let r = FrameRange {
-            start: 702,
-            end: Some(704),
-        };
-        let direct = score_sequences(Dataset::Icvl, &all, &pred, r, "v").unwrap();
-        assert_eq!(v2v.errors, direct.errors);
     }
 }

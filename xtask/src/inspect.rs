@@ -2,10 +2,10 @@
 
 use crate::cli::Camera;
 use anyhow::{Context, Result, bail};
-use handpose_depth::io::{self, DepthUnit};
-use handpose_depth::labels::read_joint_file;
-use handpose_depth::source::Recording;
-use handpose_depth::{
+use handpose::depth::io::{self, DepthUnit};
+use handpose::depth::labels::read_joint_file;
+use handpose::depth::source::Recording;
+use handpose::depth::{
     DepthFrame, FrameFiles, FrameFormat, IcvlSequence, Intrinsics, LabelledSource, OniFile,
 };
 use std::path::{Path, PathBuf};

@@ -1,9 +1,11 @@
 //! `cargo xtask label`: a colour picture of the labels a forest gives a frame.
 
 use anyhow::{Context, Result};
-use handpose_depth::io::{read_depth_png, read_label_png};
-use handpose_depth::{Intrinsics, LabelImage};
-use handpose_forest::Forest;
+use handpose::depth::io::{read_depth_png, read_label_png};
+use handpose::depth::{Intrinsics, LabelImage};
+use handpose::forest::Forest;
+use handpose_experiment::Confusion;
+use handpose_experiment::masking::mask_to_hand;
 use std::path::PathBuf;
 
 /// Arguments of `label`.
@@ -63,11 +65,7 @@ pub fn run(a: Args) -> Result<()> {
     let truth = match &a.truth {
         Some(p) => {
             let t = read_label_png(p)?;
-            for (d, &l) in depth.depth_mut().iter_mut().zip(t.labels()) {
-                if l > 16 {
-                    *d = 0;
-                }
-            }
+            mask_to_hand(&mut depth, &t, false);
             Some(t)
         }
         None => None,
@@ -85,17 +83,13 @@ pub fn run(a: Args) -> Result<()> {
             }
         }
         paint(&shown, &mut img, w);
-        let (mut right, mut all) = (0u64, 0u64);
-        for (&p, &t) in pred.labels().iter().zip(shown.labels()) {
-            if t != LabelImage::NONE {
-                all += 1;
-                right += u64::from(p == t);
-            }
-        }
+        let mut confusion = Confusion::new(forest.num_classes());
+        confusion.add(&shown, &pred);
         println!(
-            "{}: {:.1} % of {all} hand pixels labelled as the truth (left: forest, right: truth)",
+            "{}: {:.1} % of {} hand pixels labelled as the truth (left: forest, right: truth)",
             a.frame.display(),
-            100.0 * right as f64 / all.max(1) as f64
+            100.0 * confusion.overall(),
+            confusion.pixels()
         );
     }
     img.save(&a.out)

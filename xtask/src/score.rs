@@ -2,8 +2,8 @@
 //! evaluation scripts do, and optionally draws the paper's figures.
 
 use anyhow::{Context, Result};
-use handpose_depth::Dataset;
-use handpose_eval::{FrameRange, JointFormat, PredictionSpec, ScoreRequest, Scored, score_files};
+use handpose::depth::Dataset;
+use handpose::eval::{FrameRange, JointFormat, PredictionSpec, ScoreRequest, Scored, score_files};
 use std::path::PathBuf;
 
 /// Arguments of `score`.
@@ -58,7 +58,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     if let Some(dir) = &args.plot {
         let files =
-            handpose_eval::plot::write_figures(dir, &args.plot_prefix, args.dataset, &scored)
+            handpose::eval::plot::write_figures(dir, &args.plot_prefix, args.dataset, &scored)
                 .context("plotting")?;
         for f in files {
             eprintln!("wrote {}", f.display());

@@ -6,13 +6,13 @@
 //! sampled poses with the default sensor model and backgrounds.
 
 use anyhow::Result;
-use handpose_depth::Intrinsics;
-use handpose_model::{HandModel, HandPose};
-use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
-use handpose_synth::hand::HandRenderer;
-use handpose_synth::nearest::label_nyu_frame;
-use handpose_synth::sampler::PoseLatent;
-use handpose_synth::vis::{depth_to_rgb, grid, hand_depth_range, labels_to_rgb, mark};
+use handpose::depth::Intrinsics;
+use handpose::model::{HandModel, HandPose};
+use handpose::synth::dataset::{FrameMaker, SynthParams, plan_sequence};
+use handpose::synth::hand::HandRenderer;
+use handpose::synth::nearest::label_nyu_frame;
+use handpose::synth::sampler::PoseLatent;
+use handpose::synth::vis::{depth_to_rgb, grid, hand_depth_range, labels_to_rgb, mark};
 use image::RgbImage;
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use std::path::PathBuf;
@@ -42,8 +42,8 @@ pub struct Args {
 fn nyu_picture(a: &Args) -> Result<RgbImage> {
     let k = Intrinsics::NYU;
     let nyu = a.data.join("nyu");
-    let frame = handpose_depth::io::read_nyu_png(nyu.join("frames/depth_1_0000001.png"), &k)?;
-    let gt = handpose_depth::labels::read_joint_file(
+    let frame = handpose::depth::io::read_nyu_png(nyu.join("frames/depth_1_0000001.png"), &k)?;
+    let gt = handpose::depth::labels::read_joint_file(
         nyu.join("groundtruth/nyu_test_groundtruth_label.txt"),
         14,
     )?;
@@ -80,7 +80,7 @@ fn nyu_picture(a: &Args) -> Result<RgbImage> {
     Ok(grid(&[crop(&depth), crop(&lab), crop(&marked)], 3))
 }
 
-fn pair(d: &handpose_depth::DepthFrame, l: &handpose_depth::LabelImage) -> [RgbImage; 2] {
+fn pair(d: &handpose::depth::DepthFrame, l: &handpose::depth::LabelImage) -> [RgbImage; 2] {
     let (near, far) = hand_depth_range(d, l).unwrap_or((200.0, 700.0));
     [
         depth_to_rgb(d, near, far),

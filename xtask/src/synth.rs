@@ -1,8 +1,8 @@
 //! `cargo xtask synth`: writes a synthetic labelled dataset in the ICVL layout.
 
 use anyhow::{Context, Result};
-use handpose_synth::dataset::{SceneParams, ShapeParams, SynthParams, write_dataset};
-use handpose_synth::sensor::SensorParams;
+use handpose::synth::dataset::{SceneParams, ShapeParams, SynthParams, write_dataset};
+use handpose::synth::sensor::SensorParams;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 

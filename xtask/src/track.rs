@@ -9,9 +9,9 @@ use handpose::depth::{
     DepthSource, FrameFiles, FrameFormat, IcvlSequence, Intrinsics, LabelledSource, Recorder,
     Recording,
 };
-use handpose::overlay::Overlay;
-use handpose::record::FrameRecord;
 use handpose::track::Status;
+use handpose::track::record::FrameRecord;
+use handpose_experiment::overlay::Overlay;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 use std::path::{Path, PathBuf};

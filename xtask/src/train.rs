@@ -3,18 +3,13 @@
 //! and reports per-pixel accuracy on them.
 
 use anyhow::{Context, Result, bail};
-use handpose_depth::io::{read_depth_png, read_label_png};
-use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
-use handpose_forest::{ClassBalance, Forest, ForestParams, TrainingSet};
+use handpose::depth::{DepthFrame, LabelImage};
+use handpose::forest::{ClassBalance, Forest, ForestParams, TrainingSet};
+use handpose_experiment::confusion::{Confusion, PARTS, class_names};
+use handpose_experiment::icvl_layout::{find_sequences, hold_out, read_masked};
 use rayon::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
-
-/// The 17 bones in label order (Intel's), for reports.
-pub const BONE_NAMES: [&str; 17] = [
-    "forearm", "palm", "thumb1", "thumb2", "thumb3", "index1", "index2", "index3", "middle1",
-    "middle2", "middle3", "ring1", "ring2", "ring3", "pinky1", "pinky2", "pinky3",
-];
 
 /// Training presets.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -85,137 +80,6 @@ pub struct Args {
     pub report: Option<PathBuf>,
 }
 
-/// One sequence: its depth and label files.
-struct Sequence {
-    name: String,
-    frames: Vec<(PathBuf, PathBuf)>,
-}
-
-fn find_sequences(dir: &Path) -> Result<Vec<Sequence>> {
-    let depth_root = dir.join("Depth");
-    let label_root = dir.join("Labels");
-    let mut names: Vec<String> = std::fs::read_dir(&depth_root)
-        .with_context(|| format!("{}: expected a Depth/ folder", dir.display()))?
-        .filter_map(|e| e.ok())
-        .filter(|e| e.path().is_dir())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    let mut out = Vec::new();
-    for name in names {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(depth_root.join(&name))?
-            .filter_map(|e| e.ok())
-            .map(|e| e.path())
-            .filter(|p| p.extension().is_some_and(|x| x == "png"))
-            .collect();
-        files.sort();
-        let mut frames = Vec::with_capacity(files.len());
-        for f in files {
-            let l = label_root
-                .join(&name)
-                .join(f.file_name().unwrap_or_default());
-            if !l.exists() {
-                bail!("{}: no label image {}", f.display(), l.display());
-            }
-            frames.push((f, l));
-        }
-        if !frames.is_empty() {
-            out.push(Sequence {
-                name: format!("{}:{name}", dir.display()),
-                frames,
-            });
-        }
-    }
-    Ok(out)
-}
-
-/// Reads a frame and keeps only the depth of hand pixels (labels 0..=16, or 0..=17 with
-/// `background`), as the segmentation would.
-pub fn read_masked(
-    depth: &Path,
-    labels: &Path,
-    background: bool,
-) -> Result<(DepthFrame, LabelImage)> {
-    let mut d = read_depth_png(depth, &Intrinsics::ICVL)?;
-    let l = read_label_png(labels)?;
-    if (d.width(), d.height()) != (l.width(), l.height()) {
-        bail!(
-            "{}: {}x{} but its labels {} are {}x{}",
-            depth.display(),
-            d.width(),
-            d.height(),
-            labels.display(),
-            l.width(),
-            l.height()
-        );
-    }
-    let max = if background { 17 } else { 16 };
-    for (v, &lab) in d.depth_mut().iter_mut().zip(l.labels()) {
-        if lab > max {
-            *v = 0;
-        }
-    }
-    Ok((d, l))
-}
-
-/// Per-pixel confusion counts, `[truth][prediction]`.
-pub struct Confusion {
-    /// Classes.
-    pub n: usize,
-    /// Row-major counts.
-    pub counts: Vec<u64>,
-}
-
-impl Confusion {
-    fn new(n: usize) -> Self {
-        Confusion {
-            n,
-            counts: vec![0; n * n],
-        }
-    }
-
-    fn add(&mut self, truth: &LabelImage, pred: &LabelImage) {
-        for (&t, &p) in truth.labels().iter().zip(pred.labels()) {
-            if (t as usize) < self.n && (p as usize) < self.n {
-                self.counts[t as usize * self.n + p as usize] += 1;
-            }
-        }
-    }
-
-    fn row(&self, t: usize) -> u64 {
-        self.counts[t * self.n..(t + 1) * self.n].iter().sum()
-    }
-
-    fn overall(&self) -> f64 {
-        let diag: u64 = (0..self.n).map(|i| self.counts[i * self.n + i]).sum();
-        diag as f64 / self.counts.iter().sum::<u64>().max(1) as f64
-    }
-
-    fn recall(&self, t: usize) -> f64 {
-        self.counts[t * self.n + t] as f64 / self.row(t).max(1) as f64
-    }
-
-    /// The mean of the per-class recalls over classes present.
-    fn balanced(&self) -> f64 {
-        let present: Vec<usize> = (0..self.n).filter(|&t| self.row(t) > 0).collect();
-        present.iter().map(|&t| self.recall(t)).sum::<f64>() / present.len().max(1) as f64
-    }
-}
-
-/// Which part a bone belongs to: 0 forearm, 1 palm, 2 thumb, 3 index, 4 middle, 5 ring, 6 pinky.
-fn part(bone: usize) -> usize {
-    match bone {
-        0 => 0,
-        1 => 1,
-        b if b < 17 => 2 + (b - 2) / 3,
-        _ => 7,
-    }
-}
-
-const PARTS: [&str; 7] = [
-    "forearm", "palm", "thumb", "index", "middle", "ring", "pinky",
-];
-
 /// Runs `train`.
 pub fn run(a: Args) -> Result<()> {
     let mut params = match a.preset {
@@ -257,14 +121,8 @@ pub fn run(a: Args) -> Result<()> {
         bail!("no sequences under {:?}", a.data);
     }
     // Hold out whole sequences, chosen by a seeded shuffle.
-    let mut order: Vec<usize> = (0..seqs.len()).collect();
-    handpose_depth::seed::shuffle(&mut order, a.seed ^ 0x5eed);
-    let held = if a.holdout > 0.0 && seqs.len() > 1 {
-        ((a.holdout * seqs.len() as f64).round() as usize).clamp(1, seqs.len() - 1)
-    } else {
-        0
-    };
-    let (test_idx, train_idx) = order.split_at(held);
+    let (test_idx, train_idx) = hold_out(seqs.len(), a.holdout, a.seed);
+    let held = test_idx.len();
     let mut train_files: Vec<&(PathBuf, PathBuf)> =
         train_idx.iter().flat_map(|&i| &seqs[i].frames).collect();
     if let Some(m) = a.max_frames
@@ -297,7 +155,7 @@ pub fn run(a: Args) -> Result<()> {
         let frames: Vec<(DepthFrame, LabelImage)> = batch
             .par_iter()
             .map(|(d, l)| read_masked(d, l, a.background))
-            .collect::<Result<_>>()?;
+            .collect::<Result<_, _>>()?;
         for (d, l) in &frames {
             set.push(d, l)?;
         }
@@ -325,13 +183,8 @@ pub fn run(a: Args) -> Result<()> {
     let (mut forest, stats) = Forest::train_set(&set, true)?;
     let secs = t1.elapsed().as_secs_f64();
     drop(set);
-    if forest.num_classes() <= BONE_NAMES.len() + 1 {
-        forest.header.class_names = BONE_NAMES
-            .iter()
-            .map(|s| s.to_string())
-            .chain(std::iter::once("background".to_string()))
-            .take(forest.num_classes())
-            .collect();
+    if forest.num_classes() <= class_names(usize::MAX).len() {
+        forest.header.class_names = class_names(forest.num_classes());
     }
     forest.save(&a.out)?;
     let threads = rayon::current_num_threads();
@@ -355,7 +208,6 @@ pub fn run(a: Args) -> Result<()> {
     let t2 = Instant::now();
     let n = forest.num_classes();
     let mut conf = Confusion::new(n);
-    let mut pixels = 0usize;
     for batch in test_files.chunks(256) {
         let results: Vec<Result<(LabelImage, LabelImage)>> = batch
             .par_iter()
@@ -369,9 +221,7 @@ pub fn run(a: Args) -> Result<()> {
             conf.add(&truth, &pred);
         }
     }
-    for t in 0..n {
-        pixels += conf.row(t) as usize;
-    }
+    let pixels = conf.pixels() as usize;
     let label_secs = t2.elapsed().as_secs_f64();
     println!(
         "held out: {} frames, {pixels} pixels labelled in {label_secs:.1} s ({:.2} µs/pixel on {threads} threads)",
@@ -387,7 +237,7 @@ pub fn run(a: Args) -> Result<()> {
     println!("per bone (recall, share of held-out pixels):");
     for t in 0..n {
         println!(
-            "  {:>2} {:<10} {:5.1} %  ({:4.1} % of pixels)",
+            "  {:>2} {:<16} {:5.1} %  ({:4.1} % of pixels)",
             t,
             names.get(t).map(String::as_str).unwrap_or("?"),
             100.0 * conf.recall(t),
@@ -395,12 +245,7 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     // Confusion between parts (fingers): rows truth, columns prediction, % of the row.
-    let mut parts = [[0u64; 8]; 8];
-    for t in 0..n {
-        for p in 0..n {
-            parts[part(t)][part(p)] += conf.counts[t * n + p];
-        }
-    }
+    let parts = conf.parts();
     println!(
         "confusion between parts (% of the true part's pixels; rows truth, columns predicted):"
     );
@@ -446,7 +291,7 @@ pub fn run(a: Args) -> Result<()> {
             "mean_bone_accuracy": conf.balanced(),
             "per_bone_accuracy": (0..n).map(|t| conf.recall(t)).collect::<Vec<_>>(),
             "part_confusion": parts,
-            "confusion": conf.counts,
+            "confusion": conf.counts(),
         });
         std::fs::write(path, serde_json::to_string_pretty(&report)?)
             .with_context(|| path.display().to_string())?;

@@ -6,7 +6,7 @@
 //! - [`Tracker`]: the per-frame loop and its state; [`Method`] selects the paper's method or a
 //!   baseline; [`TrackerParams`] → [`TrackerParams::check`] → [`ValidTrackerParams`].
 //! - [`TrackedHand`]: one frame's answer (status, bone poses, centroids, ICVL joints, the fit's
-//!   residual, per-stage times).
+//!   residual, per-stage times); [`record::FrameRecord`] writes it as a line of a poses file.
 //!
 //! Units: mm throughout. `docs/fit.md` in the repository has the design and the measured figures.
 #![warn(missing_docs)]
@@ -15,6 +15,7 @@ mod error;
 mod geometry;
 mod method;
 mod params;
+pub mod record;
 mod tracked_hand;
 mod tracker;
 

@@ -66,10 +66,7 @@ pub use handpose_track as track;
 pub use handpose_voxel as voxel;
 
 mod error;
-pub mod experiment;
-pub mod overlay;
 mod pipeline;
-pub mod record;
 
 pub use error::{Error, Result};
 pub use pipeline::{Pipeline, PipelineBuilder};

@@ -2,12 +2,12 @@
 //! fixed synthetic set, tracks a fixed held-out synthetic sequence (noise and background on) with
 //! each method, and fails if the figures fall behind `fixtures/regression.toml`.
 
-use handpose::experiment::{
-    ExperimentSpec, run_method, synthetic_sequences, train_synthetic_forest,
+use handpose::depth::Dataset;
+use handpose::track::Method;
+use handpose_experiment::{
+    ExperimentSpec, TrackerSetup, run_method, synthetic_sequences, synthetic_truth,
+    train_synthetic_forest,
 };
-use handpose::model::HandModel;
-use handpose::track::{Method, TrackerParams};
-use std::sync::Arc;
 
 #[derive(serde::Deserialize)]
 struct Bounds {
@@ -41,18 +41,26 @@ fn tracker_meets_the_recorded_synthetic_figures() {
     .unwrap();
     let test = spec.test_config().unwrap();
     let sequences = synthetic_sequences(&test).unwrap();
-    let forest = Arc::new(forest);
-    let model = HandModel::mean();
-    let params = TrackerParams::default();
+    let setup = TrackerSetup::new(forest);
     let k = test.params().intrinsics;
+    let truth = synthetic_truth(&sequences, &k);
     let mut means = Vec::new();
     for (method, bounds) in [
         (Method::Combined, &fixture.combined),
         (Method::ForestOnly, &fixture.forest_only),
         (Method::ModelOnly, &fixture.model_only),
     ] {
-        let run = run_method(forest.clone(), &model, &params, method, &sequences, &k).unwrap();
-        let s = &run.summary;
+        let run = run_method(
+            &setup,
+            method,
+            sequences.iter().map(|s| s.iter().map(Ok)),
+            &truth,
+            Dataset::Icvl,
+            &k,
+            &mut |_, _, _| Ok(()),
+        )
+        .unwrap();
+        let s = &run.scored.summary;
         eprintln!(
             "{}: mean {:.2} mm, {:.1} % of frames within 40 mm (worst joint), {:.1} % (mean), \
              {} no-hand, {} inits, scale {:.3}",
@@ -60,8 +68,8 @@ fn tracker_meets_the_recorded_synthetic_figures() {
             s.mean_error_mm,
             100.0 * s.frames_within_40mm,
             100.0 * s.frames_mean_within_40mm,
-            run.no_hand_frames,
-            run.initialisations,
+            run.stats.no_hand_frames(),
+            run.stats.initialisations(),
             run.final_scale
         );
         assert!(

@@ -3,6 +3,7 @@
 
 use crate::Result;
 use handpose_depth::{DepthFrame, LabelImage};
+use handpose_model::Bone;
 use handpose_synth::HandRenderer;
 use handpose_synth::vis::{depth_to_rgb, grid, label_colour, labels_to_rgb};
 use handpose_track::{Status, TrackedHand, Tracker};
@@ -88,10 +89,9 @@ impl Overlay {
             self.renderer = Some(HandRenderer::new(tracker.model(), frame.intrinsics, w, h)?);
             self.scale = tracker.scale();
         }
-        let renderer = self
-            .renderer
-            .as_mut()
-            .ok_or(crate::Error::Missing("renderer"))?;
+        let Some(renderer) = self.renderer.as_mut() else {
+            return Ok(depth_to_rgb(frame, near, far));
+        };
         if self.scale != tracker.scale() {
             renderer.set_model(tracker.model())?;
             self.scale = tracker.scale();
@@ -102,7 +102,10 @@ impl Overlay {
         let mut out = labels_to_rgb(&labels, Some((&rendered, near, far)));
         let backdrop = depth_to_rgb(frame, near, far);
         for (x, y, px) in out.enumerate_pixels_mut() {
-            if labels.get(x as i32, y as i32).is_none_or(|l| l > 16) {
+            if labels
+                .get(x as i32, y as i32)
+                .is_none_or(|l| l as usize >= Bone::COUNT)
+            {
                 *px = *backdrop.get_pixel(x, y);
             }
         }

@@ -1,7 +1,7 @@
 //! One tracked frame as a JSON object: the line format of `cargo xtask track --out poses.jsonl`.
 
+use crate::{Status, TrackedHand};
 use handpose_depth::DepthFrame;
-use handpose_track::{Status, TrackedHand};
 use serde::Serialize;
 
 /// A bone's world pose and centroid (camera frame, mm).

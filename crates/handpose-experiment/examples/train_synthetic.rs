@@ -1,12 +1,12 @@
 //! Trains a small forest on synthetic frames and saves it.
 //!
 //! ```sh
-//! cargo run --release -p handpose --example train_synthetic -- OUT.forest
+//! cargo run --release -p handpose-experiment --example train_synthetic -- OUT.forest
 //! ```
 //! The `ci` experiment's settings (8 sequences of 40 rendered frames, the `ci` forest preset):
 //! seconds in release. For real work use `cargo xtask synth` and `cargo xtask train`.
 
-use handpose::experiment::{ExperimentSpec, train_synthetic_forest};
+use handpose_experiment::{ExperimentSpec, train_synthetic_forest};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let Some(out) = std::env::args().nth(1) else {

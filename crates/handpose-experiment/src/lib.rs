@@ -1,0 +1,30 @@
+//! handpose's experiments (not published): what `cargo xtask` and the CI regression test share.
+//!
+//! - [`spec`]: a whole synthetic experiment ([`ExperimentSpec`]: the `ci` and `demo` ones).
+//! - [`synthetic`]: rendered sequences, the forest training set made of them, their truth.
+//! - [`icvl_layout`]: labelled datasets on disk, frames masked to the hand, the hold-out split.
+//! - [`masking`]: "label > 16 → no depth", what the forest sees after the segmentation.
+//! - [`run`]: the run-and-score loop ([`run_method`]) and its accounting ([`RunStats`]).
+//! - [`confusion`]: per-pixel accuracy of forest labels, per bone and between parts.
+//! - [`published`]: the published ICVL results and where ICVL's test sequences sit in them.
+//! - [`overlay`]: pictures of a tracked frame (depth | labels | fitted model).
+#![warn(missing_docs)]
+
+pub mod confusion;
+mod error;
+pub mod icvl_layout;
+pub mod masking;
+pub mod overlay;
+pub mod published;
+pub mod run;
+pub mod spec;
+pub mod synthetic;
+
+pub use confusion::Confusion;
+pub use error::{Error, Result};
+pub use run::{MethodRun, RunStats, TestFrame, TrackerSetup, run_method};
+pub use spec::{ExperimentSpec, icvl_like_poses};
+pub use synthetic::{
+    synthetic_sequence, synthetic_sequences, synthetic_training_set, synthetic_truth,
+    train_synthetic_forest,
+};
