@@ -31,6 +31,9 @@
 //!
 //! ## Layers
 //!
+//! This crate only re-exports the layers and adds the short path, a [`Pipeline`] (a tracker
+//! with a loaded forest and model, over any depth source).
+//!
 //! | module | crate | what it holds |
 //! |---|---|---|
 //! | [`depth`] | `handpose-depth` | frames, intrinsics, dataset formats, replay, recording, OpenNI2 / V4L2 capture |
