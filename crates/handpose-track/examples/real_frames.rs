@@ -1,7 +1,7 @@
 //! The tracker on the real frames in `shared/data`: the NYU test frame 1 against its ground
 //! truth (NYU's 14 joints), the 20 SR305 frames and the BigHand frame (fit error only).
 //!
-//! `cargo run --release -p handpose-fit --example real_frames -- FOREST`
+//! `cargo run --release -p handpose-track --example real_frames -- FOREST`
 //!
 //! The forest was trained on 320×240 frames through ICVL's intrinsics (f ≈ 241 px); the 640×480
 //! frames are halved (f ≈ 238–294 px) so that its pixel offsets mean about the same. The
@@ -9,8 +9,9 @@
 
 use handpose_depth::io::{read_depth_png, read_nyu_png};
 use handpose_depth::{Dataset, DepthFrame, Intrinsics, YAxis};
-use handpose_fit::{Forest, Status, Tracker, TrackerParams};
+use handpose_forest::Forest;
 use handpose_model::HandModel;
+use handpose_track::{Status, Tracker, TrackerParams};
 use std::sync::Arc;
 
 /// `rel` in the data folder, as handpose-testdata finds it at run time.
@@ -25,7 +26,7 @@ fn halve(f: &DepthFrame) -> DepthFrame {
     f.downsampled(2)
 }
 
-fn converge(t: &mut Tracker, f: &DepthFrame, frames: usize) -> handpose_fit::TrackedHand {
+fn converge(t: &mut Tracker, f: &DepthFrame, frames: usize) -> handpose_track::TrackedHand {
     t.reset();
     let mut out = t.track(f).expect("readable frame");
     for _ in 1..frames {
@@ -79,7 +80,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             e.iter().sum::<f32>() / e.len() as f32,
             e.iter().cloned().fold(0.0, f32::max),
             e.len(),
-            out.fit_error.total,
+            out.residual.total,
             out.scale,
             out.voxels
         );
@@ -105,7 +106,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             none += 1;
             why = why.or(out.rejection);
         } else {
-            errs.push(out.fit_error.total);
+            errs.push(out.residual.total);
         }
     }
     println!(
@@ -122,7 +123,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = converge(&mut t, &halve(&bh), 10);
     println!(
         "BigHand frame: {:?}, fit error {:.1} mm, scale {:.2}",
-        out.status, out.fit_error.total, out.scale
+        out.status, out.residual.total, out.scale
     );
     Ok(())
 }
