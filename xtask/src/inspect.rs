@@ -2,10 +2,10 @@
 
 use crate::cli::Camera;
 use anyhow::{Context, Result, bail};
-use handpose_depth::io::{self, DepthUnit};
-use handpose_depth::labels::read_joint_file;
-use handpose_depth::source::Recording;
-use handpose_depth::{
+use handpose::depth::io::{self, DepthUnit};
+use handpose::depth::labels::read_joint_file;
+use handpose::depth::source::Recording;
+use handpose::depth::{
     DepthFrame, FrameFiles, FrameFormat, IcvlSequence, Intrinsics, LabelledSource, OniFile,
 };
 use std::path::{Path, PathBuf};
@@ -50,7 +50,7 @@ pub struct Args {
 
 fn guess(path: &Path) -> Result<Format> {
     if path.is_dir() {
-        return Ok(if path.join("manifest.json").is_file() {
+        return Ok(if Recording::is_recording(path) {
             Format::Recording
         } else {
             Format::Folder
@@ -213,7 +213,7 @@ mod tests {
     use super::*;
 
     fn data(rel: &str) -> PathBuf {
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data")).join(rel)
+        handpose_testdata::default_data_dir().join(rel)
     }
 
     fn args(path: PathBuf, format: Option<Format>) -> Args {
@@ -227,6 +227,7 @@ mod tests {
 
     #[test]
     fn good_input_succeeds_and_bad_input_fails() {
+        handpose_testdata::require_data!("nyu");
         let nyu = data("nyu/frames/depth_1_0000001.png");
         assert!(run(args(nyu.clone(), Some(Format::Nyu))).is_ok());
         // The same file as a 16-bit PNG, NYU's colour image, a depth-less .oni, a missing file.

@@ -2,7 +2,8 @@
 //! optionally with rotated duplicates.
 
 use crate::error::{Error, Result};
-use crate::params::CheckedForestParams;
+use crate::feature::DepthView;
+use crate::params::ValidForestParams;
 use handpose_depth::{DepthFrame, LabelImage};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -36,7 +37,7 @@ pub(crate) struct StoredImage {
 /// its full-size frames in memory at once.
 #[derive(Clone, Debug)]
 pub struct TrainingSet {
-    params: CheckedForestParams,
+    params: ValidForestParams,
     pub(crate) images: Vec<StoredImage>,
     pub(crate) depth: Vec<u16>,
     pub(crate) labels: Vec<u8>,
@@ -49,7 +50,7 @@ pub struct TrainingSet {
 
 impl TrainingSet {
     /// An empty set for these parameters (they fix the label set and the rotated copies).
-    pub fn new(params: &CheckedForestParams) -> Self {
+    pub fn new(params: &ValidForestParams) -> Self {
         TrainingSet {
             params: params.clone(),
             images: Vec::new(),
@@ -63,7 +64,7 @@ impl TrainingSet {
     }
 
     /// A set holding `images` (and their rotated copies).
-    pub fn from_images(params: &CheckedForestParams, images: &[TrainingImage]) -> Result<Self> {
+    pub fn from_images(params: &ValidForestParams, images: &[TrainingImage]) -> Result<Self> {
         let mut set = TrainingSet::new(params);
         for im in images {
             set.push(&im.depth, &im.labels)?;
@@ -217,8 +218,21 @@ impl TrainingSet {
         });
     }
 
-    pub(crate) fn params(&self) -> &CheckedForestParams {
+    pub(crate) fn params(&self) -> &ValidForestParams {
         &self.params
+    }
+
+    /// Image `img`'s crop as the window its probes read.
+    #[inline(always)]
+    pub(crate) fn view(&self, img: u32) -> DepthView<'_> {
+        let s = self.images[img as usize];
+        DepthView {
+            data: &self.depth[s.start..s.start + s.w as usize * s.h as usize],
+            x0: s.x0 as i32,
+            y0: s.y0 as i32,
+            w: s.w as u32,
+            h: s.h as u32,
+        }
     }
 }
 
@@ -266,24 +280,13 @@ fn rotate(
     }
 }
 
-/// A 64-bit hash of a few words (SplitMix64 steps): independent seeds per tree, node and image.
-pub(crate) fn mix(words: &[u64]) -> u64 {
-    let mut h = 0x9E37_79B9_7F4A_7C15u64;
-    for &w in words {
-        h ^= w;
-        h = h.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = h;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        h = z ^ (z >> 31);
-    }
-    h
-}
+/// Independent seeds per tree, node and image.
+pub(crate) use handpose_depth::seed::mix;
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ForestParams;
+    use crate::params::ForestParams;
     use handpose_depth::Intrinsics;
 
     fn frame(w: u32, h: u32, f: impl Fn(u32, u32) -> (u16, u8)) -> (DepthFrame, LabelImage) {

@@ -8,7 +8,8 @@
 //!   everything that is not hand is 0.
 //! - Training ([`Forest::train`], [`Forest::train_set`]): breadth-first, one level at a time
 //!   over all samples, Shannon information gain over random offsets × thresholds, leaves keep
-//!   the full distribution. Deterministic for a seed, whatever the thread count.
+//!   the full distribution. Deterministic for a seed, whatever the thread count. Progress goes
+//!   to a callback ([`TrainProgress`]); the library draws nothing.
 //! - Inference: [`Forest::predict_pixels`] (Eq. 2, the averaged distributions),
 //!   [`Forest::label_frame`] (Eq. 3, argmax).
 //! - Model files ([`Forest::save`], [`Forest::load`]): a versioned header and flat trees.
@@ -18,7 +19,6 @@
 //! let params = ForestParams::ci().check().unwrap();
 //! assert_eq!(params.num_classes(), 17);
 //! ```
-#![warn(missing_docs)]
 
 mod data;
 mod error;
@@ -27,12 +27,14 @@ mod forest;
 mod model_file;
 mod params;
 mod train;
+mod tree;
 mod walk;
 
 pub use data::{TrainingImage, TrainingSet};
 pub use error::{Error, ParamsError, Result};
 pub use feature::{BACKGROUND_MM, Offsets};
-pub use forest::{DataDescription, Forest, Header, Node, Tree, argmax};
+pub use forest::{DataDescription, Forest, Header, argmax};
 pub use model_file::{FORMAT_VERSION, MAGIC};
-pub use params::{CheckedForestParams, ClassBalance, ForestParams, MAX_DEPTH, MAX_THRESHOLDS};
-pub use train::TrainStats;
+pub use params::{ClassBalance, ForestParams, MAX_DEPTH, MAX_THRESHOLDS, ValidForestParams};
+pub use train::{LevelDone, TrainLevel, TrainProgress, TrainStats};
+pub use tree::{Node, Tree};

@@ -12,10 +12,9 @@
 //! - `manifest.json`: the parameters, intrinsics, frame counts and each sequence's hand.
 
 use crate::hand::{HandRenderer, support_min};
-use crate::hull::Plane;
-use crate::sampler::{PoseConfig, PoseLatent, PoseParams, PoseSampler};
-use crate::sensor::{Sensor, SensorConfig, SensorParams};
-use crate::{Error, Result};
+use crate::sampler::{PoseLatent, PoseParams, PoseSampler, ValidPoseParams};
+use crate::sensor::{Sensor, SensorParams, ValidSensorParams};
+use crate::{Error, Plane, Result};
 use handpose_depth::labels::{JointFrame, write_joint_file};
 use handpose_depth::{DepthFrame, Intrinsics, LabelImage};
 use handpose_model::{HandDimensions, HandModel, HandPose};
@@ -246,7 +245,7 @@ impl SynthParams {
     }
 
     /// Validates every value.
-    pub fn check(self) -> Result<SynthConfig> {
+    pub fn check(self) -> Result<ValidSynthParams> {
         if self.sequences == 0 || self.frames == 0 {
             return Err(Error::param(
                 "sequences/frames",
@@ -279,7 +278,7 @@ impl SynthParams {
         self.shape.check()?;
         self.scene.check()?;
         let sensor = self.sensor.check()?;
-        Ok(SynthConfig {
+        Ok(ValidSynthParams {
             params: self,
             pose,
             sensor,
@@ -289,28 +288,26 @@ impl SynthParams {
 
 /// Checked [`SynthParams`].
 #[derive(Clone, Debug)]
-pub struct SynthConfig {
+pub struct ValidSynthParams {
     params: SynthParams,
-    pose: PoseConfig,
-    sensor: SensorConfig,
+    pose: ValidPoseParams,
+    sensor: ValidSensorParams,
 }
 
-impl SynthConfig {
+impl ValidSynthParams {
     /// The parameters.
     pub fn params(&self) -> &SynthParams {
         &self.params
     }
 }
 
-/// A 64-bit mix (SplitMix64's finaliser) so that nearby (seed, sequence, frame) triples give
-/// unrelated streams.
+/// A seed per (seed, sequence, frame) triple. The triple's combination is older than
+/// [`handpose_depth::seed::mix`] and stays as it is: every synthetic frame depends on it.
 fn mix(seed: u64, a: u64, b: u64) -> u64 {
-    let mut z = seed
-        ^ a.wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ b.wrapping_mul(0xC2B2_AE3D_27D4_EB4F).rotate_left(29);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    handpose_depth::seed::finalise(
+        seed ^ a.wrapping_mul(handpose_depth::seed::GOLDEN)
+            ^ b.wrapping_mul(0xC2B2_AE3D_27D4_EB4F).rotate_left(29),
+    )
 }
 
 /// One planned sequence: its hand, its background and its poses.
@@ -331,7 +328,7 @@ pub struct SequencePlan {
 }
 
 /// Plans sequence `index` of the dataset (deterministic for the seed).
-pub fn plan_sequence(config: &SynthConfig, index: usize) -> Result<SequencePlan> {
+pub fn plan_sequence(config: &ValidSynthParams, index: usize) -> Result<SequencePlan> {
     let p = &config.params;
     let mut rng = Pcg64Mcg::seed_from_u64(mix(p.seed, index as u64, u64::MAX));
     let dimensions = p.shape.sample(&mut rng);
@@ -339,7 +336,6 @@ pub fn plan_sequence(config: &SynthConfig, index: usize) -> Result<SequencePlan>
     let sampler = PoseSampler::for_camera(config.pose, &p.intrinsics, p.width, p.height);
     let latents: Vec<PoseLatent> = sampler.sample_sequence(&model, p.frames, &mut rng);
     let poses: Vec<HandPose> = latents.iter().map(|l| l.to_pose(&model)).collect();
-    let hulls = crate::hand::model_hulls(&model)?;
     let arm = crate::hand::arm_hull(&model, p.scene.arm_mm)?;
     let bone_poses: Vec<[Isometry3<f32>; 17]> = poses.iter().map(|q| model.bone_poses(q)).collect();
     // The wall or table goes beyond the whole arm, not only the hand, so that it never cuts it.
@@ -350,7 +346,7 @@ pub fn plan_sequence(config: &SynthConfig, index: usize) -> Result<SequencePlan>
                 let arm_min = arm.as_ref().map_or(f32::INFINITY, |a| {
                     support_min(std::slice::from_ref(a), bp, n)
                 });
-                support_min(&hulls, bp, n).min(arm_min)
+                support_min(&model.bones, bp, n).min(arm_min)
             })
             .fold(f32::INFINITY, f32::min)
     };
@@ -413,8 +409,8 @@ pub struct SynthFrame {
 }
 
 impl FrameMaker {
-    /// A frame maker for `config`, starting with `model`'s hulls.
-    pub fn new(config: &SynthConfig, model: &HandModel) -> Result<FrameMaker> {
+    /// A frame maker for `config`, starting with `model`'s bone shapes.
+    pub fn new(config: &ValidSynthParams, model: &HandModel) -> Result<FrameMaker> {
         let p = &config.params;
         Ok(FrameMaker {
             renderer: HandRenderer::new(model, p.intrinsics, p.width, p.height)?
@@ -535,7 +531,7 @@ pub struct Manifest {
 /// its manifest. `progress` is called once per finished frame, from any thread.
 pub fn write_dataset(
     dir: &Path,
-    config: &SynthConfig,
+    config: &ValidSynthParams,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Manifest> {
     let p = &config.params;
@@ -599,9 +595,9 @@ pub fn write_dataset(
         sequences: records,
     };
     let path = dir.join("manifest.json");
-    let text = serde_json::to_string_pretty(&manifest).map_err(|e| Error::Json {
+    let text = serde_json::to_string_pretty(&manifest).map_err(|error| Error::Json {
         path: path.clone(),
-        source: e,
+        error,
     })?;
     std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
     Ok(manifest)
@@ -612,7 +608,7 @@ mod tests {
     use super::*;
     use handpose_depth::labels::read_joint_file;
 
-    fn small(seed: u64) -> SynthConfig {
+    fn small(seed: u64) -> ValidSynthParams {
         SynthParams::icvl(seed, 2, 4)
             .with_size(160, 120)
             .check()
@@ -710,9 +706,9 @@ mod tests {
         for s in 0..12 {
             let plan = plan_sequence(&cfg, s).unwrap();
             let Some(bg) = plan.background else { continue };
-            let hulls = crate::hand::model_hulls(&plan.model).unwrap();
             for pose in &plan.poses {
-                let reach = support_min(&hulls, &plan.model.bone_poses(pose), &bg.normal);
+                let reach =
+                    support_min(&plan.model.bones, &plan.model.bone_poses(pose), &bg.normal);
                 assert!(reach > bg.offset, "{}: {reach} <= {}", plan.name, bg.offset);
             }
         }

@@ -206,20 +206,20 @@ impl Default for NearestParams {
 
 impl NearestParams {
     /// Validates the values.
-    pub fn check(self) -> Result<NearestConfig> {
+    pub fn check(self) -> Result<ValidNearestParams> {
         if !(self.hand_radius_mm.is_finite() && self.hand_radius_mm > 0.0) {
             return Err(Error::param(
                 "hand_radius_mm",
                 format!("{} must be finite and > 0", self.hand_radius_mm),
             ));
         }
-        Ok(NearestConfig(self))
+        Ok(ValidNearestParams(self))
     }
 }
 
 /// Checked [`NearestParams`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NearestConfig(NearestParams);
+pub struct ValidNearestParams(NearestParams);
 
 /// Labels `frame` by nearest bone centre: hand pixels get 0..=16, other pixels with depth
 /// [`BACKGROUND`], pixels without depth [`NO_DEPTH`].
@@ -230,7 +230,7 @@ pub fn label_by_nearest_bone(
     frame: &DepthFrame,
     skeleton: &Skeleton,
     mask: Option<&[bool]>,
-    config: &NearestConfig,
+    config: &ValidNearestParams,
 ) -> Result<LabelImage> {
     let (w, h) = (frame.width(), frame.height());
     if let Some(m) = mask
@@ -433,13 +433,12 @@ mod tests {
     /// NYU test frame 1 with its ground truth (line 1): the paper's labelling of real data.
     #[test]
     fn the_real_nyu_frame_is_labelled_finger_by_finger() {
-        let data = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/nyu");
+        let data = handpose_testdata::require_data!("nyu");
         let k = Intrinsics::NYU;
         let frame =
-            handpose_depth::io::read_nyu_png(format!("{data}/frames/depth_1_0000001.png"), &k)
-                .unwrap();
+            handpose_depth::io::read_nyu_png(data.join("frames/depth_1_0000001.png"), &k).unwrap();
         let gt = handpose_depth::labels::read_joint_file(
-            format!("{data}/groundtruth/nyu_test_groundtruth_label.txt"),
+            data.join("groundtruth/nyu_test_groundtruth_label.txt"),
             14,
         )
         .unwrap();

@@ -10,12 +10,17 @@
 //! of hand size around its centre. An object that fills the sphere (a wall, a table), or goes
 //! on beyond it along a long cut, or is too small, is "no hand". `docs/segmentation.md` in the
 //! repository has the details and the measured figures.
-#![warn(missing_docs)]
 
 mod error;
 mod extractor;
+mod hand;
+mod outliers;
 mod params;
+mod raster;
+mod region;
+mod voxel;
 
 pub use error::{Error, Result};
-pub use extractor::{Aabb, Hand, HandExtractor, Hint, OwnedHand, Rejection};
+pub use extractor::{HandExtractor, Hint};
+pub use hand::{Aabb, Hand, OwnedHand, Rejection};
 pub use params::{ExtractorParams, ValidExtractorParams};

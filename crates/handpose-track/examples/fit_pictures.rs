@@ -1,17 +1,21 @@
 //! Pictures as the paper's Fig. 3 / Fig. 8: depth | forest labels | converged model, for a few
 //! synthetic held-out frames and the real NYU and BigHand frames, into `docs/img/fit-*.png`.
 //!
-//! `cargo run --release -p handpose-fit --example fit_pictures -- [FOREST]`
+//! `cargo run --release -p handpose-track --example fit_pictures -- [FOREST]`
 
 use handpose_depth::io::{read_depth_png, read_nyu_png};
 use handpose_depth::{DepthFrame, Intrinsics, YAxis};
-use handpose_fit::{Forest, Tracker, TrackerParams};
+use handpose_forest::Forest;
 use handpose_model::HandModel;
 use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
+use handpose_track::{Tracker, TrackerParams};
 use image::{Rgb, RgbImage};
 use std::sync::Arc;
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
+/// `rel` in the data folder, as handpose-testdata finds it at run time.
+fn data(rel: &str) -> std::path::PathBuf {
+    handpose_testdata::default_data_dir().join(rel)
+}
 const OUT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/img");
 
 fn colour(l: u8) -> Rgb<u8> {
@@ -100,7 +104,7 @@ fn picture(
     img.save(&path)?;
     println!(
         "{path}: {:?}, fit error {:.1} mm",
-        out.status, out.fit_error.total
+        out.status, out.residual.total
     );
     Ok(())
 }
@@ -128,12 +132,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..k
     };
     let nyu = read_nyu_png(
-        format!("{DATA}/nyu/frames/depth_1_0000001.png"),
+        data("nyu/frames/depth_1_0000001.png"),
         &down(Intrinsics::NYU),
     )?;
     picture(&mut t, &halve(&nyu), 10, "nyu")?;
     let bh = read_depth_png(
-        format!("{DATA}/hands2017/image_D00000030.png"),
+        data("hands2017/image_D00000030.png"),
         &down(Intrinsics::BIGHAND),
     )?;
     picture(&mut t, &halve(&bh), 10, "bighand")?;

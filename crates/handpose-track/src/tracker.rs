@@ -1,10 +1,14 @@
 //! The tracker: segmentation → voxels → forest labels → rigid-body fit, frame after frame.
 
-use crate::align::kabsch;
-use crate::fit::{Binding, FitError, FitParams, Fitter};
-use crate::world::{BODIES, HandSpec, HandWorld, WorldParams};
+use crate::geometry::{ModelGeometry, scaled_model};
+use crate::method::Method;
+use crate::params::{TrackerParams, ValidTrackerParams};
+use crate::tracked_hand::{StageTimings, Status, TrackedHand};
 use crate::{Error, Result};
 use handpose_depth::{DepthFrame, LabelImage};
+use handpose_fit::{
+    BODIES, Binding, FitResidual, Fitter, HandSpec, HandWorld, ValidFitParams, WorldParams, kabsch,
+};
 use handpose_forest::Forest;
 use handpose_model::{Bone, HandModel, HandPose};
 use handpose_voxel::{ExtractorParams, HandExtractor, Hint, Rejection};
@@ -12,286 +16,19 @@ use nalgebra::{Isometry3, Point3};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// Which estimator the tracker runs; all three share the segmentation and the machinery.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Method {
-    /// The paper: forest labels bind voxels to bodies, the rigid-body fit converges on them.
-    Combined,
-    /// Forest only: each joint from its bones' label centroids, no physics.
-    ForestOnly,
-    /// Model only (Melax): each voxel bound to its nearest body, no forest after the start.
-    ModelOnly,
-}
-
-impl Method {
-    /// All three, paper first.
-    pub const ALL: [Method; 3] = [Method::Combined, Method::ForestOnly, Method::ModelOnly];
-
-    /// Lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Combined => "combined",
-            Method::ForestOnly => "forest-only",
-            Method::ModelOnly => "model-only",
-        }
-    }
-}
-
-/// Tracker settings, unchecked; [`TrackerParams::check`] validates them.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TrackerParams {
-    /// The estimator.
-    pub method: Method,
-    /// Constraints and convergence loop.
-    pub fit: FitParams,
-    /// The simulation.
-    pub world: WorldParams,
-    /// Segmentation; `None` picks `ExtractorParams::for_size` of the first frame.
-    pub extractor: Option<ExtractorParams>,
-    /// Scale of the model (1 = the model as given): the user's hand size when known, else the
-    /// starting point of the online estimate.
-    pub hand_scale: f32,
-    /// Estimate the hand's scale online from the fit error.
-    pub estimate_scale: bool,
-    /// Smallest and largest scale the estimate may reach.
-    pub scale_range: (f32, f32),
-    /// Frames after the first initialisation during which the scale is searched every
-    /// third frame; afterwards it is re-checked every `scale_recheck_frames` frames.
-    pub calibration_frames: usize,
-    /// Frames between scale re-checks after calibration (0 = never).
-    pub scale_recheck_frames: usize,
-    /// A fit error (`FitError::total`, mm) above this tries a re-initialisation.
-    pub recover_error_mm: f32,
-    /// The palm's labels this far (mm) from the model's palm count as a jump: re-initialise.
-    pub jump_mm: f32,
-    /// Fewer labelled voxels than this is "no hand".
-    pub min_voxels: usize,
-}
-
-impl Default for TrackerParams {
-    fn default() -> Self {
-        TrackerParams {
-            method: Method::Combined,
-            fit: FitParams::default(),
-            world: WorldParams::default(),
-            extractor: None,
-            hand_scale: 1.0,
-            estimate_scale: true,
-            scale_range: (0.75, 1.3),
-            calibration_frames: 30,
-            scale_recheck_frames: 30,
-            recover_error_mm: 14.0,
-            jump_mm: 50.0,
-            min_voxels: 30,
-        }
-    }
-}
-
-impl TrackerParams {
-    /// The same settings with another method.
-    pub fn with_method(mut self, method: Method) -> Self {
-        self.method = method;
-        self
-    }
-
-    /// Validates every parameter; the error names the first that is out of range.
-    pub fn check(self) -> Result<ValidTrackerParams> {
-        let bad = |name: &'static str, message: String| Err(Error::Param { name, message });
-        let f = &self.fit;
-        let pos = |x: f32| x.is_finite() && x > 0.0;
-        if !pos(f.gain) || f.gain > 2.0 {
-            return bad("fit.gain", format!("{} is not in (0, 2]", f.gain));
-        }
-        for (name, x) in [
-            ("fit.nominal_points", f.nominal_points),
-            ("fit.point_cap_mm", f.point_cap_mm),
-            ("fit.body_cap_mm", f.body_cap_mm),
-            ("fit.settle_mm", f.settle_mm),
-            ("world.dt", self.world.dt),
-            ("hand_scale", self.hand_scale),
-            ("recover_error_mm", self.recover_error_mm),
-            ("jump_mm", self.jump_mm),
-        ] {
-            if !pos(x) {
-                return bad(name, format!("{x} is not a positive number"));
-            }
-        }
-        if f.iterations == 0 || f.min_iterations > f.iterations || f.init_iterations == 0 {
-            return bad(
-                "fit.iterations",
-                format!(
-                    "need 1 <= min_iterations ({}) <= iterations ({}) and init_iterations ({}) >= 1",
-                    f.min_iterations, f.iterations, f.init_iterations
-                ),
-            );
-        }
-        if f.max_points_per_body == 0 {
-            return bad("fit.max_points_per_body", "must be at least 1".into());
-        }
-        let (lo, hi) = self.scale_range;
-        if !(pos(lo) && pos(hi) && lo <= self.hand_scale && self.hand_scale <= hi) {
-            return bad(
-                "scale_range",
-                format!(
-                    "({lo}, {hi}) must be positive and hold hand_scale {}",
-                    self.hand_scale
-                ),
-            );
-        }
-        if let Some(e) = &self.extractor {
-            e.check().map_err(|e| Error::Param {
-                name: "extractor",
-                message: e.to_string(),
-            })?;
-        }
-        Ok(ValidTrackerParams(self))
-    }
-}
-
-/// Checked [`TrackerParams`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct ValidTrackerParams(TrackerParams);
-
-impl ValidTrackerParams {
-    /// The parameters.
-    pub fn get(&self) -> &TrackerParams {
-        &self.0
-    }
-}
-
-/// What happened on a frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Status {
-    /// The model followed the hand from the previous frame.
-    Tracked,
-    /// The model was placed from the labels (first frame, or after a lost hand).
-    Initialised,
-    /// The fit had failed or the hand jumped; the model was placed again from the labels.
-    Recovered,
-    /// No hand in the frame; the pose fields hold the last estimate.
-    NoHand,
-}
-
-/// Wall-clock time of each stage of one frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct StageTimings {
-    /// Segmentation, back-projection and voxel grid.
-    pub segmentation: Duration,
-    /// Forest labelling of the voxels.
-    pub forest: Duration,
-    /// Fit (constraints, simulation, fit error) or, forest-only, the centroids.
-    pub fit: Duration,
-}
-
-impl StageTimings {
-    /// Sum of the stages.
-    pub fn total(&self) -> Duration {
-        self.segmentation + self.forest + self.fit
-    }
-}
-
-/// The tracker's answer for one frame.
-#[derive(Clone, Debug)]
-pub struct TrackedHand {
-    /// What happened.
-    pub status: Status,
-    /// Why there was no hand (with [`Status::NoHand`] from the segmentation).
-    pub rejection: Option<Rejection>,
-    /// World (camera) pose of each of the 17 bones, mm.
-    pub bone_poses: [Isometry3<f32>; 17],
-    /// The same as a hand pose (palm root and joint rotations).
-    pub pose: HandPose,
-    /// Bone centroids (the paper's output points), mm.
-    pub centroids: [Point3<f32>; 17],
-    /// ICVL's 16 joints, camera frame, mm.
-    pub joints: [Point3<f32>; 16],
-    /// The same joints as (u, v, d): pixels, pixels, mm.
-    pub joints_uvd: [Point3<f32>; 16],
-    /// The fit's error against this frame's labelled voxels.
-    pub fit_error: FitError,
-    /// The model scale in use (the hand-size estimate).
-    pub scale: f32,
-    /// Voxels of the segmented hand.
-    pub voxels: usize,
-    /// Constraint points used by the fit.
-    pub constraints: usize,
-    /// Simulation steps run.
-    pub steps: usize,
-    /// Per-stage wall-clock times.
-    pub timings: StageTimings,
-}
-
 /// Where the voxels' labels come from.
 enum Labels<'a> {
-    Forest,
+    Forest(&'a Forest),
     Oracle(&'a LabelImage),
 }
 
-/// Geometry derived from the model at one scale.
-struct ModelGeometry {
-    model: HandModel,
-    rest: [Isometry3<f32>; BODIES],
-    rest_centroids: [Point3<f32>; BODIES],
-    /// About half a bone's thickness: how far a volume centroid lies behind its visible surface.
-    radius: [f32; BODIES],
-    /// Each ICVL joint as `c_a + t·(c_b − c_a)` of two bone centroids, at rest.
-    icvl_pairs: [(usize, usize, f32); 16],
-}
-
-impl ModelGeometry {
-    fn new(model: HandModel) -> ModelGeometry {
-        let rest = model.bone_poses(&HandPose::rest(Isometry3::identity()));
-        let rest_centroids = model.bone_centroids(&rest);
-        let radius = std::array::from_fn(|b| {
-            let h = &model.bones[b].hull;
-            let ext = |k: usize| {
-                let (lo, hi) = h
-                    .iter()
-                    .fold((f32::MAX, f32::MIN), |(l, u), p| (l.min(p[k]), u.max(p[k])));
-                hi - lo
-            };
-            0.25 * (ext(0) + ext(1)).min(60.0)
-        });
-        let joints = model.icvl_joints(&rest);
-        let pair = |j: usize| -> (usize, usize) {
-            match j {
-                0 => (1, 8),
-                1 => (2, 3),
-                2 | 3 => (3, 4),
-                _ => {
-                    let f = (j - 1) / 3; // finger 1..=4
-                    let b = 2 + 3 * f;
-                    if (j - 1).is_multiple_of(3) {
-                        (b, b + 1)
-                    } else {
-                        (b + 1, b + 2)
-                    }
-                }
-            }
-        };
-        let icvl_pairs = std::array::from_fn(|j| {
-            let (a, b) = pair(j);
-            let (ca, cb) = (rest_centroids[a], rest_centroids[b]);
-            let d = cb - ca;
-            let t = (joints[j] - ca).dot(&d) / d.norm_squared().max(1e-6);
-            (a, b, t)
-        });
-        ModelGeometry {
-            model,
-            rest,
-            rest_centroids,
-            radius,
-            icvl_pairs,
-        }
-    }
-}
-
-/// The tracker. Owns the forest, the model, the world and every buffer (no allocation per
-/// frame once it has seen a frame, except when the hand-size search rebuilds the world).
+/// The tracker. Owns the forest (if any), the model, the world and every buffer (no allocation
+/// per frame once it has seen a frame, except when the hand-size search rebuilds the world).
 pub struct Tracker {
-    forest: Arc<Forest>,
+    forest: Option<Arc<Forest>>,
     base_model: HandModel,
     params: TrackerParams,
+    fit: ValidFitParams,
     geo: ModelGeometry,
     fitter: Fitter,
     extractor: Option<HandExtractor>,
@@ -316,10 +53,24 @@ impl Tracker {
         model: HandModel,
         params: ValidTrackerParams,
     ) -> Result<Tracker> {
-        let params = params.0;
+        Tracker::build(Some(forest.into()), model, params)
+    }
+
+    /// A tracker without a forest, for frames that come with their labels
+    /// ([`Tracker::track_labelled`]); [`Tracker::track`] then answers [`Error::NoForest`].
+    pub fn without_forest(model: HandModel, params: ValidTrackerParams) -> Result<Tracker> {
+        Tracker::build(None, model, params)
+    }
+
+    fn build(
+        forest: Option<Arc<Forest>>,
+        model: HandModel,
+        params: ValidTrackerParams,
+    ) -> Result<Tracker> {
+        let (params, fit) = params.into_parts();
         let scaled = scaled_model(&model, params.hand_scale)?;
         let geo = ModelGeometry::new(scaled);
-        let fitter = build_fitter(&geo.model, &params)?;
+        let fitter = build_fitter(&geo.model, &params.world, &fit)?;
         let extractor = match &params.extractor {
             Some(e) => Some(HandExtractor::new(e.check().map_err(|e| Error::Param {
                 name: "extractor",
@@ -328,8 +79,9 @@ impl Tracker {
             None => None,
         };
         Ok(Tracker {
-            forest: forest.into(),
+            forest,
             base_model: model,
+            fit,
             scale: params.hand_scale,
             scale_step: 0.08,
             params,
@@ -374,9 +126,9 @@ impl Tracker {
         *self.fitter.counts()
     }
 
-    /// The forest.
-    pub fn forest(&self) -> &Forest {
-        &self.forest
+    /// The forest, if the tracker has one.
+    pub fn forest(&self) -> Option<&Forest> {
+        self.forest.as_deref()
     }
 
     /// Labels of the last frame's voxels (bone, or 255 for none), in voxel order.
@@ -398,9 +150,10 @@ impl Tracker {
         self.fitter.world.stop();
     }
 
-    /// Tracks one frame, labelling the voxels with the forest.
+    /// Tracks one frame, labelling the voxels with the forest ([`Error::NoForest`] without one).
     pub fn track(&mut self, frame: &DepthFrame) -> Result<TrackedHand> {
-        self.track_impl(frame, Labels::Forest)
+        let forest = self.forest.clone().ok_or(Error::NoForest)?;
+        self.track_impl(frame, Labels::Forest(&forest))
     }
 
     /// Tracks one frame with given per-pixel labels instead of the forest's (an oracle, e.g.
@@ -434,7 +187,6 @@ impl Tracker {
         }
         let Tracker {
             extractor,
-            forest,
             dist,
             points,
             labels,
@@ -460,7 +212,7 @@ impl Tracker {
         weights.clear();
         let t1 = Instant::now();
         match source {
-            Labels::Forest => {
+            Labels::Forest(forest) => {
                 let c = forest.num_classes();
                 dist.resize(hand.pixels.len() * c, 0.0);
                 forest.predict_pixels(hand.masked_depth, hand.pixels, dist);
@@ -523,7 +275,7 @@ impl Tracker {
     fn no_hand(&mut self, rejection: Option<Rejection>, t: Duration) -> TrackedHand {
         let mut out = match &self.last {
             Some(l) => l.clone(),
-            None => self.output(&self.geo.rest.clone(), FitError::default(), 0, None),
+            None => self.output(&self.geo.rest.clone(), FitResidual::default(), 0, None),
         };
         out.status = Status::NoHand;
         out.rejection = rejection;
@@ -600,7 +352,7 @@ impl Tracker {
         if method == Method::ForestOnly {
             return Ok(self.forest_only(frame));
         }
-        let fp = self.params.fit.clone();
+        let fp = self.fit.get().clone();
         let mut status = Status::Tracked;
         let mut steps = 0;
         if !self.initialised {
@@ -633,12 +385,12 @@ impl Tracker {
             fp.init_iterations
         };
         steps += self.fitter.converge(iters, Some(masked), &self.geo.radius);
-        let mut err = self.fitter.fit_error(&self.geo.model, Some(masked));
+        let mut err = self.fitter.residual(&self.geo.model, Some(masked));
 
         // Recovery: a poor fit tries the labels' placement and keeps whichever explains more.
         if method == Method::Combined
             && status == Status::Tracked
-            && err.total > self.params.recover_error_mm
+            && err.total > self.params.recover_residual_mm
             && let Some(start) = self.aligned_rest()
         {
             let kept = self.fitter.world.bone_poses();
@@ -646,7 +398,7 @@ impl Tracker {
             steps += self
                 .fitter
                 .converge(fp.init_iterations, Some(masked), &self.geo.radius);
-            let e2 = self.fitter.fit_error(&self.geo.model, Some(masked));
+            let e2 = self.fitter.residual(&self.geo.model, Some(masked));
             if e2.total < err.total {
                 err = e2;
                 status = Status::Recovered;
@@ -669,7 +421,7 @@ impl Tracker {
     /// The online hand-size estimate: on some frames, the model at a slightly smaller and a
     /// slightly larger scale is posed like the current fit, converged on the same constraints,
     /// and kept if its fit error is lower.
-    fn search_scale(&mut self, masked: &DepthFrame, err: &mut FitError) -> Result<()> {
+    fn search_scale(&mut self, masked: &DepthFrame, err: &mut FitResidual) -> Result<()> {
         let n = self.frames_since_init;
         let calibrating = n < self.params.calibration_frames;
         let due = if calibrating {
@@ -687,21 +439,21 @@ impl Tracker {
             .model
             .pose_from_bone_poses(&self.fitter.world.bone_poses());
         let (lo, hi) = self.params.scale_range;
-        let mut best: Option<(f32, FitError, ModelGeometry, Fitter)> = None;
+        let mut best: Option<(f32, FitResidual, ModelGeometry, Fitter)> = None;
         for s in [self.scale * (1.0 - step), self.scale * (1.0 + step)] {
             if s < lo || s > hi {
                 continue;
             }
             let geo = ModelGeometry::new(scaled_model(&self.base_model, s)?);
-            let mut f = build_fitter(&geo.model, &self.params)?;
+            let mut f = build_fitter(&geo.model, &self.params.world, &self.fit)?;
             f.world.set_bone_poses(&geo.model.bone_poses(&pose));
             f.set_points(&self.points, &self.labels, &self.weights, Binding::Labelled);
             f.converge(
-                self.params.fit.init_iterations / 2,
+                self.fit.get().init_iterations / 2,
                 Some(masked),
                 &geo.radius,
             );
-            let e = f.fit_error(&geo.model, Some(masked));
+            let e = f.residual(&geo.model, Some(masked));
             if best.as_ref().is_none_or(|b| e.total < b.1.total) {
                 best = Some((s, e, geo, f));
             }
@@ -731,7 +483,7 @@ impl Tracker {
             let (a, b, t) = self.geo.icvl_pairs[j];
             c[a] + (c[b] - c[a]) * t
         });
-        let mut out = self.output(&placed, FitError::default(), 0, Some(frame));
+        let mut out = self.output(&placed, FitResidual::default(), 0, Some(frame));
         out.centroids = c;
         out.joints = joints;
         out.joints_uvd = joints.map(|p| frame.intrinsics.xyz_to_uvd(&p));
@@ -742,7 +494,7 @@ impl Tracker {
     fn output(
         &self,
         poses: &[Isometry3<f32>; BODIES],
-        fit_error: FitError,
+        residual: FitResidual,
         steps: usize,
         frame: Option<&DepthFrame>,
     ) -> TrackedHand {
@@ -760,7 +512,7 @@ impl Tracker {
             centroids: model.bone_centroids(poses),
             joints,
             joints_uvd,
-            fit_error,
+            residual,
             scale: self.scale,
             voxels: 0,
             constraints: 0,
@@ -770,37 +522,8 @@ impl Tracker {
     }
 }
 
-fn scaled_model(model: &HandModel, s: f32) -> Result<HandModel> {
-    if (s - 1.0).abs() < 1e-6 {
-        return Ok(model.clone());
-    }
-    model
-        .scaled(s, s)
-        .map_err(|e| Error::Model(format!("scaling the hand by {s}: {e}")))
-}
-
-fn build_fitter(model: &HandModel, params: &TrackerParams) -> Result<Fitter> {
-    let world = HandWorld::new(&HandSpec::from_model(model), &params.world)?;
-    Ok(Fitter::new(world, params.fit.clone()))
-}
-
-/// An empty forest (no trees, 18 classes) for trackers fed with given labels only
-/// ([`Tracker::track_labelled`]) or running [`Method::ModelOnly`] after an oracle start.
-pub fn tracker_without_forest() -> Forest {
-    Forest {
-        header: handpose_forest::Header {
-            num_classes: BODIES + 1,
-            background: Some(BODIES as u8),
-            class_names: Vec::new(),
-            params: handpose_forest::ForestParams::ci(),
-            data: handpose_forest::DataDescription {
-                description: "none: labels are given with each frame".into(),
-                frames: 0,
-                images: 0,
-                samples_per_tree: Vec::new(),
-            },
-            background_mm: handpose_forest::BACKGROUND_MM,
-        },
-        trees: Vec::new(),
-    }
+/// A fitter in a fresh world of `model`.
+fn build_fitter(model: &HandModel, world: &WorldParams, fit: &ValidFitParams) -> Result<Fitter> {
+    let world = HandWorld::new(&HandSpec::from_model(model), world)?;
+    Ok(Fitter::new(world, fit.clone()))
 }

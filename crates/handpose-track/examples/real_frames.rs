@@ -1,7 +1,7 @@
 //! The tracker on the real frames in `shared/data`: the NYU test frame 1 against its ground
 //! truth (NYU's 14 joints), the 20 SR305 frames and the BigHand frame (fit error only).
 //!
-//! `cargo run --release -p handpose-fit --example real_frames -- FOREST`
+//! `cargo run --release -p handpose-track --example real_frames -- FOREST`
 //!
 //! The forest was trained on 320×240 frames through ICVL's intrinsics (f ≈ 241 px); the 640×480
 //! frames are halved (f ≈ 238–294 px) so that its pixel offsets mean about the same. The
@@ -9,11 +9,15 @@
 
 use handpose_depth::io::{read_depth_png, read_nyu_png};
 use handpose_depth::{Dataset, DepthFrame, Intrinsics, YAxis};
-use handpose_fit::{Forest, Status, Tracker, TrackerParams};
+use handpose_forest::Forest;
 use handpose_model::HandModel;
+use handpose_track::{Status, Tracker, TrackerParams};
 use std::sync::Arc;
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
+/// `rel` in the data folder, as handpose-testdata finds it at run time.
+fn data(rel: &str) -> std::path::PathBuf {
+    handpose_testdata::default_data_dir().join(rel)
+}
 
 fn halve(f: &DepthFrame) -> DepthFrame {
     if std::env::var("FULL").is_ok() {
@@ -22,7 +26,7 @@ fn halve(f: &DepthFrame) -> DepthFrame {
     f.downsampled(2)
 }
 
-fn converge(t: &mut Tracker, f: &DepthFrame, frames: usize) -> handpose_fit::TrackedHand {
+fn converge(t: &mut Tracker, f: &DepthFrame, frames: usize) -> handpose_track::TrackedHand {
     t.reset();
     let mut out = t.track(f).expect("readable frame");
     for _ in 1..frames {
@@ -47,10 +51,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // NYU frame 1 and the first ground-truth line.
     let k = down(Intrinsics::NYU);
-    let nyu = read_nyu_png(format!("{DATA}/nyu/frames/depth_1_0000001.png"), &k)?;
-    let gt_line = std::fs::read_to_string(format!(
-        "{DATA}/nyu/groundtruth/nyu_test_groundtruth_label.txt"
-    ))?;
+    let nyu = read_nyu_png(data("nyu/frames/depth_1_0000001.png"), &k)?;
+    let gt_line = std::fs::read_to_string(data("nyu/groundtruth/nyu_test_groundtruth_label.txt"))?;
     let nums: Vec<f32> = gt_line
         .lines()
         .next()
@@ -78,7 +80,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             e.iter().sum::<f32>() / e.len() as f32,
             e.iter().cloned().fold(0.0, f32::max),
             e.len(),
-            out.fit_error.total,
+            out.residual.total,
             out.scale,
             out.voxels
         );
@@ -86,7 +88,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // The SR305 frames and the BigHand frame: no ground truth here, the fit error says how
     // well the model explains the cloud.
-    let mut sr: Vec<_> = std::fs::read_dir(format!("{DATA}/sr305_ondris"))?
+    let mut sr: Vec<_> = std::fs::read_dir(data("sr305_ondris"))?
         .flatten()
         .filter(|e| e.path().is_dir())
         .flat_map(|d| std::fs::read_dir(d.path()).into_iter().flatten().flatten())
@@ -104,7 +106,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             none += 1;
             why = why.or(out.rejection);
         } else {
-            errs.push(out.fit_error.total);
+            errs.push(out.residual.total);
         }
     }
     println!(
@@ -115,13 +117,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         errs.iter().sum::<f32>() / errs.len().max(1) as f32
     );
     let bh = read_depth_png(
-        format!("{DATA}/hands2017/image_D00000030.png"),
+        data("hands2017/image_D00000030.png"),
         &down(Intrinsics::BIGHAND),
     )?;
     let out = converge(&mut t, &halve(&bh), 10);
     println!(
         "BigHand frame: {:?}, fit error {:.1} mm, scale {:.2}",
-        out.status, out.fit_error.total, out.scale
+        out.status, out.residual.total, out.scale
     );
     Ok(())
 }
