@@ -41,6 +41,33 @@ pub enum MethodArg {
     Forest,
     /// Model only (Melax): nearest-body binding, no forest after the start.
     Model,
+    /// Forest labels guide a joint-space Levenberg–Marquardt fit (beyond the paper).
+    Refined,
+    /// The refined fit on the frames' own label images (`Labels/<seq>/`): a perfect forest,
+    /// the fit alone.
+    Oracle,
+    /// The paper's rigid-body fit on the frames' own label images.
+    OracleCombined,
+}
+
+impl MethodArg {
+    /// The tracker's method and whether its labels come from the frames (an oracle).
+    pub fn estimator(self) -> (Method, bool) {
+        match self {
+            MethodArg::Oracle => (Method::Refined, true),
+            MethodArg::OracleCombined => (Method::Combined, true),
+            m => (m.into(), false),
+        }
+    }
+
+    /// The name reports and prediction files use.
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodArg::Oracle => "oracle",
+            MethodArg::OracleCombined => "oracle-combined",
+            m => Method::from(m).name(),
+        }
+    }
 }
 
 impl From<MethodArg> for Method {
@@ -49,6 +76,10 @@ impl From<MethodArg> for Method {
             MethodArg::Combined => Method::Combined,
             MethodArg::Forest => Method::ForestOnly,
             MethodArg::Model => Method::ModelOnly,
+            MethodArg::Refined => Method::Refined,
+            // Oracle runs fit like their methods; the label source is `estimator`'s business.
+            MethodArg::Oracle => Method::Refined,
+            MethodArg::OracleCombined => Method::Combined,
         }
     }
 }

@@ -8,6 +8,7 @@ use handpose::depth::labels::{JointFrame, write_joint_file};
 use handpose::depth::{Dataset, IcvlSequence, Intrinsics, LabelledSource};
 use handpose::eval::{FrameRange, JointFormat, JointSequence, Scored, plot};
 use handpose::forest::Forest;
+use handpose::model::HandDimensions;
 use handpose::synth::dataset::Manifest;
 use handpose::track::Method;
 use handpose_experiment::published::published_beside;
@@ -55,12 +56,21 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Fix the model's scale (1 = the mean adult hand) instead of estimating it.
+    #[arg(long, conflicts_with = "hand_length")]
+    pub hand_scale: Option<f32>,
+    /// Fix the hand's length (wrist crease to middle fingertip, mm; the mean adult hand is
+    /// 189 mm) instead of estimating it.
+    #[arg(long)]
+    pub hand_length: Option<f32>,
 }
 
 /// One method's run (its score and what the tracker did) and where its predictions went.
 struct Run {
     run: MethodRun,
     pred_file: Option<PathBuf>,
+    /// The method's name as the command line gives it (`oracle` is the refined fit's).
+    name: &'static str,
 }
 
 /// Runs `eval`.
@@ -85,9 +95,17 @@ pub fn run(args: Args) -> Result<()> {
         seq.resolve(i)
             .with_context(|| format!("frame {i} of {}", args.labels.display()))?;
     }
-    let setup = TrackerSetup::new(
+    let mut setup = TrackerSetup::new(
         Forest::load(&args.forest).with_context(|| format!("loading {}", args.forest.display()))?,
     );
+    let fixed_scale = args
+        .hand_scale
+        .or(args.hand_length.map(|l| l / HandDimensions::MEAN.length));
+    if let Some(s) = fixed_scale {
+        setup.params.hand_scale = s;
+        setup.params.estimate_scale = false;
+        setup.params.refine.estimate_scale = false;
+    }
     let entries: Vec<JointFrame> = seq.entries()[range.clone()].to_vec();
     let gt =
         JointSequence::from_frames(&args.labels, entries.clone(), &intrinsics, JointFormat::Uvd);
@@ -95,12 +113,17 @@ pub fn run(args: Args) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     let mut runs = Vec::new();
     for &m in &args.method {
-        let method: Method = m.into();
-        let mut run = pool.install(|| track(&args, &seq, range.clone(), &gt, &setup, method))?;
+        let (method, oracle) = m.estimator();
+        let setup = TrackerSetup {
+            oracle,
+            ..setup.clone()
+        };
+        let mut run =
+            pool.install(|| track(&args, &seq, range.clone(), &gt, &setup, method, m.name()))?;
         let pred_file = match &args.pred_out {
             Some(p) => {
                 let path = if args.method.len() > 1 {
-                    with_suffix(p, method.name())
+                    with_suffix(p, m.name())
                 } else {
                     p.clone()
                 };
@@ -114,7 +137,7 @@ pub fn run(args: Args) -> Result<()> {
             }
             None => None,
         };
-        let name = format!("ours ({})", method.name());
+        let name = format!("ours ({})", m.name());
         let summary = &mut run.scored.summary;
         summary.file = pred_file
             .as_ref()
@@ -123,14 +146,18 @@ pub fn run(args: Args) -> Result<()> {
         // Frame numbers in the summary refer to the labels file.
         summary.first_frame = range.start;
         summary.worst_frame.0 += range.start;
-        runs.push(Run { run, pred_file });
+        runs.push(Run {
+            run,
+            pred_file,
+            name: m.name(),
+        });
     }
     for r in &runs {
         let st = &r.run.stats;
         if args.json {
             let mut v = serde_json::to_value(&r.run.scored.summary)?;
             let o = v.as_object_mut().expect("a summary is an object");
-            o.insert("method".into(), r.run.method.name().into());
+            o.insert("method".into(), r.name.into());
             o.insert("fps".into(), st.fps().into());
             let ms = st.ms_per_stage();
             o.insert(
@@ -229,6 +256,7 @@ fn track(
     gt: &JointSequence,
     setup: &TrackerSetup,
     method: Method,
+    name: &str,
 ) -> Result<MethodRun> {
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -239,7 +267,7 @@ fn track(
         ProgressStyle::with_template("{prefix:>14} [{bar:40}] {pos}/{len} {per_sec} eta {eta}")?
             .progress_chars("=> "),
     );
-    bar.set_prefix(method.name());
+    bar.set_prefix(name.to_string());
     let frames = labelled_frames(|i| seq.load(i), range);
     let run = run_method(
         setup,

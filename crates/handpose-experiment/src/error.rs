@@ -29,6 +29,9 @@ pub enum Error {
     /// A picture could not be written.
     #[error(transparent)]
     Image(#[from] image::ImageError),
+    /// An oracle run met a frame without its label image.
+    #[error("the frame has no label image, which the oracle labels come from (Labels/<seq>/)")]
+    NoLabels,
     /// A frame of a run could not be read.
     #[error("frame {frame}")]
     Frame {

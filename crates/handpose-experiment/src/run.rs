@@ -58,6 +58,9 @@ pub struct TrackerSetup {
     pub model: HandModel,
     /// The tracker's settings.
     pub params: TrackerParams,
+    /// Label the voxels from each frame's own label image instead of the forest (a perfect
+    /// forest): measures the fit alone.
+    pub oracle: bool,
 }
 
 impl TrackerSetup {
@@ -67,6 +70,7 @@ impl TrackerSetup {
             forest: forest.into(),
             model: HandModel::mean(),
             params: TrackerParams::default(),
+            oracle: false,
         }
     }
 
@@ -85,14 +89,14 @@ impl TrackerSetup {
 /// labels, say) take it from the frame here.
 fn track_frame<F: TestFrame>(
     tracker: &mut Tracker,
-    method: Method,
+    oracle: bool,
     frame: &F,
 ) -> Result<TrackedHand> {
-    Ok(match method {
-        Method::Combined | Method::ForestOnly | Method::ModelOnly => {
-            tracker.track(frame.depth())?
-        }
-    })
+    if oracle {
+        let labels = frame.labels().ok_or(Error::NoLabels)?;
+        return Ok(tracker.track_labelled(frame.depth(), labels)?);
+    }
+    Ok(tracker.track(frame.depth())?)
 }
 
 /// Per-frame accounting of a tracker run: time in `track` alone, time per stage, frames without
@@ -193,7 +197,7 @@ where
         for frame in sequence {
             let frame = frame?;
             let t = Instant::now();
-            let hand = track_frame(&mut tracker, method, &frame)?;
+            let hand = track_frame(&mut tracker, setup.oracle, &frame)?;
             stats.add(t.elapsed(), &hand);
             let name = truth.names.get(predictions.len()).cloned().flatten();
             predictions.push(JointFrame {

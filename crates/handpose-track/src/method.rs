@@ -1,4 +1,5 @@
-//! Which estimator the tracker runs: the paper's combined method or one of its two baselines.
+//! Which estimator the tracker runs: the paper's combined method, one of its two baselines, or
+//! the joint-space refinement.
 
 /// Which estimator the tracker runs; all three share the segmentation and the machinery.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -9,11 +10,19 @@ pub enum Method {
     ForestOnly,
     /// Model only (Melax): each voxel bound to its nearest body, no forest after the start.
     ModelOnly,
+    /// Beyond the paper: the forest's labels guide a joint-space Levenberg–Marquardt fit of
+    /// the pose ([`handpose_fit::refine`]) instead of the rigid-body simulation.
+    Refined,
 }
 
 impl Method {
-    /// All three, paper first.
-    pub const ALL: [Method; 3] = [Method::Combined, Method::ForestOnly, Method::ModelOnly];
+    /// All four: the paper's, its two halves, and the refinement.
+    pub const ALL: [Method; 4] = [
+        Method::Combined,
+        Method::ForestOnly,
+        Method::ModelOnly,
+        Method::Refined,
+    ];
 
     /// Lower-case name.
     pub fn name(self) -> &'static str {
@@ -21,6 +30,7 @@ impl Method {
             Method::Combined => "combined",
             Method::ForestOnly => "forest-only",
             Method::ModelOnly => "model-only",
+            Method::Refined => "refined",
         }
     }
 }

@@ -2,6 +2,7 @@
 
 use crate::method::Method;
 use crate::{Error, Result};
+use handpose_fit::refine::{RefineParams, ValidRefineParams};
 use handpose_fit::{FitParams, ValidFitParams, WorldParams};
 use handpose_voxel::ExtractorParams;
 
@@ -14,6 +15,8 @@ pub struct TrackerParams {
     pub fit: FitParams,
     /// The simulation.
     pub world: WorldParams,
+    /// The joint-space refinement ([`Method::Refined`]).
+    pub refine: RefineParams,
     /// Segmentation; `None` picks `ExtractorParams::for_size` of the first frame.
     pub extractor: Option<ExtractorParams>,
     /// Scale of the model (1 = the model as given): the user's hand size when known, else the
@@ -42,6 +45,7 @@ impl Default for TrackerParams {
             method: Method::Combined,
             fit: FitParams::default(),
             world: WorldParams::default(),
+            refine: RefineParams::default(),
             extractor: None,
             hand_scale: 1.0,
             estimate_scale: true,
@@ -66,6 +70,7 @@ impl TrackerParams {
     pub fn check(self) -> Result<ValidTrackerParams> {
         let bad = |name: &'static str, message: String| Err(Error::Param { name, message });
         let fit = self.fit.clone().check()?;
+        let refine = self.refine.clone().check()?;
         let pos = |x: f32| x.is_finite() && x > 0.0;
         for (name, x) in [
             ("world.dt", self.world.dt),
@@ -93,7 +98,11 @@ impl TrackerParams {
                 message: e.to_string(),
             })?;
         }
-        Ok(ValidTrackerParams { params: self, fit })
+        Ok(ValidTrackerParams {
+            params: self,
+            fit,
+            refine,
+        })
     }
 }
 
@@ -102,6 +111,7 @@ impl TrackerParams {
 pub struct ValidTrackerParams {
     params: TrackerParams,
     fit: ValidFitParams,
+    refine: ValidRefineParams,
 }
 
 impl ValidTrackerParams {
@@ -110,7 +120,7 @@ impl ValidTrackerParams {
         &self.params
     }
 
-    pub(crate) fn into_parts(self) -> (TrackerParams, ValidFitParams) {
-        (self.params, self.fit)
+    pub(crate) fn into_parts(self) -> (TrackerParams, ValidFitParams, ValidRefineParams) {
+        (self.params, self.fit, self.refine)
     }
 }

@@ -10,6 +10,7 @@ use handpose_fit::{
     BODIES, Binding, FitResidual, Fitter, HandSpec, HandWorld, ValidFitParams, WorldParams, kabsch,
 };
 use handpose_forest::Forest;
+use handpose_fit::refine::{Observation, Refiner};
 use handpose_model::{Bone, HandModel, HandPose};
 use handpose_voxel::{ExtractorParams, HandExtractor, Hint, Rejection};
 use nalgebra::{Isometry3, Point3};
@@ -31,6 +32,7 @@ pub struct Tracker {
     fit: ValidFitParams,
     geo: ModelGeometry,
     fitter: Fitter,
+    refiner: Refiner,
     extractor: Option<HandExtractor>,
     dist: Vec<f32>,
     points: Vec<Point3<f32>>,
@@ -67,10 +69,11 @@ impl Tracker {
         model: HandModel,
         params: ValidTrackerParams,
     ) -> Result<Tracker> {
-        let (params, fit) = params.into_parts();
+        let (params, fit, refine) = params.into_parts();
         let scaled = scaled_model(&model, params.hand_scale)?;
         let geo = ModelGeometry::new(scaled);
         let fitter = build_fitter(&geo.model, &params.world, &fit)?;
+        let refiner = Refiner::new(geo.model.clone(), refine)?;
         let extractor = match &params.extractor {
             Some(e) => Some(HandExtractor::new(e.check().map_err(|e| Error::Param {
                 name: "extractor",
@@ -87,6 +90,7 @@ impl Tracker {
             params,
             geo,
             fitter,
+            refiner,
             extractor,
             dist: Vec::new(),
             points: Vec::new(),
@@ -148,6 +152,7 @@ impl Tracker {
         self.hint = None;
         self.last = None;
         self.fitter.world.stop();
+        self.refiner.reset(1.0);
     }
 
     /// Tracks one frame, labelling the voxels with the forest ([`Error::NoForest`] without one).
@@ -352,6 +357,9 @@ impl Tracker {
         if method == Method::ForestOnly {
             return Ok(self.forest_only(frame));
         }
+        if method == Method::Refined {
+            return Ok(self.refined(frame, masked));
+        }
         let fp = self.fit.get().clone();
         let mut status = Status::Tracked;
         let mut steps = 0;
@@ -489,6 +497,66 @@ impl Tracker {
         out.joints_uvd = joints.map(|p| frame.intrinsics.xyz_to_uvd(&p));
         out.status = Status::Tracked;
         out
+    }
+
+    /// The joint-space refinement's frame: a fresh start when not initialised, else tracking
+    /// (which may recover by itself); the fitted palm centres the next frame's hand sphere,
+    /// which the segmentation's own centre, drawn down the forearm, would not.
+    fn refined(&mut self, frame: &DepthFrame, masked: &DepthFrame) -> TrackedHand {
+        let obs = Observation {
+            points: &self.points,
+            labels: &self.labels,
+            weights: &self.weights,
+            masked: Some(masked),
+        };
+        let (report, status) = if self.initialised {
+            let r = self.refiner.track(&obs);
+            let status = if r.initialised {
+                Status::Recovered
+            } else {
+                Status::Tracked
+            };
+            (r, status)
+        } else {
+            let Some(r) = self.refiner.initialise(&obs) else {
+                return self.no_hand(None, Duration::ZERO);
+            };
+            self.initialised = true;
+            self.frames_since_init = 0;
+            (r, Status::Initialised)
+        };
+        self.frames_since_init += 1;
+        let s = self.refiner.scale();
+        let model = &self.geo.model;
+        let poses = self.refiner.bone_poses();
+        let palm = Bone::Palm.index();
+        self.hint = Some(poses[palm] * (model.bones[palm].centroid * s));
+        let mut joints = [Point3::origin(); 16];
+        for (j, p) in joints
+            .iter_mut()
+            .zip(self.refiner.joints(handpose_depth::Dataset::Icvl))
+        {
+            *j = p;
+        }
+        TrackedHand {
+            status,
+            rejection: None,
+            bone_poses: poses,
+            pose: self.refiner.pose(),
+            centroids: std::array::from_fn(|b| poses[b] * (model.bones[b].centroid * s)),
+            joints,
+            joints_uvd: joints.map(|p| frame.intrinsics.xyz_to_uvd(&p)),
+            residual: FitResidual {
+                mean_distance: report.data_rms_mm,
+                total: report.data_rms_mm,
+                ..FitResidual::default()
+            },
+            scale: self.scale * s,
+            voxels: 0,
+            constraints: self.labels.iter().filter(|&&l| (l as usize) < BODIES).count(),
+            steps: report.steps,
+            timings: StageTimings::default(),
+        }
     }
 
     fn output(
