@@ -36,6 +36,11 @@ pub struct Args {
     /// Nearest and farthest palm depth, mm, as NEAR,FAR.
     #[arg(long, default_value = "250,450")]
     pub depth_range: String,
+    /// ICVL-like poses: the palm towards the camera, pitch and yaw within 30 degrees (the
+    /// experiments' test and training poses; the default range also shows the back of the
+    /// hand and turns it further).
+    #[arg(long)]
+    pub icvl_poses: bool,
 }
 
 fn pair<T: std::str::FromStr>(s: &str, sep: char, what: &str) -> Result<(T, T)> {
@@ -55,6 +60,9 @@ fn pair<T: std::str::FromStr>(s: &str, sep: char, what: &str) -> Result<(T, T)> 
 pub fn run(a: Args) -> Result<()> {
     let (w, h): (u32, u32) = pair(&a.size, 'x', "--size")?;
     let mut params = SynthParams::icvl(a.seed, a.seqs, a.frames).with_size(w, h);
+    if a.icvl_poses {
+        params.pose = handpose_experiment::icvl_like_poses();
+    }
     params.pose.depth_range_mm = pair(&a.depth_range, ',', "--depth-range")?;
     if a.no_noise {
         params.sensor = SensorParams::clean();

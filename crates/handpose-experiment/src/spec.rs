@@ -94,11 +94,12 @@ impl ExperimentSpec {
 
     /// The checked synthetic parameters of the held-out test sequences.
     pub fn test_config(&self) -> Result<ValidSynthParams> {
-        Ok(handpose_synth::dataset::SynthParams::icvl(
+        let mut p = handpose_synth::dataset::SynthParams::icvl(
             self.test_seed,
             self.test_sequences,
             self.test_frames,
-        )
-        .check()?)
+        );
+        p.pose = self.pose;
+        Ok(p.check()?)
     }
 }
