@@ -75,6 +75,7 @@ fn obs(c: &Cloud) -> Observation<'_> {
         points: &c.points,
         labels: &c.labels,
         weights: &c.weights,
+        alternatives: &[],
         masked: Some(&c.masked),
     }
 }

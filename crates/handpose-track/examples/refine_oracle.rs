@@ -110,6 +110,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 points: hand.points,
                 labels: &labels,
                 weights: &weights,
+                alternatives: &[],
                 masked: Some(hand.masked_depth),
             };
             let t = Instant::now();

@@ -38,6 +38,8 @@ pub struct Tracker {
     points: Vec<Point3<f32>>,
     labels: Vec<u8>,
     weights: Vec<f32>,
+    /// Each voxel's runner-up bone (or none), for the refined fit.
+    alternatives: Vec<u8>,
     label_centroids: [Option<(Point3<f32>, f32)>; BODIES],
     initialised: bool,
     frames_since_init: usize,
@@ -96,6 +98,7 @@ impl Tracker {
             points: Vec::new(),
             labels: Vec::new(),
             weights: Vec::new(),
+            alternatives: Vec::new(),
             label_centroids: [None; BODIES],
             initialised: false,
             frames_since_init: 0,
@@ -196,6 +199,7 @@ impl Tracker {
             points,
             labels,
             weights,
+            alternatives,
             hint,
             masked,
             ..
@@ -215,6 +219,7 @@ impl Tracker {
         points.extend_from_slice(hand.points);
         labels.clear();
         weights.clear();
+        alternatives.clear();
         let t1 = Instant::now();
         match source {
             Labels::Forest(forest) => {
@@ -225,6 +230,13 @@ impl Tracker {
                     let (best, p) = d.iter().enumerate().fold((0usize, f32::MIN), |b, (i, &x)| {
                         if x > b.1 { (i, x) } else { b }
                     });
+                    // The runner-up bone, when the forest is nearly as sure of it: the refined
+                    // fit lets the geometry choose between the two.
+                    let (second, p2) = d.iter().enumerate().fold((0usize, f32::MIN), |b, (i, &x)| {
+                        if i != best && x > b.1 { (i, x) } else { b }
+                    });
+                    let alt = second < BODIES && p2 >= 0.5 * p && p2 > 0.0;
+                    alternatives.push(if alt { second as u8 } else { LabelImage::NONE });
                     if best < BODIES && p > 0.0 {
                         labels.push(best as u8);
                         weights.push(p);
@@ -240,6 +252,7 @@ impl Tracker {
                     let ok = (l as usize) < BODIES;
                     labels.push(if ok { l } else { LabelImage::NONE });
                     weights.push(if ok { 1.0 } else { 0.0 });
+                    alternatives.push(LabelImage::NONE);
                 }
             }
         }
@@ -507,6 +520,7 @@ impl Tracker {
             points: &self.points,
             labels: &self.labels,
             weights: &self.weights,
+            alternatives: &self.alternatives,
             masked: Some(masked),
         };
         let (report, status) = if self.initialised {

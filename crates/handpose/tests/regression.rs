@@ -21,6 +21,9 @@ struct Fixture {
     combined: Bounds,
     forest_only: Bounds,
     model_only: Bounds,
+    refined: Bounds,
+    /// The refined fit on the renderer's own labels (a perfect forest): the fit alone.
+    oracle: Bounds,
 }
 
 #[test]
@@ -45,11 +48,17 @@ fn tracker_meets_the_recorded_synthetic_figures() {
     let k = test.params().intrinsics;
     let truth = synthetic_truth(&sequences, &k);
     let mut means = Vec::new();
-    for (method, bounds) in [
-        (Method::Combined, &fixture.combined),
-        (Method::ForestOnly, &fixture.forest_only),
-        (Method::ModelOnly, &fixture.model_only),
+    for (name, method, oracle, bounds) in [
+        ("combined", Method::Combined, false, &fixture.combined),
+        ("forest-only", Method::ForestOnly, false, &fixture.forest_only),
+        ("model-only", Method::ModelOnly, false, &fixture.model_only),
+        ("refined", Method::Refined, false, &fixture.refined),
+        ("oracle", Method::Refined, true, &fixture.oracle),
     ] {
+        let setup = TrackerSetup {
+            oracle,
+            ..setup.clone()
+        };
         let run = run_method(
             &setup,
             method,
@@ -62,9 +71,8 @@ fn tracker_meets_the_recorded_synthetic_figures() {
         .unwrap();
         let s = &run.scored.summary;
         eprintln!(
-            "{}: mean {:.2} mm, {:.1} % of frames within 40 mm (worst joint), {:.1} % (mean), \
+            "{name}: mean {:.2} mm, {:.1} % of frames within 40 mm (worst joint), {:.1} % (mean), \
              {} no-hand, {} inits, scale {:.3}",
-            method.name(),
             s.mean_error_mm,
             100.0 * s.frames_within_40mm,
             100.0 * s.frames_mean_within_40mm,
@@ -74,22 +82,19 @@ fn tracker_meets_the_recorded_synthetic_figures() {
         );
         assert!(
             s.mean_error_mm <= bounds.max_mean_error_mm,
-            "{}: mean joint error {:.2} mm is above the recorded {:.2} mm",
-            method.name(),
+            "{name}: mean joint error {:.2} mm is above the recorded {:.2} mm",
             s.mean_error_mm,
             bounds.max_mean_error_mm
         );
         assert!(
             s.frames_within_40mm >= bounds.min_frames_within_40mm,
-            "{}: {:.3} of frames within 40 mm is below the recorded {:.3}",
-            method.name(),
+            "{name}: {:.3} of frames within 40 mm is below the recorded {:.3}",
             s.frames_within_40mm,
             bounds.min_frames_within_40mm
         );
         assert!(
             s.frames_mean_within_40mm >= bounds.min_frames_mean_within_40mm,
-            "{}: {:.3} of frames with mean error within 40 mm is below the recorded {:.3}",
-            method.name(),
+            "{name}: {:.3} of frames with mean error within 40 mm is below the recorded {:.3}",
             s.frames_mean_within_40mm,
             bounds.min_frames_mean_within_40mm
         );

@@ -99,11 +99,15 @@ impl Default for RefineParams {
         RefineParams {
             iterations: 8,
             init_iterations: 30,
-            huber_mm: 5.0,
+            // 10 rather than 5: measured on held-out sequences with the demo's forest, 25.9
+            // against 28.3 mm (a forest's labels put many points a finger's width off).
+            huber_mm: 10.0,
             forearm_weight: 0.3,
             points_per_bone: 24,
             centroid_weight: 4.0,
-            centroid_tracking_weight: 1.0,
+            // Off while tracking: with a forest's labels the centroids are biased by the
+            // mislabelled points (24.6 against 25.9 mm on the held-out sequences).
+            centroid_tracking_weight: 0.0,
             centroid_slack_mm: 10.0,
             silhouette_weight: 2.0,
             free_space_weight: 2.0,
@@ -115,7 +119,9 @@ impl Default for RefineParams {
             },
             damping: 1e-3,
             settle: 0.2,
-            momentum: 0.5,
+            // None: carried on from noisy fits, the motion amplified the forest's noise until the
+            // track diverged (79 mm against 28 mm on the held-out sequences; 0.2 gave 35 mm).
+            momentum: 0.0,
             recover_rms_mm: 3.0,
             recover_ratio: 1.8,
             estimate_scale: false,
@@ -201,6 +207,10 @@ pub struct Observation<'a> {
     pub labels: &'a [u8],
     /// Each point's confidence in its label (the forest's probability; 1 for given labels).
     pub weights: &'a [f32],
+    /// Each point's runner-up bone (anything above 16 for none), or empty: the point is
+    /// matched to whichever of its two bones is nearer, so that the geometry decides between
+    /// neighbouring fingers the forest confuses.
+    pub alternatives: &'a [u8],
     /// The frame with every non-hand pixel 0 (its intrinsics are used), if any.
     pub masked: Option<&'a DepthFrame>,
 }
@@ -548,7 +558,13 @@ impl Refiner {
         // Everything happens in the space shrunk by the scale (see `PoseParams`).
         let scale = self.current.scale();
         let shrink = 1.0 / scale;
-        for ((x, &l), &w) in obs.points.iter().zip(obs.labels).zip(obs.weights) {
+        for (i, ((x, &l), &w)) in obs
+            .points
+            .iter()
+            .zip(obs.labels)
+            .zip(obs.weights)
+            .enumerate()
+        {
             let b = l as usize;
             if b >= Bone::COUNT || w <= 0.0 {
                 continue;
@@ -558,9 +574,18 @@ impl Refiner {
                 continue;
             }
             let x = x * shrink;
-            let Some(m) = self.planes.closest(b, &self.kin.poses[b], &x, &x.coords) else {
+            let Some(mut m) = self.planes.closest(b, &self.kin.poses[b], &x, &x.coords) else {
                 continue;
             };
+            let mut b = b;
+            if let Some(&alt) = obs.alternatives.get(i)
+                && (alt as usize) < Bone::COUNT
+                && let Some(m2) = self.planes.closest(alt as usize, &self.kin.poses[alt as usize], &x, &x.coords)
+                && m2.distance.abs() < m.distance.abs()
+            {
+                m = m2;
+                b = alt as usize;
+            }
             let e = -m.distance;
             sq += (e * e) as f64;
             n += 1;
@@ -710,6 +735,7 @@ mod tests {
             points: &pts,
             labels: &lab,
             weights: &w,
+            alternatives: &[],
             masked: Some(&depth),
         };
         let params = RefineParams {
