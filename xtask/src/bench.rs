@@ -1,7 +1,7 @@
 //! `cargo xtask bench`: per-stage and whole-pipeline throughput on a fixed synthetic sequence,
 //! on one core and on all cores over a batch of frames.
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use handpose::forest::Forest;
 use handpose::model::HandModel;
 use handpose::synth::dataset::SynthFrame;
@@ -24,6 +24,9 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// The estimator to time.
+    #[arg(long, value_enum, default_value = "combined")]
+    pub method: crate::cli::MethodArg,
 }
 
 /// Mean per-frame times of one pass.
@@ -31,20 +34,37 @@ struct Pass {
     fps: f64,
     stages_ms: [f64; 3],
     total_ms: f64,
+    /// The fit's time per frame, sorted (ms).
+    fit_ms: Vec<f64>,
+}
+
+impl Pass {
+    /// The fit's time at quantile `q` (0.5 the median).
+    fn fit_quantile(&self, q: f64) -> f64 {
+        let n = self.fit_ms.len();
+        if n == 0 {
+            return 0.0;
+        }
+        self.fit_ms[((n - 1) as f64 * q).round() as usize]
+    }
 }
 
 fn one_pass(tracker: &mut Tracker, frames: &[SynthFrame]) -> Result<Pass> {
     tracker.reset();
     let mut run = RunStats::default();
+    let mut fit_ms = Vec::with_capacity(frames.len());
     for f in frames {
         let t = Instant::now();
         let hand = tracker.track(&f.depth)?;
         run.add(t.elapsed(), &hand);
+        fit_ms.push(hand.timings.fit.as_secs_f64() * 1e3);
     }
+    fit_ms.sort_by(f64::total_cmp);
     Ok(Pass {
         fps: run.fps(),
         stages_ms: run.ms_per_stage(),
         total_ms: run.ms_per_frame(),
+        fit_ms,
     })
 }
 
@@ -66,7 +86,11 @@ pub fn run(args: Args) -> Result<()> {
     };
     let forest = Arc::new(forest);
     let frames = synthetic_sequence(&spec.test_config()?, 0)?;
-    let params = TrackerParams::default().check()?;
+    let (method, oracle) = args.method.estimator();
+    if oracle {
+        bail!("bench times the tracker on its forest's labels; --method oracle is for eval");
+    }
+    let params = TrackerParams::default().with_method(method).check()?;
     let model = HandModel::mean();
 
     // One core: a one-thread pool, a warm-up pass, then the measured pass.
@@ -93,6 +117,9 @@ pub fn run(args: Args) -> Result<()> {
     if args.json {
         let v = serde_json::json!({
             "frames": frames.len(),
+            "method": args.method.name(),
+            "fit_ms_median": one.fit_quantile(0.5),
+            "fit_ms_p95": one.fit_quantile(0.95),
             "fps_single_core": one.fps,
             "fps_all_cores": all_fps,
             "threads": threads,
@@ -106,16 +133,21 @@ pub fn run(args: Args) -> Result<()> {
         println!("{v}");
     } else {
         println!(
-            "{} frames of a fixed synthetic sequence (320x240, noise and background)",
-            frames.len()
+            "{} frames of a fixed synthetic sequence (320x240, noise and background), {}",
+            frames.len(),
+            args.method.name()
         );
         println!(
             "one core:  {:.0} fps, {:.3} ms per frame",
             one.fps, one.total_ms
         );
         println!(
-            "  segmentation + voxels {:.3} ms, forest {:.3} ms, fit {:.3} ms",
-            one.stages_ms[0], one.stages_ms[1], one.stages_ms[2]
+            "  segmentation + voxels {:.3} ms, forest {:.3} ms, fit {:.3} ms (median {:.3}, p95 {:.3})",
+            one.stages_ms[0],
+            one.stages_ms[1],
+            one.stages_ms[2],
+            one.fit_quantile(0.5),
+            one.fit_quantile(0.95)
         );
         println!("{threads} threads: {all_fps:.0} fps over the batch");
     }
