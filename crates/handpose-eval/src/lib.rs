@@ -22,6 +22,7 @@
 
 mod contour;
 mod error;
+mod font;
 mod joints;
 mod metrics;
 pub mod plot;

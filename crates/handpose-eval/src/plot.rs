@@ -2,8 +2,9 @@
 //! the per-frame error with its cumulative moving average.
 //!
 //! Each figure is drawn once per backend by the same generic function, so the PNG and the SVG
-//! always show the same thing.
+//! always show the same thing. Text is drawn with the bundled font ([`crate::font`]).
 
+use crate::font::{self, FAMILY};
 use crate::metrics::{CURVE_THRESHOLDS_MM, cumulative_moving_average};
 use crate::score::Scored;
 use crate::{Error, Result, joints::joint_names};
@@ -65,6 +66,7 @@ macro_rules! render_both {
         let stem: &Path = $stem;
         let png = suffixed(stem, "png");
         let svg = suffixed(stem, "svg");
+        font::register().map_err(|e| plot_err(&png, e))?;
         {
             let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
             $draw(&root, $($arg),*).map_err(|e| plot_err(&png, e))?;
@@ -127,7 +129,7 @@ where
     root.fill(&WHITE)?;
     let max_d = *CURVE_THRESHOLDS_MM.end() as f64;
     let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 24))
+        .caption(title, (FAMILY, 24))
         .margin(18)
         .x_label_area_size(50)
         .y_label_area_size(60)
@@ -139,8 +141,8 @@ where
         .x_labels(17)
         .x_label_formatter(&|x| format!("{x:.0}"))
         .y_labels(11)
-        .label_style(("sans-serif", 15))
-        .axis_desc_style(("sans-serif", 17))
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
         .draw()?;
     for (i, s) in series.iter().enumerate() {
         let c = colour(i, series.len());
@@ -157,7 +159,7 @@ where
         .position(SeriesLabelPosition::LowerRight)
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
-        .label_font(("sans-serif", 14))
+        .label_font((FAMILY, 14))
         .draw()?;
     Ok(())
 }
@@ -202,7 +204,7 @@ where
         .chain(std::iter::once("Mean".to_owned()))
         .collect();
     let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 24))
+        .caption(title, (FAMILY, 24))
         .margin(18)
         .x_label_area_size(40)
         .y_label_area_size(60)
@@ -212,8 +214,8 @@ where
         .disable_x_mesh()
         .x_labels(0)
         .y_desc("Mean error (mm)")
-        .label_style(("sans-serif", 14))
-        .axis_desc_style(("sans-serif", 17))
+        .label_style((FAMILY, 14))
+        .axis_desc_style((FAMILY, 17))
         .draw()?;
     // Group g spans [g, g + 1); its bars share 85 % of that width.
     let bar_w = 0.85 / series.len() as f64;
@@ -228,7 +230,7 @@ where
     let font_px = if groups > 18 { 11 } else { 13 };
     for (g, label) in labels.iter().enumerate() {
         let (x, y) = chart.backend_coord(&(g as f64 + 0.5, 0.0));
-        let style = TextStyle::from(("sans-serif", font_px).into_font())
+        let style = TextStyle::from((FAMILY, font_px).into_font())
             .pos(Pos::new(HPos::Center, VPos::Top))
             .color(&BLACK);
         root.draw(&Text::new(label.clone(), (x, y + 8), style))?;
@@ -244,11 +246,7 @@ where
         let x = w as i32 - 30 - entry_w * (cols as i32 - col);
         let y = 70 + row * 20;
         root.draw(&Rectangle::new([(x, y), (x + 14, y + 12)], c.filled()))?;
-        root.draw(&Text::new(
-            s.name.to_owned(),
-            (x + 20, y - 1),
-            ("sans-serif", 14),
-        ))?;
+        root.draw(&Text::new(s.name.to_owned(), (x + 20, y - 1), (FAMILY, 14)))?;
     }
     Ok(())
 }
@@ -293,7 +291,7 @@ where
     let frames = series.iter().map(|s| s.values.len()).max().unwrap_or(1);
     let x_range = first_frame as f64..(first_frame + frames) as f64;
     let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 24))
+        .caption(title, (FAMILY, 24))
         .margin(18)
         .x_label_area_size(50)
         .y_label_area_size(60)
@@ -307,8 +305,8 @@ where
         } else {
             "Cumulative moving average of the mean joint error (mm)"
         })
-        .label_style(("sans-serif", 15))
-        .axis_desc_style(("sans-serif", 17))
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
         .draw()?;
     let x = |i: usize| (first_frame + i) as f64;
     for (i, (s, cma)) in series.iter().zip(&cmas).enumerate() {
@@ -337,7 +335,7 @@ where
         })
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
-        .label_font(("sans-serif", 14))
+        .label_font((FAMILY, 14))
         .draw()?;
     Ok(())
 }
