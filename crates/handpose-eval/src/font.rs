@@ -2,8 +2,10 @@
 //!
 //! plotters is built with `ab_glyph` instead of its default `ttf` text (font-kit, which links
 //! fontconfig and freetype). `ab_glyph` knows no font until one is registered, so every figure
-//! calls [`register`] before it draws. The licence is `assets/DejaVuSans-LICENSE.txt`.
+//! calls [`register`] before it draws; the PNGs' text is drawn from [`face`] directly
+//! ([`crate::bitmap_text`]). The licence is `assets/DejaVuSans-LICENSE.txt`.
 
+use ab_glyph::FontRef;
 use plotters::style::FontStyle;
 use std::sync::OnceLock;
 
@@ -23,6 +25,13 @@ pub(crate) fn register() -> Result<(), &'static str> {
     })
 }
 
+/// The bundled font, parsed once; `None` only if the embedded file were corrupt.
+pub(crate) fn face() -> Option<&'static FontRef<'static>> {
+    static FACE: OnceLock<Option<FontRef<'static>>> = OnceLock::new();
+    FACE.get_or_init(|| FontRef::try_from_slice(DEJAVU_SANS).ok())
+        .as_ref()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -34,5 +43,6 @@ mod tests {
         let font = plotters::style::FontDesc::new(FAMILY.into(), 20.0, FontStyle::Normal);
         let (w, h) = font.box_size("Mean error (mm)").unwrap();
         assert!(w > 100 && h > 10, "text has a size: {w}x{h}");
+        assert!(face().is_some());
     }
 }

@@ -20,6 +20,7 @@
 //! # Ok::<(), handpose_eval::Error>(())
 //! ```
 
+mod bitmap_text;
 mod contour;
 mod error;
 mod font;

@@ -2,8 +2,10 @@
 //! the per-frame error with its cumulative moving average.
 //!
 //! Each figure is drawn once per backend by the same generic function, so the PNG and the SVG
-//! always show the same thing. Text is drawn with the bundled font ([`crate::font`]).
+//! always show the same thing. Their text is in the bundled font (DejaVu Sans, `assets/`), so
+//! drawing needs no system font.
 
+use crate::bitmap_text::BitmapText;
 use crate::font::{self, FAMILY};
 use crate::metrics::{CURVE_THRESHOLDS_MM, cumulative_moving_average};
 use crate::score::Scored;
@@ -68,7 +70,7 @@ macro_rules! render_both {
         let svg = suffixed(stem, "svg");
         font::register().map_err(|e| plot_err(&png, e))?;
         {
-            let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
+            let root = BitmapText(BitMapBackend::new(&png, SIZE)).into_drawing_area();
             $draw(&root, $($arg),*).map_err(|e| plot_err(&png, e))?;
             root.present().map_err(|e| plot_err(&png, e))?;
         }
