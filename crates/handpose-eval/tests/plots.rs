@@ -54,6 +54,12 @@ fn figures_of_two_published_methods_are_written_in_both_formats() {
             r.max(g).max(b) - r.min(g).min(b) > 60
         });
         assert!(coloured.count() > 2000, "{stem}.png draws its series");
+        // The title is the only thing in the top 45 rows: its text is inked with the bundled font.
+        let title_ink = png
+            .enumerate_pixels()
+            .filter(|&(_, y, p)| y < 45 && p.0.iter().all(|&c| c < 100))
+            .count();
+        assert!(title_ink > 300, "{stem}.png title: {title_ink} dark pixels");
     }
     let svg = std::fs::read_to_string(dir.path().join("eval-joints.svg")).unwrap();
     assert!(
