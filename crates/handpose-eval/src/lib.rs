@@ -20,8 +20,10 @@
 //! # Ok::<(), handpose_eval::Error>(())
 //! ```
 
+mod bitmap_text;
 mod contour;
 mod error;
+mod font;
 mod joints;
 mod metrics;
 pub mod plot;
