@@ -6,13 +6,21 @@
 //! under (point-to-plane, as Melax's constraints act along the face normal), among the faces
 //! that turn towards the camera: seen from the camera every point lies on such a surface.
 
-use handpose_model::{Bone, HandModel};
+use handpose_model::{Bone, HandModel, MAX_HULL_VERTICES};
 use nalgebra::{Isometry3, Point3, Vector3};
+
+/// At most this many faces: a convex hull of `MAX_HULL_VERTICES` points has at most
+/// `2·V − 4` triangles, and its faces are coplanar unions of them.
+const MAX_FACES: usize = 2 * MAX_HULL_VERTICES;
 
 /// One bone's face planes in its own frame.
 #[derive(Clone, Debug)]
 struct BonePlanes {
     normals: Vec<Vector3<f32>>,
+    /// The normals' components apart, so that the distance to every plane vectorises.
+    nx: Vec<f32>,
+    ny: Vec<f32>,
+    nz: Vec<f32>,
     offsets: Vec<f32>,
     /// Each face's corners, in order round the face.
     polygons: Vec<Vec<Point3<f32>>>,
@@ -53,6 +61,9 @@ impl HullPlanes {
                     .map(|n| b == Bone::Forearm.index() && n.z < -0.9)
                     .collect();
                 BonePlanes {
+                    nx: normals.iter().map(|n| n.x).collect(),
+                    ny: normals.iter().map(|n| n.y).collect(),
+                    nz: normals.iter().map(|n| n.z).collect(),
                     offsets: shape.faces.iter().map(|f| f.offset).collect(),
                     polygons: shape
                         .faces
@@ -79,21 +90,34 @@ impl HullPlanes {
     ) -> Option<Match> {
         let planes = &self.bones[bone];
         let local = pose.inverse_transform_point(x);
-        let local_ray = pose.inverse_transform_vector(ray);
-        let mut best = (f32::NEG_INFINITY, usize::MAX);
+        let nf = planes.offsets.len();
+        let mut signed = [0.0f32; MAX_FACES];
+        let signed = &mut signed[..nf];
+        for (((s, nx), (ny, nz)), d) in signed
+            .iter_mut()
+            .zip(&planes.nx)
+            .zip(planes.ny.iter().zip(&planes.nz))
+            .zip(&planes.offsets)
+        {
+            *s = nx * local.x + ny * local.y + nz * local.z - d;
+        }
         let mut any = (f32::NEG_INFINITY, usize::MAX);
-        for (f, (n, &d)) in planes.normals.iter().zip(&planes.offsets).enumerate() {
-            let s = n.dot(&local.coords) - d;
+        for (f, &s) in signed.iter().enumerate() {
             if s > any.0 {
                 any = (s, f);
             }
-            // Faces turned away from the camera cannot be where the camera saw the point.
-            if n.dot(&local_ray) < 0.2 * local_ray.norm() && s > best.0 {
-                best = (s, f);
-            }
         }
         if any.0 > 0.0 {
-            return self.outside(bone, pose, &local);
+            return self.outside(bone, pose, &local, signed);
+        }
+        // Faces turned away from the camera cannot be where the camera saw the point.
+        let local_ray = pose.inverse_transform_vector(ray);
+        let limit = 0.2 * local_ray.norm();
+        let mut best = (f32::NEG_INFINITY, usize::MAX);
+        for (f, (n, &s)) in planes.normals.iter().zip(signed.iter()).enumerate() {
+            if s > best.0 && n.dot(&local_ray) < limit {
+                best = (s, f);
+            }
         }
         let (distance, f) = if best.1 == usize::MAX { any } else { best };
         if planes.ignored[f] {
@@ -110,11 +134,16 @@ impl HullPlanes {
 
     /// The exact closest surface point to `local` (bone frame), which lies outside: the
     /// nearest over the faces it lies in front of of its foot on that face's polygon.
-    fn outside(&self, bone: usize, pose: &Isometry3<f32>, local: &Point3<f32>) -> Option<Match> {
+    fn outside(
+        &self,
+        bone: usize,
+        pose: &Isometry3<f32>,
+        local: &Point3<f32>,
+        signed: &[f32],
+    ) -> Option<Match> {
         let planes = &self.bones[bone];
         let mut best = (f32::INFINITY, Point3::origin(), usize::MAX);
-        for (f, (n, &d)) in planes.normals.iter().zip(&planes.offsets).enumerate() {
-            let s = n.dot(&local.coords) - d;
+        for (f, (n, &s)) in planes.normals.iter().zip(signed).enumerate() {
             if s <= 0.0 {
                 continue;
             }
