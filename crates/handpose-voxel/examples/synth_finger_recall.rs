@@ -160,7 +160,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
-        tally.print(&format!("seed {seed}, {sequences} sequences x {frames} frames"));
+        tally.print(&format!(
+            "seed {seed}, {sequences} sequences x {frames} frames"
+        ));
         total.add(&tally);
     }
     total.print("all");

@@ -155,13 +155,14 @@ impl HandExtractor {
                 continue;
             }
             objects += 1;
-            match self.evaluate(&k, hint, hint_xyz, &p) {
+            match self.evaluate(&scan, hint, hint_xyz, &p) {
                 Ok(f) => {
                     found = Some(f);
                     break;
                 }
                 Err(why) => {
                     self.clear_object_mask();
+                    self.region.release_rejected_parts();
                     first_rejection.get_or_insert(why);
                     if objects >= p.max_objects {
                         break;
@@ -222,11 +223,12 @@ impl HandExtractor {
     /// Leaves the hand's pixels in `mask`, `cloud`, `cloud_pixels` and the voxels.
     fn evaluate(
         &mut self,
-        k: &Intrinsics,
+        scan: &Scan,
         hint: Option<Hint>,
         hint_xyz: Option<Point3<f32>>,
         p: &ExtractorParams,
     ) -> std::result::Result<Found, Rejection> {
+        let k = scan.k;
         let w = self.raster.w;
         let f_mean = (k.fx * k.fy).sqrt();
         // The hand centre.
@@ -250,8 +252,8 @@ impl HandExtractor {
                 .expect("the object has at least its free end")
             }
         };
-        let (object, xyz) = (self.region.object(), self.region.xyz());
         if !matches!(hint, Some(Hint::CentreUvd(_))) {
+            let (object, xyz) = (self.region.object(), self.region.xyz());
             for _ in 0..p.centre_iterations {
                 let c0 = centre;
                 if let Some(c) = centroid(
@@ -264,6 +266,13 @@ impl HandExtractor {
                 }
             }
         }
+        // Fingers across an occlusion boundary join the object before the cut.
+        let hand_sphere = Sphere {
+            centre,
+            radius: p.hand_radius_mm,
+        };
+        self.region.attach_parts(scan, &hand_sphere, p);
+        let (object, xyz) = (self.region.object(), self.region.xyz());
 
         // Cut to the sphere; measure the object's surface inside it and the cut's length.
         self.kept.clear();

@@ -3,6 +3,9 @@
 
 use crate::{Error, Result};
 
+/// The most objects a frame may try (`max_seed_attempts`).
+const MAX_SEED_ATTEMPTS: u32 = 10_000;
+
 /// Parameters of the [`HandExtractor`](crate::HandExtractor), not yet checked.
 ///
 /// Lengths are millimetres, areas mm². The defaults ([`ExtractorParams::default`], the same as
@@ -21,6 +24,22 @@ pub struct ExtractorParams {
     pub max_step_mm: f32,
     /// See `max_step_mm`: how many pixel footprints (`z / f`) of slant are also allowed.
     pub step_per_spacing: f32,
+    /// Parts of the hand that region growing does not reach (a finger whose base is hidden
+    /// behind curled ones, a fingertip curled towards the camera in front of the rest) are
+    /// joined across a depth step of at most this (mm) from the hand, if they stay inside the
+    /// hand sphere and cover `min_part_area_mm2`..=`max_part_area_mm2`; 0 joins none. On
+    /// `handpose-synth` sequences the parts joined were 20–78 mm in front of or behind the
+    /// hand; a wall is at least 80 mm behind it there.
+    pub max_part_step_mm: f32,
+    /// See `max_part_step_mm`: a part must cover at least this surface (mm²). The readings
+    /// SR305 frames show just outside the silhouette, 30–80 mm in front of the hand, cover
+    /// 3–21 mm²; the smallest finger piece that carried a finger bone of 20 pixels or more on
+    /// `handpose-synth` sequences, 29 mm².
+    pub min_part_area_mm2: f32,
+    /// See `max_part_step_mm`: a part must cover at most this surface (mm²), well above a
+    /// finger's (the largest part joined on `handpose-synth` sequences covered 2,193 mm²) and
+    /// well below a wall's or a table's share of the hand sphere.
+    pub max_part_area_mm2: f32,
     /// Radius of the sphere around the hand centre that is kept: the fingertips are about
     /// 100 mm from the palm centre, the wrist about 90 mm, so 150 mm keeps the whole hand and
     /// about 50 mm of forearm and drops the rest of the arm.
@@ -86,6 +105,9 @@ impl ExtractorParams {
             max_depth_mm: 3000,
             max_step_mm: 8.0,
             step_per_spacing: 3.0,
+            max_part_step_mm: 80.0,
+            min_part_area_mm2: 25.0,
+            max_part_area_mm2: 4000.0,
             hand_radius_mm: 150.0,
             grow_radius_mm: 300.0,
             end_radius_mm: 150.0,
@@ -150,6 +172,9 @@ impl ExtractorParams {
         }
         let non_negative = [
             ("step_per_spacing", p.step_per_spacing),
+            ("max_part_step_mm", p.max_part_step_mm),
+            ("min_part_area_mm2", p.min_part_area_mm2),
+            ("max_part_area_mm2", p.max_part_area_mm2),
             ("speck_area_mm2", p.speck_area_mm2),
             ("min_area_mm2", p.min_area_mm2),
             ("min_extent_mm", p.min_extent_mm),
@@ -180,6 +205,15 @@ impl ExtractorParams {
                 ),
             });
         }
+        if p.min_part_area_mm2 > p.max_part_area_mm2 {
+            return Err(Error::Param {
+                name: "min_part_area_mm2",
+                message: format!(
+                    "must be at most max_part_area_mm2 ({}), found {}",
+                    p.max_part_area_mm2, p.min_part_area_mm2
+                ),
+            });
+        }
         if p.min_area_mm2 >= p.max_area_mm2 {
             return Err(Error::Param {
                 name: "min_area_mm2",
@@ -195,10 +229,14 @@ impl ExtractorParams {
                 message: "must be at least 1".into(),
             });
         }
-        if p.max_seed_attempts == 0 {
+        // The upper bound keeps the growing generations of one frame well inside a u32.
+        if !(1..=MAX_SEED_ATTEMPTS).contains(&p.max_seed_attempts) {
             return Err(Error::Param {
                 name: "max_seed_attempts",
-                message: "must be at least 1".into(),
+                message: format!(
+                    "must be in 1..={MAX_SEED_ATTEMPTS}, found {}",
+                    p.max_seed_attempts
+                ),
             });
         }
         if p.outlier_window == 0 || p.outlier_window > 8 {

@@ -1,6 +1,8 @@
 //! Objects in the depth image: the nearest seed, region growing over depth continuity from it,
 //! and the object's free end (where the hand is), with the per-pixel buffers they share.
 
+mod parts;
+
 use crate::ExtractorParams;
 use crate::raster::{NEIGHBOURS, Raster};
 use handpose_depth::Intrinsics;
@@ -61,6 +63,14 @@ pub(crate) struct Region {
     /// Per pixel, hops from the roots (valid on the object's pixels only).
     hops: Vec<u32>,
     queue: Vec<u32>,
+    /// Where growing stopped at a depth step: (object pixel, the pixel across the step).
+    fronts: Vec<(u32, u32)>,
+    /// The generation of the current object.
+    object_generation: u32,
+    /// The pixels of the parts the current object rejected, with their stamps before.
+    rejected: Vec<(u32, u32)>,
+    /// The stamps the pixels of the part being grown had before it.
+    part_stamps: Vec<u32>,
 }
 
 impl Region {
@@ -77,6 +87,10 @@ impl Region {
             border_roots: Vec::new(),
             hops: Vec::new(),
             queue: Vec::new(),
+            fronts: Vec::new(),
+            object_generation: 0,
+            rejected: Vec::new(),
+            part_stamps: Vec::new(),
         }
     }
 
@@ -93,8 +107,9 @@ impl Region {
     /// Starts a frame in which at most `attempts` objects will be grown: what earlier frames
     /// visited no longer counts as visited.
     pub fn start_frame(&mut self, attempts: u32) {
-        // Room for the stamps of every attempt of this frame.
-        if self.generation > u32::MAX - 2 * attempts - 2 {
+        // Room for the stamps of every attempt of this frame, and of the parts tried for each.
+        let reserve = (attempts as u64 + 1) * (2 + parts::MAX_PART_ATTEMPTS as u64);
+        if self.generation as u64 + reserve > u32::MAX as u64 {
             self.stamp.fill(0);
             self.generation = 0;
         }
@@ -196,7 +211,10 @@ impl Region {
         let f_mean = (k.fx * k.fy).sqrt();
         let inv_area = 1.0 / (k.fx * k.fy);
         let r2 = sphere.radius * sphere.radius;
+        self.object_generation = g;
         self.object.clear();
+        self.fronts.clear();
+        self.rejected.clear();
         self.roots.clear();
         self.border_roots.clear();
         self.object.push(seed as u32);
@@ -217,45 +235,29 @@ impl Region {
                 self.border_roots.push(i as u32);
             }
             let interior = x >= 2 && y >= 2 && x as usize + 2 < w && y as usize + 2 < h;
-            // Four neighbours (plus the jump): eight cost 8 % more instructions and, on NYU, gained 4
-            // of 13,353 pixels.
-            for (&(dx, dy), &off) in NEIGHBOURS[..4].iter().zip(&offsets) {
-                let (nx, ny) = (x + dx, y + dy);
-                if !interior && !self.raster.inside(nx, ny) {
-                    continue;
-                }
-                let j1 = (i as isize + off) as usize;
-                // Already in the object: the commonest case, so tested first.
-                if self.stamp[j1] == g {
-                    continue;
-                }
-                let d1 = depth[j1];
-                // A missing reading next door is jumped once, with twice the step allowed,
-                // so that a line of dropped pixels does not split a finger.
-                let (ju, dj, nx, ny, tol) = if d1 != 0 {
-                    (j1, d1, nx, ny, step)
-                } else {
-                    let (mx, my) = (nx + dx, ny + dy);
-                    if !interior && !self.raster.inside(mx, my) {
+            // Four neighbours (plus the bridges): eight cost 8 % more instructions and, on NYU,
+            // gained 4 of 13,353 pixels.
+            for dir in 0..4 {
+                let (n, next) =
+                    continuations(&self.raster, depth, &offsets, i, (x, y), dir, interior);
+                for c in &next[..n] {
+                    let ju = c.j;
+                    // Already in the object: the commonest case, so tested first.
+                    if self.stamp[ju] == g || c.depth < lo || c.depth > hi {
                         continue;
                     }
-                    let j2 = (j1 as isize + off) as usize;
-                    let d2 = depth[j2];
-                    if d2 == 0 || self.stamp[j2] == g {
+                    if (c.depth as f32 - d).abs() > c.reach * step {
+                        self.fronts.push((i as u32, ju as u32));
                         continue;
                     }
-                    (j2, d2, mx, my, 2.0 * step)
-                };
-                if dj < lo || dj > hi || (dj as f32 - d).abs() > tol {
-                    continue;
-                }
-                let q = k.back_project(nx as f32, ny as f32, dj as f32);
-                if (q - centre).norm_squared() <= r2 {
-                    self.stamp[ju] = g;
-                    self.xyz[ju] = q;
-                    self.object.push(ju as u32);
-                } else if self.roots.last() != Some(&(i as u32)) {
-                    self.roots.push(i as u32);
+                    let q = k.back_project(c.x as f32, c.y as f32, c.depth as f32);
+                    if (q - centre).norm_squared() <= r2 {
+                        self.stamp[ju] = g;
+                        self.xyz[ju] = q;
+                        self.object.push(ju as u32);
+                    } else if self.roots.last() != Some(&(i as u32)) {
+                        self.roots.push(i as u32);
+                    }
                 }
             }
         }
@@ -356,4 +358,79 @@ impl Region {
         }
         best.1
     }
+}
+
+/// A pixel that continues another in one direction, as growing reads the image.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Next {
+    /// Its index.
+    pub j: usize,
+    /// Its column.
+    pub x: i32,
+    /// Its row.
+    pub y: i32,
+    /// Its reading (never 0).
+    pub depth: u16,
+    /// How many depth steps it may differ by: 1 next door, 2 across a missing reading.
+    pub reach: f32,
+}
+
+/// The pixels that continue pixel `i` at `xy` in direction `dir` (an index into the
+/// 4-neighbourhood of [`NEIGHBOURS`]; `offsets` are the raster's): the neighbour if it has a
+/// reading; if it has none, the pixel beyond it and the two beside it, those with a reading, at
+/// twice the step. `interior` says that `xy` is at least 2 pixels inside the image.
+///
+/// Across a missing reading the diagonal pixels count too because edge dropout thins a finger
+/// seen beside a nearer one to a chain of pixels touching only at their corners: a straight
+/// middle finger whose base shows one pixel wide between the curled ring finger and the
+/// background (`handpose-synth` seed 90210, sequence 1, frame 20) was lost whole without them.
+#[inline(always)]
+pub(crate) fn continuations(
+    raster: &Raster,
+    depth: &[u16],
+    offsets: &[isize; 8],
+    i: usize,
+    (x, y): (i32, i32),
+    dir: usize,
+    interior: bool,
+) -> (usize, [Next; 3]) {
+    let mut out = [Next::default(); 3];
+    let (dx, dy) = NEIGHBOURS[dir];
+    let (nx, ny) = (x + dx, y + dy);
+    if !interior && !raster.inside(nx, ny) {
+        return (0, out);
+    }
+    let j1 = (i as isize + offsets[dir]) as usize;
+    let d1 = depth[j1];
+    if d1 != 0 {
+        out[0] = Next {
+            j: j1,
+            x: nx,
+            y: ny,
+            depth: d1,
+            reach: 1.0,
+        };
+        return (1, out);
+    }
+    // The pixel beyond the gap, then the two beside it (perpendicular to `dir`).
+    let (px, py) = (dy, dx);
+    let mut n = 0;
+    for (cx, cy) in [(nx + dx, ny + dy), (nx + px, ny + py), (nx - px, ny - py)] {
+        if !interior && !raster.inside(cx, cy) {
+            continue;
+        }
+        let j = cy as usize * raster.w + cx as usize;
+        let d = depth[j];
+        if d != 0 {
+            out[n] = Next {
+                j,
+                x: cx,
+                y: cy,
+                depth: d,
+                reach: 2.0,
+            };
+            n += 1;
+        }
+    }
+    (n, out)
 }
