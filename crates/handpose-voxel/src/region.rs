@@ -203,14 +203,12 @@ impl Region {
     /// `step_per_spacing` of `p`), inside `sphere`. Fills the object and its points; returns
     /// its surface in mm².
     pub fn grow(&mut self, scan: &Scan, seed: usize, sphere: &Sphere, p: &ExtractorParams) -> f32 {
-        let (depth, k, lo, hi) = (scan.depth, scan.k, scan.lo, scan.hi);
-        let centre = &sphere.centre;
+        let (depth, k) = (scan.depth, scan.k);
         self.generation += 1;
         let g = self.generation;
         let (w, h) = (self.raster.w, self.raster.h);
         let f_mean = (k.fx * k.fy).sqrt();
         let inv_area = 1.0 / (k.fx * k.fy);
-        let r2 = sphere.radius * sphere.radius;
         self.object_generation = g;
         self.object.clear();
         self.fronts.clear();
@@ -237,31 +235,59 @@ impl Region {
             let interior = x >= 2 && y >= 2 && x as usize + 2 < w && y as usize + 2 < h;
             // Four neighbours (plus the bridges): eight cost 8 % more instructions and, on NYU,
             // gained 4 of 13,353 pixels.
-            for dir in 0..4 {
-                let (n, next) =
-                    continuations(&self.raster, depth, &offsets, i, (x, y), dir, interior);
-                for c in &next[..n] {
-                    let ju = c.j;
-                    // Already in the object: the commonest case, so tested first.
-                    if self.stamp[ju] == g || c.depth < lo || c.depth > hi {
-                        continue;
-                    }
-                    if (c.depth as f32 - d).abs() > c.reach * step {
-                        self.fronts.push((i as u32, ju as u32));
-                        continue;
-                    }
-                    let q = k.back_project(c.x as f32, c.y as f32, c.depth as f32);
-                    if (q - centre).norm_squared() <= r2 {
-                        self.stamp[ju] = g;
-                        self.xyz[ju] = q;
-                        self.object.push(ju as u32);
-                    } else if self.roots.last() != Some(&(i as u32)) {
-                        self.roots.push(i as u32);
+            for (&(dx, dy), &off) in NEIGHBOURS[..4].iter().zip(&offsets) {
+                let (nx, ny) = (x + dx, y + dy);
+                if !interior && !self.raster.inside(nx, ny) {
+                    continue;
+                }
+                let j1 = (i as isize + off) as usize;
+                // Already in the object: the commonest case, so tested first.
+                if self.stamp[j1] == g {
+                    continue;
+                }
+                let d1 = depth[j1];
+                if d1 != 0 {
+                    let c = Next {
+                        j: j1,
+                        x: nx,
+                        y: ny,
+                        depth: d1,
+                        reach: 1.0,
+                    };
+                    self.offer(scan, sphere, i, c, step);
+                } else {
+                    let (n, next) = bridges(&self.raster, depth, (nx, ny), (dx, dy), interior);
+                    for &c in &next[..n] {
+                        if self.stamp[c.j] != g {
+                            self.offer(scan, sphere, i, c, step);
+                        }
                     }
                 }
             }
         }
         area
+    }
+
+    /// Takes `c`, a pixel not yet in the object that continues object pixel `i`, if its
+    /// reading is in the band and within `c.reach` depth steps of `step` mm; records a front
+    /// if the step is larger, a root if it is outside `sphere`.
+    #[inline(always)]
+    fn offer(&mut self, scan: &Scan, sphere: &Sphere, i: usize, c: Next, step: f32) {
+        if c.depth < scan.lo || c.depth > scan.hi {
+            return;
+        }
+        if (c.depth as f32 - scan.depth[i] as f32).abs() > c.reach * step {
+            self.fronts.push((i as u32, c.j as u32));
+            return;
+        }
+        let q = scan.k.back_project(c.x as f32, c.y as f32, c.depth as f32);
+        if (q - sphere.centre).norm_squared() <= sphere.radius * sphere.radius {
+            self.stamp[c.j] = self.generation;
+            self.xyz[c.j] = q;
+            self.object.push(c.j as u32);
+        } else if self.roots.last() != Some(&(i as u32)) {
+            self.roots.push(i as u32);
+        }
     }
 
     /// The object's free end, where the hand is.
@@ -375,44 +401,26 @@ pub(crate) struct Next {
     pub reach: f32,
 }
 
-/// The pixels that continue pixel `i` at `xy` in direction `dir` (an index into the
-/// 4-neighbourhood of [`NEIGHBOURS`]; `offsets` are the raster's): the neighbour if it has a
-/// reading; if it has none, the pixel beyond it and the two beside it, those with a reading, at
-/// twice the step. `interior` says that `xy` is at least 2 pixels inside the image.
+/// Where growing goes on across the missing reading at `(nx, ny)`, reached in direction
+/// `(dx, dy)` (one of the 4-neighbourhood's): the pixel beyond it and the two beside it, those
+/// with a reading, each at twice the step. `interior` says that the pixel grown from is at
+/// least 2 pixels inside the image.
 ///
-/// Across a missing reading the diagonal pixels count too because edge dropout thins a finger
-/// seen beside a nearer one to a chain of pixels touching only at their corners: a straight
-/// middle finger whose base shows one pixel wide between the curled ring finger and the
-/// background (`handpose-synth` seed 90210, sequence 1, frame 20) was lost whole without them.
-#[inline(always)]
-pub(crate) fn continuations(
+/// The pixels beside the gap count as well as the one beyond because edge dropout thins a
+/// finger seen beside a nearer one to a chain of pixels touching only at their corners: a
+/// straight middle finger whose base shows one pixel wide between the curled ring finger and
+/// the background (`handpose-synth` seed 90210, sequence 1, frame 20) was lost whole without
+/// them.
+#[inline]
+pub(crate) fn bridges(
     raster: &Raster,
     depth: &[u16],
-    offsets: &[isize; 8],
-    i: usize,
-    (x, y): (i32, i32),
-    dir: usize,
+    (nx, ny): (i32, i32),
+    (dx, dy): (i32, i32),
     interior: bool,
 ) -> (usize, [Next; 3]) {
     let mut out = [Next::default(); 3];
-    let (dx, dy) = NEIGHBOURS[dir];
-    let (nx, ny) = (x + dx, y + dy);
-    if !interior && !raster.inside(nx, ny) {
-        return (0, out);
-    }
-    let j1 = (i as isize + offsets[dir]) as usize;
-    let d1 = depth[j1];
-    if d1 != 0 {
-        out[0] = Next {
-            j: j1,
-            x: nx,
-            y: ny,
-            depth: d1,
-            reach: 1.0,
-        };
-        return (1, out);
-    }
-    // The pixel beyond the gap, then the two beside it (perpendicular to `dir`).
+    // Perpendicular to the direction.
     let (px, py) = (dy, dx);
     let mut n = 0;
     for (cx, cy) in [(nx + dx, ny + dy), (nx + px, ny + py), (nx - px, ny - py)] {

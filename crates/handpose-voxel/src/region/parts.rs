@@ -5,11 +5,14 @@
 //! Inside a hand, such steps are where one part hides another: a straight finger whose base is
 //! behind curled neighbours shows as an island 40–70 mm behind them; a fingertip curled
 //! towards the camera hides its own middle bone and floats 30–80 mm in front of the rest. Each
-//! is its own connected object, and the hand mask lost it whole. A wall or a table is also
-//! across a step, but it is large and goes on beyond the hand sphere, which no finger does.
+//! is its own connected object, which growing alone leaves out of the mask whole. A wall or a
+//! table is also across a step, but it is large and goes on beyond the hand sphere, which no
+//! finger does; sensor junk at the silhouette is across a step too, but far smaller than any
+//! piece of finger.
 
-use super::{Region, Scan, Sphere, continuations};
+use super::{Next, Region, Scan, Sphere, bridges};
 use crate::ExtractorParams;
+use crate::raster::NEIGHBOURS;
 
 /// Part growing attempts per object at most: each rejected part uses one, and the generations
 /// reserved per frame must cover them.
@@ -18,8 +21,8 @@ pub(crate) const MAX_PART_ATTEMPTS: u32 = 64;
 impl Region {
     /// Joins to the current object every part reached across one of its depth steps of at
     /// most `max_part_step_mm`, from an object pixel inside `hand` (the hand sphere), that
-    /// stays inside `hand` and covers at most `max_part_area_mm2`; parts reached from parts
-    /// count too.
+    /// stays inside `hand` and covers `min_part_area_mm2..=max_part_area_mm2`; parts reached
+    /// from parts count too.
     ///
     /// A part that is joined to a rejected one by continuity is rejected with it (it is the
     /// rest of the same surface).
@@ -64,16 +67,16 @@ impl Region {
     }
 
     /// Grows one part from `seed` (as [`grow`](Self::grow) does, inside `hand`) and appends it
-    /// to the object if it stays inside `hand`, keeps within `max_part_area_mm2` and touches no
-    /// rejected part; its own depth steps join the fronts. Returns whether it was joined.
+    /// to the object if it stays inside `hand`, covers `min_part_area_mm2..=max_part_area_mm2`
+    /// and touches no rejected part; its own depth steps join the fronts. Returns whether it
+    /// was joined.
     fn grow_part(&mut self, scan: &Scan, seed: usize, hand: &Sphere, p: &ExtractorParams) -> bool {
-        let (depth, k, lo, hi) = (scan.depth, scan.k, scan.lo, scan.hi);
+        let (depth, k) = (scan.depth, scan.k);
         self.generation += 1;
-        let (g, g_obj) = (self.generation, self.object_generation);
+        let g = self.generation;
         let (w, h) = (self.raster.w, self.raster.h);
         let f_mean = (k.fx * k.fy).sqrt();
         let inv_area = 1.0 / (k.fx * k.fy);
-        let r2 = hand.radius * hand.radius;
         let (start, fronts_start) = (self.object.len(), self.fronts.len());
         self.part_stamps.clear();
         self.part_stamps.push(self.stamp[seed]);
@@ -97,32 +100,30 @@ impl Region {
             let (x, y) = self.raster.xy(i);
             let (x, y) = (x as i32, y as i32);
             let interior = x >= 2 && y >= 2 && x as usize + 2 < w && y as usize + 2 < h;
-            for dir in 0..4 {
-                let (n, next) =
-                    continuations(&self.raster, depth, &offsets, i, (x, y), dir, interior);
-                for c in &next[..n] {
-                    let s = self.stamp[c.j];
-                    if s == g || s == g_obj || c.depth < lo || c.depth > hi {
-                        continue;
-                    }
-                    if (c.depth as f32 - d).abs() > c.reach * step {
-                        self.fronts.push((i as u32, c.j as u32));
-                        continue;
-                    }
-                    // Generations between the object's and this part's are rejected parts.
-                    if s > g_obj {
+            for (&(dx, dy), &off) in NEIGHBOURS[..4].iter().zip(&offsets) {
+                let (nx, ny) = (x + dx, y + dy);
+                if !interior && !self.raster.inside(nx, ny) {
+                    continue;
+                }
+                let j1 = (i as isize + off) as usize;
+                let d1 = depth[j1];
+                let (n, next) = if d1 != 0 {
+                    let c = Next {
+                        j: j1,
+                        x: nx,
+                        y: ny,
+                        depth: d1,
+                        reach: 1.0,
+                    };
+                    (1, [c; 3])
+                } else {
+                    bridges(&self.raster, depth, (nx, ny), (dx, dy), interior)
+                };
+                for &c in &next[..n] {
+                    if !self.offer_to_part(scan, hand, i, c, step) {
                         joined = false;
                         break 'grow;
                     }
-                    let q = k.back_project(c.x as f32, c.y as f32, c.depth as f32);
-                    if (q - hand.centre).norm_squared() > r2 {
-                        joined = false;
-                        break 'grow;
-                    }
-                    self.part_stamps.push(s);
-                    self.stamp[c.j] = g;
-                    self.xyz[c.j] = q;
-                    self.object.push(c.j as u32);
                 }
             }
         }
@@ -130,7 +131,7 @@ impl Region {
         joined &= area >= p.min_part_area_mm2;
         if joined {
             for &i in &self.object[start..] {
-                self.stamp[i as usize] = g_obj;
+                self.stamp[i as usize] = self.object_generation;
             }
         } else {
             // Its pixels keep this generation: it marks them rejected for the parts still to
@@ -142,5 +143,34 @@ impl Region {
             self.fronts.truncate(fronts_start);
         }
         joined
+    }
+
+    /// Takes `c`, continuing pixel `i` of the part being grown, into the part as
+    /// [`offer`](Region::offer) does for an object; returns `false` if the part must be
+    /// rejected: `c` is on a rejected part, or outside `hand`.
+    #[inline(always)]
+    fn offer_to_part(&mut self, scan: &Scan, hand: &Sphere, i: usize, c: Next, step: f32) -> bool {
+        let (g, g_obj) = (self.generation, self.object_generation);
+        let s = self.stamp[c.j];
+        if s == g || s == g_obj || c.depth < scan.lo || c.depth > scan.hi {
+            return true;
+        }
+        if (c.depth as f32 - scan.depth[i] as f32).abs() > c.reach * step {
+            self.fronts.push((i as u32, c.j as u32));
+            return true;
+        }
+        // Generations between the object's and this part's are rejected parts.
+        if s > g_obj {
+            return false;
+        }
+        let q = scan.k.back_project(c.x as f32, c.y as f32, c.depth as f32);
+        if (q - hand.centre).norm_squared() > hand.radius * hand.radius {
+            return false;
+        }
+        self.part_stamps.push(s);
+        self.stamp[c.j] = g;
+        self.xyz[c.j] = q;
+        self.object.push(c.j as u32);
+        true
     }
 }
