@@ -322,6 +322,26 @@ mod tests {
                 .contains("min_neighbours")
         );
         let bad = ExtractorParams {
+            min_part_area_mm2: 5000.0,
+            ..Default::default()
+        };
+        assert!(
+            bad.check()
+                .unwrap_err()
+                .to_string()
+                .contains("min_part_area_mm2")
+        );
+        let bad = ExtractorParams {
+            max_seed_attempts: u32::MAX,
+            ..Default::default()
+        };
+        assert!(
+            bad.check()
+                .unwrap_err()
+                .to_string()
+                .contains("max_seed_attempts")
+        );
+        let bad = ExtractorParams {
             max_step_mm: f32::NAN,
             ..Default::default()
         };

@@ -2,7 +2,7 @@
 //! with the synthetic walls and tables and the sensor model, the true mask from the labels.
 
 use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
-use handpose_voxel::{ExtractorParams, HandExtractor};
+use handpose_voxel::{ExtractorParams, HandExtractor, Hint};
 
 #[test]
 fn synthetic_dataset_frames_are_segmented() {
@@ -70,12 +70,76 @@ fn synthetic_dataset_frames_are_segmented() {
         "found {found}/{total}; hand kept mean {mean_kept:.4} worst {worst_kept:.4}, above 0.95 in {good}; background share mean {:.4} worst {worst_leak:.4}",
         sum_leak / n
     );
-    // Measured (seed 2015, 12 × 3 frames): found 36/36; kept mean 0.9065, above 0.95 in 27
-    // frames; background share 0 in every frame. The misses: synth_002, whose forearm end
-    // has more surface than its curled hand (the wrong end is taken, kept 0.22), and
-    // fingers split off by a depth step of more than 12 mm (synth_009, 0.82).
-    assert!(found >= total - 2, "found {found}/{total}");
-    assert!(mean_kept > 0.85, "mean kept {mean_kept}");
-    assert!(good >= 24, "{good} frames above 0.95");
+    // Measured (seed 2015, 12 × 3 frames): found 36/36; kept mean 0.9967, worst 0.956
+    // (synth_007 frame 0), above 0.95 in all 36; background share 0 in every frame. Before
+    // parts across depth steps were joined: mean 0.9557, worst 0.790, above 0.95 in 27.
+    assert!(found >= total - 1, "found {found}/{total}");
+    assert!(mean_kept > 0.98, "mean kept {mean_kept}");
+    assert!(good >= 33, "{good} frames above 0.95");
     assert!(worst_leak < 0.005, "background share {worst_leak}");
+}
+
+/// The measured failure behind `Region::attach_parts` and the diagonal bridges: in this
+/// sequence the middle finger is straight while the ring and little fingers are curled at
+/// 100° in front of its base. From frame 20 on, its base shows as a one-pixel strip broken by
+/// edge dropout, or not at all (hidden behind the curled ring finger, 60 mm nearer), so depth
+/// continuity never reaches it. Before the parts were joined, frames 20–46 kept under 30 % of
+/// the finger in 20 of those 27 frames (none of it in 17, frame 20 among them). Tracked as a
+/// tracker runs the extractor, the previous centre as the hint.
+#[test]
+fn straight_finger_beside_curled_ones_is_kept() {
+    let mut params = SynthParams::icvl(90210, 2, 60);
+    params.pose.back_facing = 0.0;
+    params.pose.max_pitch_deg = 30.0;
+    params.pose.max_yaw_deg = 30.0;
+    let config = params.check().unwrap();
+    let plan = plan_sequence(&config, 1).unwrap();
+    let mut maker = FrameMaker::new(&config, &plan.model).unwrap();
+    let mut ex = HandExtractor::new(ExtractorParams::for_size(320, 240).check().unwrap());
+    let mut hint = None;
+    let (mut worst, mut worst_frame) = (1.0f64, 0);
+    let mut frame_20 = 0.0;
+    for f in 0..60 {
+        let frame = maker.make(&plan, 1, f);
+        let found = ex.extract(&frame.depth, hint.map(Hint::Previous), None);
+        let Some(hand) = found.unwrap() else {
+            panic!("frame {f}: no hand, {:?}", ex.last_rejection());
+        };
+        hint = Some(hand.centre);
+        // The middle finger's three bones (labels 8, 9, 10) with a reading.
+        let (mut seen, mut kept) = (0usize, 0usize);
+        for ((&l, &d), &m) in frame
+            .labels
+            .labels()
+            .iter()
+            .zip(frame.depth.depth())
+            .zip(hand.mask)
+        {
+            if (8..=10).contains(&l) && d > 0 {
+                seen += 1;
+                kept += m as usize;
+            }
+        }
+        if seen < 60 {
+            continue;
+        }
+        let fraction = kept as f64 / seen as f64;
+        println!("frame {f}: middle finger {kept}/{seen} pixels kept ({fraction:.3})");
+        if f == 20 {
+            frame_20 = fraction;
+        }
+        if fraction < worst {
+            (worst, worst_frame) = (fraction, f);
+        }
+    }
+    println!("worst: frame {worst_frame}, {worst:.3}");
+    // Measured: frame 20 keeps 288 of 289 pixels (0.997), the worst frame (24) 0.981.
+    assert!(
+        frame_20 > 0.95,
+        "frame 20 keeps {frame_20:.3} of the middle finger"
+    );
+    assert!(
+        worst > 0.9,
+        "frame {worst_frame} keeps {worst:.3} of the middle finger"
+    );
 }
