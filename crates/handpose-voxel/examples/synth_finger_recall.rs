@@ -14,9 +14,10 @@
 //!   none in the mask, each listed with the bones it lost;
 //! - background share: the worst fraction of a mask that is background (label 17).
 //!
-//! `cargo run --release -p handpose-voxel --example synth_finger_recall -- [seeds] [sequences] [frames]`
-//! with seeds comma-separated; the defaults, `90210,4711 4 60`, are the figures
-//! `docs/segmentation.md` quotes.
+//! `cargo run --release -p handpose-voxel --example synth_finger_recall -- [seeds] [sequences]
+//! [frames] [max_part_step_mm]` with seeds comma-separated; the defaults, `90210,4711 4 60` and
+//! the preset's step, give the figures `docs/segmentation.md` quotes (a step of 0 joins no
+//! parts across depth steps).
 
 use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
 use handpose_voxel::{ExtractorParams, HandExtractor, Hint};
@@ -70,6 +71,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect::<Result<_, _>>()?;
     let sequences: usize = args.next().map_or(Ok(4), |a| a.parse())?;
     let frames: usize = args.next().map_or(Ok(60), |a| a.parse())?;
+    let mut extractor_params = ExtractorParams::for_size(320, 240);
+    if let Some(step) = args.next() {
+        extractor_params.max_part_step_mm = step.parse()?;
+    }
 
     let mut total = Tally::default();
     for &seed in &seeds {
@@ -78,7 +83,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         params.pose.max_pitch_deg = 30.0;
         params.pose.max_yaw_deg = 30.0;
         let config = params.clone().check()?;
-        let mut ex = HandExtractor::new(ExtractorParams::for_size(320, 240).check()?);
+        let mut ex = HandExtractor::new(extractor_params.check()?);
         let radius = ex.params().hand_radius_mm;
         let (k, w) = (params.intrinsics, params.width as usize);
         let mut maker = None::<FrameMaker>;

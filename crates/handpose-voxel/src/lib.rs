@@ -7,7 +7,9 @@
 //!
 //! The hand is the nearest connected object to the camera: region growing over depth
 //! continuity from the nearest reading (or from the reading nearest a [`Hint`]), then a sphere
-//! of hand size around its centre. An object that fills the sphere (a wall, a table), or goes
+//! of hand size around its centre; parts of the hand that continuity does not reach (a finger
+//! whose base is hidden behind curled ones) are joined across the depth step when they are
+//! small and stay inside the sphere. An object that fills the sphere (a wall, a table), or goes
 //! on beyond it along a long cut, or is too small, is "no hand". `docs/segmentation.md` in the
 //! repository has the details and the measured figures.
 

@@ -31,10 +31,10 @@ pub struct ExtractorParams {
     /// `handpose-synth` sequences the parts joined were 20–78 mm in front of or behind the
     /// hand; a wall is at least 80 mm behind it there.
     pub max_part_step_mm: f32,
-    /// See `max_part_step_mm`: a part must cover at least this surface (mm²). The readings
-    /// SR305 frames show just outside the silhouette, 30–80 mm in front of the hand, cover
-    /// 3–21 mm²; the smallest finger piece that carried a finger bone of 20 pixels or more on
-    /// `handpose-synth` sequences, 29 mm².
+    /// See `max_part_step_mm`: a part must cover at least this surface (mm²). The clusters of
+    /// readings SR305 frames show just outside the silhouette (in 230536/30, 30–80 mm in front
+    /// of the hand) cover 3–21 mm²; on `handpose-synth` sequences a 40 mm² minimum lost a ring
+    /// fingertip of 26 pixels, 25 loses none.
     pub min_part_area_mm2: f32,
     /// See `max_part_step_mm`: a part must cover at most this surface (mm²), well above a
     /// finger's (the largest part joined on `handpose-synth` sequences covered 2,193 mm²) and
