@@ -6,7 +6,7 @@ use crate::masking::hand_only;
 use handpose_depth::{Intrinsics, JointFrame};
 use handpose_eval::{JointFormat, JointSequence};
 use handpose_forest::{Forest, TrainProgress, TrainingSet, ValidForestParams};
-use handpose_synth::dataset::{FrameMaker, ValidSynthParams, SynthFrame, plan_sequence};
+use handpose_synth::dataset::{FrameMaker, SynthFrame, ValidSynthParams, plan_sequence};
 use rayon::prelude::*;
 
 /// Renders sequence `index` of `synth` (deterministic for the seed; frames in parallel).

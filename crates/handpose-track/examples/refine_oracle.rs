@@ -94,7 +94,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         }
                     }
                 }
-                println!("labelled pixels with depth {in_depth:?}\nlabelled pixels in the mask {in_mask:?}\ncentre {:?} cut {}", hand.centre, hand.cut_mm);
+                println!(
+                    "labelled pixels with depth {in_depth:?}\nlabelled pixels in the mask {in_mask:?}\ncentre {:?} cut {}",
+                    hand.centre, hand.cut_mm
+                );
             }
             if std::env::var("VERBOSE").is_ok() && f == 0 {
                 println!("{} voxels", hand.points.len());

@@ -3,14 +3,16 @@
 
 use crate::Result;
 use handpose_fit::BODIES;
+use handpose_fit::refine::placement::Placement;
 use handpose_model::{HandModel, HandPose};
 use nalgebra::{Isometry3, Point3};
 
 /// Geometry derived from the model at one scale.
 pub(crate) struct ModelGeometry {
     pub(crate) model: HandModel,
+    /// The labels' centroids and the rest hand placed on them (shared with the refinement).
+    pub(crate) placement: Placement,
     pub(crate) rest: [Isometry3<f32>; BODIES],
-    pub(crate) rest_centroids: [Point3<f32>; BODIES],
     /// About half a bone's thickness: how far a volume centroid lies behind its visible surface.
     pub(crate) radius: [f32; BODIES],
     /// Each ICVL joint as `c_a + t·(c_b − c_a)` of two bone centroids, at rest.
@@ -20,17 +22,9 @@ pub(crate) struct ModelGeometry {
 impl ModelGeometry {
     pub(crate) fn new(model: HandModel) -> ModelGeometry {
         let rest = model.bone_poses(&HandPose::rest(Isometry3::identity()));
-        let rest_centroids = model.bone_centroids(&rest);
-        let radius = std::array::from_fn(|b| {
-            let h = &model.bones[b].hull;
-            let ext = |k: usize| {
-                let (lo, hi) = h
-                    .iter()
-                    .fold((f32::MAX, f32::MIN), |(l, u), p| (l.min(p[k]), u.max(p[k])));
-                hi - lo
-            };
-            0.25 * (ext(0) + ext(1)).min(60.0)
-        });
+        let placement = Placement::new(&model);
+        let rest_centroids = *placement.rest_centroids();
+        let radius = *placement.radius();
         let joints = model.icvl_joints(&rest);
         let pair = |j: usize| -> (usize, usize) {
             match j {
@@ -57,8 +51,8 @@ impl ModelGeometry {
         });
         ModelGeometry {
             model,
+            placement,
             rest,
-            rest_centroids,
             radius,
             icvl_pairs,
         }

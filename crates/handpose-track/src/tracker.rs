@@ -6,12 +6,12 @@ use crate::params::{TrackerParams, ValidTrackerParams};
 use crate::tracked_hand::{StageTimings, Status, TrackedHand};
 use crate::{Error, Result};
 use handpose_depth::{DepthFrame, LabelImage};
+use handpose_fit::refine::{Observation, Refiner};
 use handpose_fit::{
-    BODIES, Binding, FitResidual, Fitter, HandSpec, HandWorld, ValidFitParams, WorldParams, kabsch,
+    BODIES, Binding, FitResidual, Fitter, HandSpec, HandWorld, ValidFitParams, WorldParams,
 };
 use handpose_forest::Forest;
-use handpose_fit::refine::{Observation, Refiner};
-use handpose_model::{Bone, HandModel, HandPose};
+use handpose_model::{Bone, HandModel};
 use handpose_voxel::{ExtractorParams, HandExtractor, Hint, Rejection};
 use nalgebra::{Isometry3, Point3};
 use std::sync::Arc;
@@ -232,9 +232,10 @@ impl Tracker {
                     });
                     // The runner-up bone, when the forest is nearly as sure of it: the refined
                     // fit lets the geometry choose between the two.
-                    let (second, p2) = d.iter().enumerate().fold((0usize, f32::MIN), |b, (i, &x)| {
-                        if i != best && x > b.1 { (i, x) } else { b }
-                    });
+                    let (second, p2) =
+                        d.iter().enumerate().fold((0usize, f32::MIN), |b, (i, &x)| {
+                            if i != best && x > b.1 { (i, x) } else { b }
+                        });
                     let alt = second < BODIES && p2 >= 0.5 * p && p2 > 0.0;
                     alternatives.push(if alt { second as u8 } else { LabelImage::NONE });
                     if best < BODIES && p > 0.0 {
@@ -310,58 +311,16 @@ impl Tracker {
     /// Per-bone weighted centroids of the labelled voxels, pushed back along the camera ray by
     /// about a bone radius (the labels see the surface, the model's centroids are inside).
     fn compute_label_centroids(&mut self) {
-        let mut acc = [(nalgebra::Vector3::<f32>::zeros(), 0.0f32, 0usize); BODIES];
-        for ((p, &l), &w) in self.points.iter().zip(&self.labels).zip(&self.weights) {
-            if (l as usize) < BODIES {
-                let a = &mut acc[l as usize];
-                a.0 += p.coords * w;
-                a.1 += w;
-                a.2 += 1;
-            }
-        }
-        for (b, &(s, w, n)) in acc.iter().enumerate() {
-            self.label_centroids[b] = (n >= 3 && w > 0.0).then(|| {
-                let c = Point3::from(s / w);
-                let dir = c.coords / c.coords.norm().max(1e-3);
-                (c + dir * self.geo.radius[b], w.min(30.0))
-            });
-        }
+        self.label_centroids =
+            self.geo
+                .placement
+                .label_centroids(&self.points, &self.labels, &self.weights);
     }
 
     /// The rest model placed by the rigid transform aligning its bone centroids to the labels'.
     fn aligned_rest(&self) -> Option<[Isometry3<f32>; BODIES]> {
-        let mut a = Vec::with_capacity(BODIES);
-        let mut b = Vec::with_capacity(BODIES);
-        let mut w = Vec::with_capacity(BODIES);
-        for bone in 0..BODIES {
-            if let Some((c, wt)) = self.label_centroids[bone] {
-                // The palm and forearm fix the hand's frame; finger bones may be bent.
-                let boost = match bone {
-                    0 => 2.0,
-                    1 => 4.0,
-                    _ => 1.0,
-                };
-                a.push(self.geo.rest_centroids[bone]);
-                b.push(c);
-                w.push(wt * boost);
-            }
-        }
-        let t = kabsch(&a, &b, &w).or_else(|| {
-            // Too few bones for a rotation: translate the hand facing the camera.
-            let (c, _) = self.label_centroids[Bone::Palm.index()].or(self
-                .label_centroids
-                .iter()
-                .flatten()
-                .next()
-                .copied())?;
-            let r = HandPose::facing_camera_rotation();
-            let rc = self.geo.rest_centroids[Bone::Palm.index()];
-            Some(Isometry3::from_parts(
-                nalgebra::Translation3::from(c.coords - r * rc.coords),
-                r,
-            ))
-        })?;
-        Some(std::array::from_fn(|i| t * self.geo.rest[i]))
+        let pose = self.geo.placement.place(&self.label_centroids, 0)?;
+        Some(self.geo.model.bone_poses(&pose))
     }
 
     fn fit_frame(&mut self, frame: &DepthFrame, masked: &DepthFrame) -> Result<TrackedHand> {
@@ -567,7 +526,11 @@ impl Tracker {
             },
             scale: self.scale * s,
             voxels: 0,
-            constraints: self.labels.iter().filter(|&&l| (l as usize) < BODIES).count(),
+            constraints: self
+                .labels
+                .iter()
+                .filter(|&&l| (l as usize) < BODIES)
+                .count(),
             steps: report.steps,
             timings: StageTimings::default(),
         }

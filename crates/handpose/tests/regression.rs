@@ -50,7 +50,12 @@ fn tracker_meets_the_recorded_synthetic_figures() {
     let mut means = Vec::new();
     for (name, method, oracle, bounds) in [
         ("combined", Method::Combined, false, &fixture.combined),
-        ("forest-only", Method::ForestOnly, false, &fixture.forest_only),
+        (
+            "forest-only",
+            Method::ForestOnly,
+            false,
+            &fixture.forest_only,
+        ),
         ("model-only", Method::ModelOnly, false, &fixture.model_only),
         ("refined", Method::Refined, false, &fixture.refined),
         ("oracle", Method::Refined, true, &fixture.oracle),

@@ -580,7 +580,9 @@ impl Refiner {
             let mut b = b;
             if let Some(&alt) = obs.alternatives.get(i)
                 && (alt as usize) < Bone::COUNT
-                && let Some(m2) = self.planes.closest(alt as usize, &self.kin.poses[alt as usize], &x, &x.coords)
+                && let Some(m2) =
+                    self.planes
+                        .closest(alt as usize, &self.kin.poses[alt as usize], &x, &x.coords)
                 && m2.distance.abs() < m.distance.abs()
             {
                 m = m2;

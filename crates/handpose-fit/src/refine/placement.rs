@@ -78,7 +78,18 @@ impl Placement {
         })
     }
 
-    /// Number of starting shapes.
+    /// About half of each bone's thickness (mm): how far its volume centroid lies behind the
+    /// surface the camera sees.
+    pub fn radius(&self) -> &[f32; Bone::COUNT] {
+        &self.radius
+    }
+
+    /// The bone centroids of the flat rest hand with the palm at the origin.
+    pub fn rest_centroids(&self) -> &[Point3<f32>; Bone::COUNT] {
+        &self.templates[0].1
+    }
+
+    /// Number of starting shapes (the first is the flat rest hand).
     pub fn templates(&self) -> usize {
         self.templates.len()
     }
