@@ -5,7 +5,7 @@ use crate::Result;
 use handpose_fit::BODIES;
 use handpose_fit::refine::placement::Placement;
 use handpose_model::{HandModel, HandPose};
-use nalgebra::{Isometry3, Point3};
+use nalgebra::Isometry3;
 
 /// Geometry derived from the model at one scale.
 pub(crate) struct ModelGeometry {
