@@ -36,10 +36,10 @@ impl DofLayout {
     pub fn new(model: &HandModel) -> DofLayout {
         let mut joint_dofs = Vec::new();
         let mut index = [[None; 3]; Joint::COUNT];
-        for (j, spec) in model.joints.iter().enumerate() {
-            for axis in 0..3 {
+        for (j, (spec, slots)) in model.joints.iter().zip(index.iter_mut()).enumerate() {
+            for (axis, slot) in slots.iter_mut().enumerate() {
                 if spec.limits.max[axis] - spec.limits.min[axis] > LOCKED {
-                    index[j][axis] = Some(ROOT_DOFS + joint_dofs.len());
+                    *slot = Some(ROOT_DOFS + joint_dofs.len());
                     joint_dofs.push(JointDof { joint: j, axis });
                 }
             }
@@ -185,8 +185,8 @@ impl PoseParams {
     /// Every angle into its joint's limits.
     pub fn clamp(&mut self, model: &HandModel) {
         for (a, spec) in self.angles.iter_mut().zip(&model.joints) {
-            for k in 0..3 {
-                a[k] = a[k].clamp(spec.limits.min[k], spec.limits.max[k]);
+            for (k, x) in a.iter_mut().enumerate() {
+                *x = x.clamp(spec.limits.min[k], spec.limits.max[k]);
             }
         }
     }

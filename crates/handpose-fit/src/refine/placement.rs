@@ -41,7 +41,6 @@ impl Placement {
                         pose.set_angles(j, curl * l.max[0], 0.0, 0.0);
                     }
                 }
-                let mut pose = pose;
                 model.clamp_to_limits(&mut pose);
                 let c = model.bone_centroids(&model.bone_poses(&pose));
                 (pose, c)
