@@ -51,7 +51,7 @@ pub struct Args {
     #[arg(long)]
     pub pred_out: Option<PathBuf>,
     /// Published ICVL results to set beside ours in the report.
-    #[arg(long, default_value_os_t = handpose_testdata::default_data_dir().join("icvl/results"))]
+    #[arg(long, default_value_os_t = handpose_experiment::testdata::default_data_dir().join("icvl/results"))]
     pub published: PathBuf,
     /// No progress bar.
     #[arg(long)]

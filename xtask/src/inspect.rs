@@ -213,7 +213,7 @@ mod tests {
     use super::*;
 
     fn data(rel: &str) -> PathBuf {
-        handpose_testdata::default_data_dir().join(rel)
+        handpose_experiment::testdata::default_data_dir().join(rel)
     }
 
     fn args(path: PathBuf, format: Option<Format>) -> Args {
@@ -227,7 +227,7 @@ mod tests {
 
     #[test]
     fn good_input_succeeds_and_bad_input_fails() {
-        handpose_testdata::require_data!("nyu");
+        handpose_experiment::testdata::require_data!("nyu");
         let nyu = data("nyu/frames/depth_1_0000001.png");
         assert!(run(args(nyu.clone(), Some(Format::Nyu))).is_ok());
         // The same file as a 16-bit PNG, NYU's colour image, a depth-less .oni, a missing file.

@@ -34,7 +34,7 @@ pub struct Args {
     pub nyu_out: PathBuf,
     /// The shared data folder (holds nyu/frames and nyu/groundtruth); by default
     /// `HANDPOSE_DATA`, else `shared/data` beside the checkout.
-    #[arg(long, default_value_os_t = handpose_testdata::default_data_dir())]
+    #[arg(long, default_value_os_t = handpose_experiment::testdata::default_data_dir())]
     pub data: PathBuf,
 }
 

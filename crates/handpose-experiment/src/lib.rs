@@ -27,3 +27,6 @@ pub use synthetic::{
     synthetic_sequence, synthetic_sequences, synthetic_training_set, synthetic_truth,
     train_synthetic_forest,
 };
+
+#[doc(inline)]
+pub use handpose_testdata as testdata;

@@ -10,14 +10,6 @@ use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
 use handpose_voxel::{ExtractorParams, HandExtractor, Hint};
 use std::time::{Duration, Instant};
 
-/// This thread's CPU time in ns (Linux schedstat): robust on a busy machine.
-fn cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next()?.parse().ok())
-        .unwrap_or(0)
-}
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let sequences: usize = args.get(1).map_or(Ok(4), |s| s.parse())?;
@@ -33,7 +25,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut sum, mut joints, mut within, mut total) = (0.0f64, 0usize, 0usize, 0usize);
     let mut time = Duration::ZERO;
     let mut steps = 0usize;
-    let mut cpu_ms: Vec<f64> = Vec::new();
     let mut per_seq = Vec::new();
     for s in 0..sequences {
         let plan = plan_sequence(&config, s)?;
@@ -117,7 +108,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 masked: Some(hand.masked_depth),
             };
             let t = Instant::now();
-            let c0 = cpu_ns();
             let report = if initialised {
                 refiner.track(&obs)
             } else {
@@ -128,7 +118,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 r
             };
             time += t.elapsed();
-            cpu_ms.push((cpu_ns() - c0) as f64 * 1e-6);
             steps += report.steps;
             let poses = refiner.bone_poses();
             if std::env::var("EXTRACTOR_HINT").is_err() {
@@ -211,19 +200,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
         }
     }
-    cpu_ms.sort_by(f64::total_cmp);
-    let at = |q: f64| {
-        cpu_ms
-            .get(((cpu_ms.len() as f64 - 1.0) * q) as usize)
-            .copied()
-            .unwrap_or(0.0)
-    };
-    println!(
-        "refine CPU time per frame: median {:.3} ms, p95 {:.3} ms, mean {:.3} ms",
-        at(0.5),
-        at(0.95),
-        cpu_ms.iter().sum::<f64>() / cpu_ms.len().max(1) as f64
-    );
     println!(
         "{} model, {total} frames: mean {:.2} mm, worst joint within 40 mm {:.1} %, refine {:.3} ms/frame, {:.1} steps/frame; per sequence {:?}",
         if true_model { "true" } else { "mean" },

@@ -1,0 +1,165 @@
+//! The refinement's settings and their validation.
+
+use super::priors::PriorWeights;
+use crate::{Error, Result};
+
+/// Settings of the refinement, unchecked; [`RefineParams::check`] validates them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RefineParams {
+    /// Gauss–Newton steps per tracked frame.
+    pub iterations: usize,
+    /// Steps after an initialisation.
+    pub init_iterations: usize,
+    /// Residuals beyond this (mm) count linearly, not quadratically (Huber).
+    pub huber_mm: f32,
+    /// Weight of a forearm point relative to a hand point: the forearm is cut at a varying
+    /// length by the segmentation and is the least reliable body.
+    pub forearm_weight: f32,
+    /// At most this many points per bone take part (an even subsample of more), so that the
+    /// big palm and forearm do not drown the fingers, and a frame's cost is bounded.
+    pub points_per_bone: usize,
+    /// Weight of the pull of each labelled bone's centroid towards its labels' centroid, at
+    /// the start of an initialisation; it fades to nothing over the initialisation's steps.
+    /// The point-to-plane terms alone have a narrow basin; the centroids' is wide.
+    pub centroid_weight: f32,
+    /// The same pull while tracking, only beyond `centroid_slack_mm`: it never biases a fit
+    /// that is right (the labels' centroid is that of the visible part only), but it pulls a
+    /// bone out of a wrong basin, such as a finger curled where the labels lie straight.
+    pub centroid_tracking_weight: f32,
+    /// See `centroid_tracking_weight` (mm).
+    pub centroid_slack_mm: f32,
+    /// Weight of one silhouette sample (relative to one data point).
+    pub silhouette_weight: f32,
+    /// Weight of one free-space sample.
+    pub free_space_weight: f32,
+    /// The prior terms.
+    pub priors: PriorWeights,
+    /// Levenberg–Marquardt damping relative to the diagonal, at the start of a frame.
+    pub damping: f32,
+    /// A step whose largest change is below this (mm, or mrad for angles) ends the frame.
+    pub settle: f32,
+    /// Fraction of the last frame's motion (palm and joint angles) carried into the next
+    /// frame's starting pose: the momentum the rigid-body simulation has, as a prediction.
+    pub momentum: f32,
+    /// A tracked frame whose labelled points lie farther than this from their bones (RMS, mm)
+    /// and farther than `recover_ratio` times the recent typical RMS also tries a fresh
+    /// initialisation and keeps whichever explains the data better. The typical RMS depends
+    /// on the labels (a forest's are noisier than a renderer's), hence the ratio.
+    pub recover_rms_mm: f32,
+    /// See `recover_rms_mm`.
+    pub recover_ratio: f32,
+    /// Estimate the hand's size (a scale of the model) with the pose; otherwise it stays as
+    /// set ([`Refiner::set_scale`]).
+    pub estimate_scale: bool,
+    /// Smallest and largest scale.
+    pub scale_range: (f32, f32),
+    /// Spread of adult hand sizes about the model's, as a standard deviation of the log
+    /// scale (Buchholz et al. 1992: hand length varies by about 7 % across adults).
+    pub scale_prior_sd: f32,
+    /// Weight holding the scale to the previous frame's (per unit of log scale): a hand does
+    /// not change size, so once the data have spoken it moves only slowly.
+    pub scale_temporal: f32,
+}
+
+impl Default for RefineParams {
+    fn default() -> Self {
+        RefineParams {
+            iterations: 8,
+            init_iterations: 30,
+            // 10 rather than 5: measured on held-out sequences with the demo's forest, 25.9
+            // against 28.3 mm (a forest's labels put many points a finger's width off).
+            huber_mm: 10.0,
+            forearm_weight: 0.3,
+            points_per_bone: 24,
+            centroid_weight: 4.0,
+            // Off while tracking: with a forest's labels the centroids are biased by the
+            // mislabelled points (24.6 against 25.9 mm on the held-out sequences).
+            centroid_tracking_weight: 0.0,
+            centroid_slack_mm: 10.0,
+            silhouette_weight: 2.0,
+            free_space_weight: 2.0,
+            priors: PriorWeights {
+                temporal: 3.0,
+                temporal_hidden: 5.0,
+                coupling: 20.0,
+                dip_pip_ratio: 0.67,
+            },
+            damping: 1e-3,
+            settle: 0.2,
+            // None: carried on from noisy fits, the motion amplified the forest's noise until the
+            // track diverged (79 mm against 28 mm on the held-out sequences; 0.2 gave 35 mm).
+            momentum: 0.0,
+            recover_rms_mm: 3.0,
+            recover_ratio: 1.8,
+            estimate_scale: false,
+            scale_range: (0.75, 1.3),
+            scale_prior_sd: 0.07,
+            scale_temporal: 1000.0,
+        }
+    }
+}
+
+/// [`RefineParams`] that passed [`RefineParams::check`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidRefineParams(pub(super) RefineParams);
+
+impl ValidRefineParams {
+    /// The settings.
+    pub fn get(&self) -> &RefineParams {
+        &self.0
+    }
+}
+
+impl RefineParams {
+    /// Validates every parameter; the error names the first that is out of range.
+    pub fn check(self) -> Result<ValidRefineParams> {
+        let bad = |name: &'static str, message: String| Err(Error::Param { name, message });
+        let p = &self.priors;
+        for (name, x) in [
+            ("refine.huber_mm", self.huber_mm),
+            ("refine.forearm_weight", self.forearm_weight),
+            ("refine.silhouette_weight", self.silhouette_weight),
+            ("refine.free_space_weight", self.free_space_weight),
+            ("refine.centroid_weight", self.centroid_weight),
+            (
+                "refine.centroid_tracking_weight",
+                self.centroid_tracking_weight,
+            ),
+            ("refine.centroid_slack_mm", self.centroid_slack_mm),
+            ("refine.priors.temporal", p.temporal),
+            ("refine.priors.temporal_hidden", p.temporal_hidden),
+            ("refine.priors.coupling", p.coupling),
+            ("refine.priors.dip_pip_ratio", p.dip_pip_ratio),
+            ("refine.damping", self.damping),
+            ("refine.settle", self.settle),
+            ("refine.momentum", self.momentum),
+            ("refine.recover_rms_mm", self.recover_rms_mm),
+            ("refine.recover_ratio", self.recover_ratio),
+            ("refine.scale_temporal", self.scale_temporal),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return bad(name, format!("{x} is not a non-negative number"));
+            }
+        }
+        let (lo, hi) = self.scale_range;
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= 1.0 && hi >= 1.0) {
+            return bad(
+                "refine.scale_range",
+                format!("({lo}, {hi}) must hold 1 and be positive"),
+            );
+        }
+        if !(self.scale_prior_sd.is_finite() && self.scale_prior_sd > 0.0) {
+            return bad("refine.scale_prior_sd", "must be positive".into());
+        }
+        if self.huber_mm <= 0.0 {
+            return bad("refine.huber_mm", "must be positive".into());
+        }
+        if self.iterations == 0 || self.init_iterations == 0 || self.points_per_bone == 0 {
+            return bad(
+                "refine.iterations",
+                "iterations, init_iterations and points_per_bone must be at least 1".into(),
+            );
+        }
+        Ok(ValidRefineParams(self))
+    }
+}
