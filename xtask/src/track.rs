@@ -137,6 +137,12 @@ fn open_v4l2(path: &str, _: Option<Camera>, _: Option<DepthUnit>) -> Result<Box<
 
 /// Runs `track`.
 pub fn run(args: Args) -> Result<()> {
+    if args.method.estimator().1 {
+        bail!(
+            "--method {}: oracle labels come from a dataset's label images; use it with `eval`",
+            args.method.name()
+        );
+    }
     let source = open_source(&args.source, args.camera, args.depth_unit)?;
     let mut builder = Pipeline::builder()
         .forest_file(&args.forest)
