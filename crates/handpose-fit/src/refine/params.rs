@@ -49,7 +49,7 @@ pub struct RefineParams {
     /// See `recover_rms_mm`.
     pub recover_ratio: f32,
     /// Estimate the hand's size (a scale of the model) with the pose; otherwise it stays as
-    /// set ([`Refiner::set_scale`]).
+    /// set ([`Refiner::set_scale`](super::Refiner::set_scale)).
     pub estimate_scale: bool,
     /// Smallest and largest scale.
     pub scale_range: (f32, f32),
