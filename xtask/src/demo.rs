@@ -109,7 +109,8 @@ pub fn run(args: Args) -> Result<()> {
     let k = test_cfg.params().intrinsics;
     let truth = synthetic_truth(&sequences, &k);
     let mut runs: Vec<MethodRun> = Vec::new();
-    // Overlays of the combined method, every Nth frame of each sequence.
+    // Overlays of the paper's method and the refinement, every Nth frame of each sequence: the
+    // same frames side by side.
     let mut overlay = Overlay::new();
     let mut overlays = Vec::new();
     for method in Method::ALL {
@@ -122,10 +123,11 @@ pub fn run(args: Args) -> Result<()> {
                         hand: &handpose::track::TrackedHand,
                         tracker: &handpose::track::Tracker|
          -> handpose_experiment::Result<()> {
-            if method == Method::Combined && i % args.overlay_every.max(1) == 0 {
+            let drawn = matches!(method, Method::Combined | Method::Refined);
+            if drawn && i % args.overlay_every.max(1) == 0 {
                 let p = report
                     .join("overlays")
-                    .join(format!("synth_{s:03}_{i:04}.png"));
+                    .join(format!("synth_{s:03}_{i:04}-{}.png", method.name()));
                 overlay.draw(&f.depth, hand, tracker)?.save(&p)?;
                 overlays.push(p);
             }
@@ -300,7 +302,9 @@ fn write_report(
     {
         let _ = writeln!(md, "![{}]({})\n", rel(f), rel(f));
     }
-    md.push_str("## Overlays (depth | forest labels of the voxels | fitted model)\n\n");
+    md.push_str(
+        "## Overlays (depth | forest labels of the voxels | fitted model), combined and refined\n\n",
+    );
     for f in overlays {
         let _ = writeln!(md, "![{}]({})\n", rel(f), rel(f));
     }
