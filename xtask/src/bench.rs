@@ -24,8 +24,8 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// The estimator to time.
-    #[arg(long, value_enum, default_value = "combined")]
+    /// The estimator to time (the pipeline's default, the refined fit, unless given).
+    #[arg(long, value_enum, default_value = "refined")]
     pub method: crate::cli::MethodArg,
 }
 

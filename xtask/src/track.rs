@@ -32,8 +32,8 @@ pub struct Args {
     /// A hand model file (JSON or MessagePack); the mean hand if not given.
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// The estimator.
-    #[arg(long, value_enum, default_value = "combined")]
+    /// The estimator (the refined fit measured best; `combined` is the paper's).
+    #[arg(long, value_enum, default_value = "refined")]
     pub method: MethodArg,
     /// The user's hand size relative to the mean hand (the online estimate starts there).
     #[arg(long)]

@@ -10,8 +10,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Builds a [`Pipeline`]. Only the forest is required; the model defaults to the mean hand
-/// ([`HandModel::mean`]) with online hand-size estimation, and the method to the paper's
-/// combined forest + rigid-body fit.
+/// ([`HandModel::mean`]), and the method to the joint-space refinement ([`Method::Refined`]),
+/// the best measured (docs/results.md); [`PipelineBuilder::method`] picks the paper's combined
+/// forest + rigid-body fit or a baseline instead.
 #[derive(Clone, Debug, Default)]
 pub struct PipelineBuilder {
     forest: Option<ForestChoice>,
@@ -91,7 +92,9 @@ impl PipelineBuilder {
             Some(ModelChoice::File(p)) => HandModel::load(p)?,
             Some(ModelChoice::Loaded(m)) => *m,
         };
-        let mut params = self.params.unwrap_or_default();
+        let mut params = self
+            .params
+            .unwrap_or_else(|| TrackerParams::default().with_method(Method::Refined));
         if let Some(m) = self.method {
             params.method = m;
         }

@@ -66,11 +66,15 @@ impl Default for RefineParams {
         RefineParams {
             iterations: 8,
             init_iterations: 30,
-            // 10 rather than 5: measured on held-out sequences with the demo's forest, 25.9
-            // against 28.3 mm (a forest's labels put many points a finger's width off).
-            huber_mm: 10.0,
+            // Measured on held-out sequences with the demo's forest (4 x 150 frames): Huber 5 mm
+            // 28.3 mm mean joint error, 10 mm 25.9, 20 mm (with 64 points per bone) 20.9: a
+            // forest's labels put many points a finger's width off, and a wide Huber lets the
+            // many right ones outvote them.
+            huber_mm: 20.0,
             forearm_weight: 0.3,
-            points_per_bone: 24,
+            // 24 points per bone: 23.7 mm, 20 % of frames within 40 mm, 3.3 ms; 64: 20.9 mm,
+            // 46.7 %, about 6 ms (the same held-out sequences): accuracy first.
+            points_per_bone: 64,
             centroid_weight: 4.0,
             // Off while tracking: with a forest's labels the centroids are biased by the
             // mislabelled points (24.6 against 25.9 mm on the held-out sequences).
