@@ -504,13 +504,7 @@ impl Tracker {
         let poses = self.refiner.bone_poses();
         let palm = Bone::Palm.index();
         self.hint = Some(poses[palm] * (model.bones[palm].centroid * s));
-        let mut joints = [Point3::origin(); 16];
-        for (j, p) in joints
-            .iter_mut()
-            .zip(self.refiner.joints(handpose_depth::Dataset::Icvl))
-        {
-            *j = p;
-        }
+        let joints = self.refiner.icvl_joints();
         TrackedHand {
             status,
             rejection: None,

@@ -186,6 +186,14 @@ impl Refiner {
             .collect()
     }
 
+    /// ICVL's 16 joints of the current pose, camera frame (mm): [`Refiner::joints`] without
+    /// its allocation, for the per-frame path.
+    pub fn icvl_joints(&self) -> [Point3<f32>; 16] {
+        let s = self.current.scale();
+        let unit = self.model.bone_poses(&self.current.to_pose());
+        self.model.icvl_joints(&unit).map(|p| p * s)
+    }
+
     /// Starts from `pose` (of the model at the current scale, clamped into the limits) and
     /// forgets the previous frame.
     pub fn set_pose(&mut self, pose: &HandPose) {
