@@ -16,6 +16,7 @@
 //! kinematics ([`jacobian`]) from the previous frame's pose. Forward kinematics of the
 //! parameters is the output, so the joints never pull apart.
 
+pub mod correspondence;
 pub mod dofs;
 pub mod jacobian;
 pub mod normal_equations;
@@ -95,6 +96,8 @@ pub struct Refiner {
     /// The frame before `previous`, for the momentum.
     before: Option<PoseParams>,
     counts: [usize; Bone::COUNT],
+    /// Each point's bone at the last correspondence search (`u8::MAX`: none).
+    assigned: Vec<u8>,
     /// The data terms' share of the energy at the last linearisation.
     fit_energy: f64,
     /// Running mean of the tracked frames' data RMS (mm), `None` until one is tracked.
@@ -127,6 +130,7 @@ impl Refiner {
             previous: None,
             before: None,
             counts: [0; Bone::COUNT],
+            assigned: Vec::new(),
             fit_energy: 0.0,
             typical_rms: None,
             model,
@@ -296,6 +300,7 @@ impl Refiner {
                 self.counts[l as usize] += 1;
             }
         }
+        let every = self.params.reassign_every;
         let mut lambda = self.params.damping as f64;
         let mut best: Option<(f64, PoseParams)> = None;
         let mut report = RefineReport::default();
@@ -309,7 +314,8 @@ impl Refiner {
                     self.params.centroid_slack_mm,
                 )
             };
-            let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref());
+            let (energy, rms) =
+                self.linearise(obs, use_silhouette, previous.as_ref(), step % every == 0);
             report.energy = energy;
             report.data_rms_mm = rms;
             match &best {
@@ -320,7 +326,8 @@ impl Refiner {
                     if lambda > 1e4 {
                         break;
                     }
-                    let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref());
+                    let (energy, rms) =
+                        self.linearise(obs, use_silhouette, previous.as_ref(), true);
                     report.energy = energy;
                     report.data_rms_mm = rms;
                 }
@@ -369,12 +376,12 @@ impl Refiner {
         }
         // The final step is only kept if it did not make things worse.
         self.centroid_w = 0.0;
-        let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref());
+        let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref(), false);
         if let Some((e, p)) = best
             && energy > e
         {
             self.current = p;
-            let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref());
+            let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref(), false);
             report.energy = energy;
             report.data_rms_mm = rms;
         } else {
@@ -393,8 +400,10 @@ impl Refiner {
         obs: &Observation<'_>,
         use_silhouette: bool,
         previous: Option<&PoseParams>,
+        mut search: bool,
     ) -> (f64, f32) {
-        let p = &self.params;
+        // A copy (no heap in it), so that the correspondences' cache can be written below.
+        let p = &self.params.clone();
         self.kin.update(&self.model, &self.layout, &self.current);
         self.ne.clear();
         let mut row = [0.0f64; MAX_DOFS];
@@ -406,6 +415,12 @@ impl Refiner {
         // Everything happens in the space shrunk by the scale (see `PoseParams`).
         let scale = self.current.scale();
         let shrink = 1.0 / scale;
+        let spheres = correspondence::spheres(&self.planes, &self.kin.poses);
+        if self.assigned.len() != obs.points.len() {
+            self.assigned.clear();
+            self.assigned.resize(obs.points.len(), u8::MAX);
+            search = true;
+        }
         for (i, ((x, &l), &w)) in obs
             .points
             .iter()
@@ -422,20 +437,42 @@ impl Refiner {
                 continue;
             }
             let x = x * shrink;
-            let Some(mut m) = self.planes.closest(b, &self.kin.poses[b], &x, &x.coords) else {
+            // The search for the nearest bone runs at the steps `search` says; between
+            // them each point keeps the bone it was last matched to (ICP's correspondences,
+            // held while the pose moves a little).
+            let cached = self.assigned.get(i).copied().filter(|_| !search);
+            let found = match cached {
+                Some(c) if (c as usize) < Bone::COUNT => {
+                    let c = c as usize;
+                    self.planes
+                        .closest(c, &self.kin.poses[c], &x, &x.coords)
+                        .map(|m| (c, m))
+                }
+                Some(_) => None,
+                None => {
+                    let alt = obs
+                        .alternatives
+                        .get(i)
+                        .map(|&a| a as usize)
+                        .filter(|&a| a < Bone::COUNT);
+                    let found = correspondence::correspond(
+                        &self.planes,
+                        &self.kin.poses,
+                        &spheres,
+                        &x,
+                        b,
+                        alt,
+                        p.reassign_mm,
+                    );
+                    if let Some(slot) = self.assigned.get_mut(i) {
+                        *slot = found.map_or(u8::MAX, |(c, _)| c as u8);
+                    }
+                    found
+                }
+            };
+            let Some((b, m)) = found else {
                 continue;
             };
-            let mut b = b;
-            if let Some(&alt) = obs.alternatives.get(i)
-                && (alt as usize) < Bone::COUNT
-                && let Some(m2) =
-                    self.planes
-                        .closest(alt as usize, &self.kin.poses[alt as usize], &x, &x.coords)
-                && m2.distance.abs() < m.distance.abs()
-            {
-                m = m2;
-                b = alt as usize;
-            }
             let e = -m.distance;
             sq += (e * e) as f64;
             n += 1;

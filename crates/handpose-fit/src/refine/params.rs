@@ -48,6 +48,13 @@ pub struct RefineParams {
     pub recover_rms_mm: f32,
     /// See `recover_rms_mm`.
     pub recover_ratio: f32,
+    /// A point lying nearer than this (mm) to another bone's surface than to its labelled
+    /// bones' is matched to that bone instead (articulated ICP's nearest-surface
+    /// correspondence, the labels breaking ties); `None`: the labels decide.
+    pub reassign_mm: Option<f32>,
+    /// The correspondences are searched afresh every this many steps (and after a step
+    /// is undone); in between each point keeps its bone.
+    pub reassign_every: usize,
     /// Estimate the hand's size (a scale of the model) with the pose; otherwise it stays as
     /// set ([`Refiner::set_scale`](super::Refiner::set_scale)).
     pub estimate_scale: bool,
@@ -95,6 +102,13 @@ impl Default for RefineParams {
             momentum: 0.0,
             recover_rms_mm: 3.0,
             recover_ratio: 1.8,
+            // Measured with the demo's forest, mean joint error / frames within 40 mm: on the
+            // held-out 4 x 150 frames (seed 31337) labels only 20.9 mm / 46.7 %, margin 3 mm
+            // 13.7, 5 mm 10.7 / 75.5 %, 7 mm 12.4, 10 mm 14.5; on another 8 x 150 (seed
+            // 4242) labels only 20.2 / 44.3 %, 3 mm 12.5, 5 mm 9.5 / 78.7 %, 8 mm 13.0.
+            reassign_mm: Some(5.0),
+            // Every 4th step: 13.2 against 10.7 mm on the first held-out set above.
+            reassign_every: 1,
             estimate_scale: false,
             scale_range: (0.75, 1.3),
             scale_prior_sd: 0.07,
@@ -152,16 +166,29 @@ impl RefineParams {
                 format!("({lo}, {hi}) must hold 1 and be positive"),
             );
         }
+        if let Some(m) = self.reassign_mm
+            && !(m.is_finite() && m >= 0.0)
+        {
+            return bad(
+                "refine.reassign_mm",
+                format!("{m} is not a non-negative number"),
+            );
+        }
         if !(self.scale_prior_sd.is_finite() && self.scale_prior_sd > 0.0) {
             return bad("refine.scale_prior_sd", "must be positive".into());
         }
         if self.huber_mm <= 0.0 {
             return bad("refine.huber_mm", "must be positive".into());
         }
-        if self.iterations == 0 || self.init_iterations == 0 || self.points_per_bone == 0 {
+        if self.iterations == 0
+            || self.init_iterations == 0
+            || self.points_per_bone == 0
+            || self.reassign_every == 0
+        {
             return bad(
                 "refine.iterations",
-                "iterations, init_iterations and points_per_bone must be at least 1".into(),
+                "iterations, init_iterations, points_per_bone and reassign_every must be at least 1"
+                    .into(),
             );
         }
         Ok(ValidRefineParams(self))

@@ -33,6 +33,10 @@ struct BonePlanes {
 #[derive(Clone, Debug)]
 pub struct HullPlanes {
     bones: Vec<BonePlanes>,
+    /// Each bone's bounding sphere in its own frame (centre, radius): no point of the hull
+    /// is nearer to a point than the sphere, which rules most bones out of a nearest-bone
+    /// search at the cost of one distance.
+    spheres: Vec<(Point3<f32>, f32)>,
 }
 
 /// A point's match on its bone.
@@ -75,7 +79,31 @@ impl HullPlanes {
                 }
             })
             .collect();
-        HullPlanes { bones }
+        let spheres = model
+            .bones
+            .iter()
+            .map(|shape| {
+                let n = shape.hull.len().max(1) as f32;
+                let c = shape
+                    .hull
+                    .iter()
+                    .fold(Vector3::zeros(), |a, p| a + p.coords)
+                    / n;
+                let c = Point3::from(c);
+                let r = shape
+                    .hull
+                    .iter()
+                    .map(|p| (p - c).norm())
+                    .fold(0.0f32, f32::max);
+                (c, r)
+            })
+            .collect();
+        HullPlanes { bones, spheres }
+    }
+
+    /// `bone`'s bounding sphere in its own frame: centre and radius.
+    pub fn sphere(&self, bone: usize) -> (Point3<f32>, f32) {
+        self.spheres[bone]
     }
 
     /// The match of world point `x` on `bone` at world pose `pose`, seen along the camera ray

@@ -49,8 +49,10 @@ fn gradient_matches_finite_differences_of_the_energy() {
     r.current = PoseParams::from_pose(&r.model, &truth, 1.05);
     r.current.root.translation.vector += Vector3::new(2.0, -1.0, 3.0);
     let base = r.current.clone();
-    let sil = std::env::var("NOSIL").is_err();
-    r.linearise(&obs, sil, None);
+    let sil = true;
+    // The correspondences found at the base pose are held for the differences, as the
+    // solver holds them between searches.
+    r.linearise(&obs, sil, None, true);
     let g: Vec<f64> = r.ne.gradient().to_vec();
     let n = r.layout.len();
     for k in [0, 2, 3, 5, n - 1] {
@@ -63,7 +65,7 @@ fn gradient_matches_finite_differences_of_the_energy() {
             delta[k] = sgn * eps;
             r.current
                 .apply(&r.layout, &delta, &r.model.clone(), (0.5, 2.0));
-            e[i] = r.linearise(&obs, sil, None).0;
+            e[i] = r.linearise(&obs, sil, None, false).0;
         }
         let numeric = (e[0] - e[1]) / (2.0 * eps);
         assert!(

@@ -1,0 +1,109 @@
+//! Which bone a labelled point is matched to.
+//!
+//! The forest's arg-max alone puts many points on a neighbouring finger: its labels are
+//! right on average, not point by point. So the label proposes, and the geometry of the
+//! current pose decides: the runner-up label competes on distance, and with a margin set,
+//! any bone whose surface lies nearer by more than the margin takes the point (articulated
+//! ICP's nearest-surface correspondence, as in htrack; the margin keeps the labels' say where
+//! the geometry is ambiguous, and keeps a wrongly placed finger from stealing its
+//! neighbour's points one millimetre at a time).
+
+use super::surface::{HullPlanes, Match};
+use handpose_model::Bone;
+use nalgebra::{Isometry3, Point3};
+
+/// Every bone's bounding sphere at the current pose: world centre and radius.
+pub type Spheres = [(Point3<f32>, f32); Bone::COUNT];
+
+/// The bounding spheres of `planes`' bones at `poses`.
+pub fn spheres(planes: &HullPlanes, poses: &[Isometry3<f32>; Bone::COUNT]) -> Spheres {
+    std::array::from_fn(|b| {
+        let (c, r) = planes.sphere(b);
+        (poses[b] * c, r)
+    })
+}
+
+/// The bone `x` is matched to and its match: `label`, or `alternative` if nearer, or with
+/// `margin` any bone nearer than both by more than the margin. `None` when the label's
+/// match is on an ignored face (the forearm's cut end).
+pub fn correspond(
+    planes: &HullPlanes,
+    poses: &[Isometry3<f32>; Bone::COUNT],
+    spheres: &Spheres,
+    x: &Point3<f32>,
+    label: usize,
+    alternative: Option<usize>,
+    margin: Option<f32>,
+) -> Option<(usize, Match)> {
+    let mut m = planes.closest(label, &poses[label], x, &x.coords)?;
+    let mut b = label;
+    if let Some(alt) = alternative
+        && let Some(m2) = planes.closest(alt, &poses[alt], x, &x.coords)
+        && m2.distance.abs() < m.distance.abs()
+    {
+        m = m2;
+        b = alt;
+    }
+    let Some(margin) = margin else {
+        return Some((b, m));
+    };
+    let mut best = m.distance.abs() - margin;
+    for (c, (centre, radius)) in spheres.iter().enumerate() {
+        if c == label || c == b || (x - centre).norm() - radius >= best {
+            continue;
+        }
+        if let Some(m2) = planes.closest(c, &poses[c], x, &x.coords)
+            && m2.distance.abs() < best
+        {
+            best = m2.distance.abs();
+            m = m2;
+            b = c;
+        }
+    }
+    Some((b, m))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use handpose_model::{HandModel, HandPose};
+
+    /// A point on the index distal bone's surface that the forest called the ring distal bone goes to the
+    /// index tip with a margin, stays with the label without one, and a point about as near
+    /// to both keeps its label.
+    #[test]
+    fn the_geometry_overrides_a_label_only_by_more_than_the_margin() {
+        let model = HandModel::mean();
+        let planes = HullPlanes::new(&model);
+        let poses = model.bone_poses(&HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0)));
+        let s = spheres(&planes, &poses);
+        let index = Bone::IndexDistal.index();
+        let ring = Bone::RingDistal.index();
+        // Just outside the index distal bone's hull, towards the camera.
+        let c = poses[index] * model.bones[index].centroid;
+        let x = (0..200)
+            .map(|k| c - nalgebra::Vector3::z() * k as f32 * 0.1)
+            .find(|x| {
+                planes
+                    .closest(index, &poses[index], x, &x.coords)
+                    .is_some_and(|m| m.distance > 0.5)
+            })
+            .expect("leaves the hull");
+        let (b, _) = correspond(&planes, &poses, &s, &x, ring, None, None).unwrap();
+        assert_eq!(b, ring);
+        let (b, m) = correspond(&planes, &poses, &s, &x, ring, None, Some(5.0)).unwrap();
+        assert_eq!(b, index);
+        assert!(m.distance.abs() < 1.0, "{}", m.distance);
+        // The runner-up label competes without a margin.
+        let (b, _) = correspond(&planes, &poses, &s, &x, ring, Some(index), None).unwrap();
+        assert_eq!(b, index);
+        // A margin larger than the gap between the two keeps the label.
+        let gap = planes
+            .closest(ring, &poses[ring], &x, &x.coords)
+            .unwrap()
+            .distance
+            .abs();
+        let (b, _) = correspond(&planes, &poses, &s, &x, ring, None, Some(gap + 1.0)).unwrap();
+        assert_eq!(b, ring);
+    }
+}
