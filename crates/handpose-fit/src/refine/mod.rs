@@ -202,6 +202,15 @@ impl Refiner {
         self.before = None;
     }
 
+    /// Replaces the tracked pose by `pose` (of the model at the current scale, clamped into
+    /// the limits) as though the last frame had ended there: the next [`Refiner::track`]
+    /// refines from it, without momentum, where after [`Refiner::set_pose`] it would
+    /// initialise afresh. For measuring how the tracking recovers from a wrong start.
+    pub fn set_tracked_pose(&mut self, pose: &HandPose) {
+        self.set_pose(pose);
+        self.previous = Some(self.current.clone());
+    }
+
     /// Forgets the hand: the next frame is initialised afresh, and the scale (a new hand
     /// may be another size) returns to `scale`.
     pub fn reset(&mut self, scale: f32) {
