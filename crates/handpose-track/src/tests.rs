@@ -148,3 +148,70 @@ fn an_empty_frame_is_no_hand_not_an_error() {
     assert!(out.rejection.is_some());
     let _ = Method::ALL;
 }
+
+#[test]
+fn perturb_moves_the_track_and_needs_one() {
+    use nalgebra::{UnitQuaternion, Vector3};
+    let config = clean_params(9, 8);
+    let plan = plan_sequence(&config, 0).unwrap();
+    let mut maker = FrameMaker::new(&config, &plan.model).unwrap();
+    let frames: Vec<_> = (0..8).map(|f| maker.make(&plan, 0, f)).collect();
+    let shift = Vector3::new(30.0, 0.0, 0.0);
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 20f32.to_radians());
+    let palm = handpose_model::Bone::Palm.index();
+    for method in [Method::Refined, Method::Combined, Method::ForestOnly] {
+        let mut params = TrackerParams::default().with_method(method);
+        // Refined on clean oracle frames comes back from this move within the next frame
+        // (measured: 0.06 mm from the unperturbed track); one step and no recovery show it.
+        params.refine.iterations = 1;
+        params.refine.recover_rms_mm = 1e4;
+        let params = params.check().unwrap();
+        let mut kept = Tracker::without_forest(HandModel::mean(), params.clone()).unwrap();
+        let mut moved = Tracker::without_forest(HandModel::mean(), params).unwrap();
+        assert!(
+            !moved.perturb(shift, turn),
+            "{method:?}: no track to move yet"
+        );
+        for f in &frames[..6] {
+            kept.track_labelled(&f.depth, &f.labels).unwrap();
+            moved.track_labelled(&f.depth, &f.labels).unwrap();
+        }
+        let before = moved.fitter_world().centroid(palm);
+        let done = moved.perturb(shift, turn);
+        assert_eq!(done, method != Method::ForestOnly, "{method:?}");
+        if method == Method::Combined {
+            // The palm turns about its own centroid, so the centroid moves by the shift alone.
+            let after = moved.fitter_world().centroid(palm);
+            assert!(
+                ((after - before) - shift).norm() < 0.1,
+                "{:?}",
+                after - before
+            );
+        }
+        let a = kept
+            .track_labelled(&frames[6].depth, &frames[6].labels)
+            .unwrap();
+        let b = moved
+            .track_labelled(&frames[6].depth, &frames[6].labels)
+            .unwrap();
+        let d = a
+            .joints
+            .iter()
+            .zip(&b.joints)
+            .map(|(p, q)| (p - q).norm())
+            .sum::<f32>()
+            / 16.0;
+        eprintln!(
+            "{method:?}: {d:.2} mm from the unperturbed track, {:?}",
+            b.status
+        );
+        if done {
+            assert!(
+                d > 0.5,
+                "{method:?}: the perturbation changed nothing ({d} mm)"
+            );
+        } else {
+            assert_eq!(d, 0.0, "{method:?}");
+        }
+    }
+}

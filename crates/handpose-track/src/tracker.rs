@@ -17,6 +17,8 @@ use nalgebra::{Isometry3, Point3};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+mod perturb;
+
 /// Where the voxels' labels come from.
 enum Labels<'a> {
     Forest(&'a Forest),
