@@ -34,37 +34,29 @@ struct Pass {
     fps: f64,
     stages_ms: [f64; 3],
     total_ms: f64,
-    /// The fit's time per frame, sorted (ms).
-    fit_ms: Vec<f64>,
+    stats: RunStats,
 }
 
 impl Pass {
-    /// The fit's time at quantile `q` (0.5 the median).
+    /// The fit's time at quantile `q` (0.5 the median), over the frames with a hand.
     fn fit_quantile(&self, q: f64) -> f64 {
-        let n = self.fit_ms.len();
-        if n == 0 {
-            return 0.0;
-        }
-        self.fit_ms[((n - 1) as f64 * q).round() as usize]
+        self.stats.fit_ms_quantile(q).unwrap_or(0.0)
     }
 }
 
 fn one_pass(tracker: &mut Tracker, frames: &[SynthFrame]) -> Result<Pass> {
     tracker.reset();
     let mut run = RunStats::default();
-    let mut fit_ms = Vec::with_capacity(frames.len());
     for f in frames {
         let t = Instant::now();
         let hand = tracker.track(&f.depth)?;
         run.add(t.elapsed(), &hand);
-        fit_ms.push(hand.timings.fit.as_secs_f64() * 1e3);
     }
-    fit_ms.sort_by(f64::total_cmp);
     Ok(Pass {
         fps: run.fps(),
         stages_ms: run.ms_per_stage(),
         total_ms: run.ms_per_frame(),
-        fit_ms,
+        stats: run,
     })
 }
 

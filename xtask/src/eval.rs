@@ -13,7 +13,7 @@ use handpose::synth::dataset::Manifest;
 use handpose::track::Method;
 use handpose_experiment::published::published_beside;
 use handpose_experiment::run::labelled_frames;
-use handpose_experiment::{MethodRun, TrackerSetup, run_method};
+use handpose_experiment::{MethodRun, PerturbSpec, TrackerSetup, run_method};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -63,6 +63,11 @@ pub struct Args {
     /// 189 mm) instead of estimating it.
     #[arg(long)]
     pub hand_length: Option<f32>,
+    /// Also measure frames to converge from perturbed starts: every 25th frame from frame 10,
+    /// the tracked palm moved 30 mm and turned 20° (seeded), then 10 frames tracked on and
+    /// compared with the unperturbed track (docs/fit.md).
+    #[arg(long)]
+    pub perturb: bool,
 }
 
 /// One method's run (its score and what the tracker did) and where its predictions went.
@@ -98,6 +103,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut setup = TrackerSetup::new(
         Forest::load(&args.forest).with_context(|| format!("loading {}", args.forest.display()))?,
     );
+    setup.perturb = args.perturb.then(PerturbSpec::default);
     let fixed_scale = args
         .hand_scale
         .or(args.hand_length.map(|l| l / HandDimensions::MEAN.length));
@@ -171,6 +177,9 @@ pub fn run(args: Args) -> Result<()> {
             o.insert("no_hand_frames".into(), st.no_hand_frames().into());
             o.insert("initialisations".into(), st.initialisations().into());
             o.insert("final_scale".into(), (r.run.final_scale as f64).into());
+            for (k, v) in fit_alone(&r.run) {
+                o.insert(k.into(), v);
+            }
             if let Some(p) = &r.pred_file {
                 o.insert("predictions".into(), p.display().to_string().into());
             }
@@ -188,6 +197,7 @@ pub fn run(args: Args) -> Result<()> {
                 st.no_hand_frames(),
                 st.initialisations()
             );
+            println!("  {}", fit_alone_line(&r.run));
         }
     }
     if let Some(dir) = &args.report {
@@ -233,6 +243,101 @@ fn intrinsics_for(args: &Args) -> Result<Intrinsics> {
         return Ok(m.intrinsics);
     }
     Ok(args.dataset.intrinsics())
+}
+
+/// The figures of the fit alone as `--json` keys; `null` where a figure is absent (no label
+/// images for the split, no `--perturb`).
+fn fit_alone(run: &MethodRun) -> Vec<(&'static str, serde_json::Value)> {
+    use serde_json::Value;
+    let st = &run.stats;
+    let split = run.split.as_ref();
+    let conv = run.convergence.as_ref();
+    let opt = |v: Option<f64>| v.map_or(Value::Null, Value::from);
+    vec![
+        (
+            "mean_error_seen_mm",
+            opt(split.and_then(|s| s.mean_seen_mm)),
+        ),
+        (
+            "mean_error_hidden_mm",
+            opt(split.and_then(|s| s.mean_hidden_mm)),
+        ),
+        (
+            "joints_seen",
+            split.map_or(Value::Null, |s| s.joints_seen.into()),
+        ),
+        (
+            "joints_hidden",
+            split.map_or(Value::Null, |s| s.joints_hidden.into()),
+        ),
+        ("fit_ms_median", opt(st.fit_ms_quantile(0.5))),
+        ("fit_ms_p95", opt(st.fit_ms_quantile(0.95))),
+        ("steps_mean", opt(st.steps_mean())),
+        ("inits_per_100", st.inits_per_100().into()),
+        ("converge_frames_median", opt(conv.and_then(|c| c.median()))),
+        (
+            "converge_frames_max",
+            conv.and_then(|c| c.max()).map_or(Value::Null, Value::from),
+        ),
+        ("converged_within_3", opt(conv.and_then(|c| c.within(3)))),
+        (
+            "perturb_starts",
+            conv.map_or(Value::Null, |c| c.starts.len().into()),
+        ),
+        (
+            "perturb_not_converged",
+            conv.map_or(Value::Null, |c| c.not_converged().into()),
+        ),
+        (
+            "perturb_skipped",
+            conv.map_or(Value::Null, |c| c.skipped.into()),
+        ),
+        (
+            "perturb_replay_diff_mm",
+            conv.map_or(Value::Null, |c| c.replay_diff_max_mm().into()),
+        ),
+    ]
+}
+
+/// The figures of the fit alone as one line of text.
+fn fit_alone_line(run: &MethodRun) -> String {
+    let st = &run.stats;
+    let mm = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |v| format!("{v:.2} mm"));
+    let mut line = match &run.split {
+        Some(s) => format!(
+            "seen {} ({} joints), hidden {} ({} joints)",
+            mm(s.mean_seen_mm),
+            s.joints_seen,
+            mm(s.mean_hidden_mm),
+            s.joints_hidden
+        ),
+        None => "seen/hidden: no label images".to_owned(),
+    };
+    let ms = |q| st.fit_ms_quantile(q).unwrap_or(f64::NAN);
+    let _ = write!(
+        line,
+        "; fit {:.2} ms median, {:.2} ms p95, {:.1} steps; {:.2} inits per 100 frames",
+        ms(0.5),
+        ms(0.95),
+        st.steps_mean().unwrap_or(f64::NAN),
+        st.inits_per_100()
+    );
+    if let Some(c) = &run.convergence {
+        let _ = write!(
+            line,
+            "; perturbed: {} starts, converged in {} frames median, {} max, {:.0} % within 3 \
+             ({} not within {}, {} skipped)",
+            c.starts.len(),
+            c.median()
+                .map_or_else(|| "-".to_owned(), |m| format!("{m:.0}")),
+            c.max().map_or_else(|| "-".to_owned(), |m| m.to_string()),
+            100.0 * c.within(3).unwrap_or(f64::NAN),
+            c.not_converged(),
+            c.frames,
+            c.skipped
+        );
+    }
+    line
 }
 
 fn with_suffix(p: &Path, suffix: &str) -> PathBuf {

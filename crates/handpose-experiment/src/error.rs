@@ -32,6 +32,14 @@ pub enum Error {
     /// An oracle run met a frame without its label image.
     #[error("the frame has no label image, which the oracle labels come from (Labels/<seq>/)")]
     NoLabels,
+    /// The ground truth has fewer frames than the run tracked.
+    #[error("the ground truth has {truth} frames, the run {frames}")]
+    TruthFrames {
+        /// Frames of the ground truth.
+        truth: usize,
+        /// Frames tracked so far.
+        frames: usize,
+    },
     /// A frame of a run could not be read.
     #[error("frame {frame}")]
     Frame {

@@ -5,15 +5,19 @@
 //! - [`icvl_layout`]: labelled datasets on disk, frames masked to the hand, the hold-out split.
 //! - [`masking`]: "label > 16 → no depth", what the forest sees after the segmentation.
 //! - [`run`]: the run-and-score loop ([`run_method`]) and its accounting ([`RunStats`]).
+//! - [`fit_figures`]: the fit alone: errors on seen and hidden bones, time quantiles.
+//! - [`perturb`]: frames to converge from a perturbed start.
 //! - [`confusion`]: per-pixel accuracy of forest labels, per bone and between parts.
 //! - [`published`]: the published ICVL results and where ICVL's test sequences sit in them.
 //! - [`overlay`]: pictures of a tracked frame (depth | labels | fitted model).
 
 pub mod confusion;
 mod error;
+pub mod fit_figures;
 pub mod icvl_layout;
 pub mod masking;
 pub mod overlay;
+pub mod perturb;
 pub mod published;
 pub mod run;
 pub mod spec;
@@ -21,6 +25,8 @@ pub mod synthetic;
 
 pub use confusion::Confusion;
 pub use error::{Error, Result};
+pub use fit_figures::SeenSplit;
+pub use perturb::{Convergence, PerturbSpec};
 pub use run::{MethodRun, RunStats, TestFrame, TrackerSetup, run_method};
 pub use spec::{ExperimentSpec, icvl_like_poses};
 pub use synthetic::{

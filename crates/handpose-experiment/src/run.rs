@@ -3,6 +3,10 @@
 //! synthetic experiments, `cargo xtask eval` and the `evaluate` example all run through
 //! [`run_method`], so they count and score the same way.
 
+use crate::fit_figures::{
+    SEEN_MIN_PIXELS, SeenSplit, icvl_joint_bones, joints_seen, quantile, seen_split,
+};
+use crate::perturb::{Convergence, PerturbSpec, perturb_sequence};
 use crate::{Error, Result};
 use handpose_depth::{Dataset, DepthFrame, Intrinsics, JointFrame, LabelImage, LabelledFrame};
 use handpose_eval::{FrameRange, JointFormat, JointSequence, Scored, score_sequences};
@@ -61,6 +65,8 @@ pub struct TrackerSetup {
     /// Label the voxels from each frame's own label image instead of the forest (a perfect
     /// forest): measures the fit alone.
     pub oracle: bool,
+    /// Also measure frames to converge from perturbed starts ([`crate::perturb`]).
+    pub perturb: Option<PerturbSpec>,
 }
 
 impl TrackerSetup {
@@ -71,6 +77,7 @@ impl TrackerSetup {
             model: HandModel::mean(),
             params: TrackerParams::default(),
             oracle: false,
+            perturb: None,
         }
     }
 
@@ -87,7 +94,7 @@ impl TrackerSetup {
 
 /// Tracks one frame the way `method` asks. Methods that need more than the depth (given
 /// labels, say) take it from the frame here.
-fn track_frame<F: TestFrame>(
+pub(crate) fn track_frame<F: TestFrame>(
     tracker: &mut Tracker,
     oracle: bool,
     frame: &F,
@@ -100,14 +107,18 @@ fn track_frame<F: TestFrame>(
 }
 
 /// Per-frame accounting of a tracker run: time in `track` alone, time per stage, frames without
-/// a hand, and (re-)initialisations. Shared by [`run_method`], `cargo xtask bench` and the examples.
-#[derive(Clone, Copy, Debug, Default)]
+/// a hand, (re-)initialisations, and the fit's time and steps on each frame it ran. Shared by
+/// [`run_method`], `cargo xtask bench` and the examples.
+#[derive(Clone, Debug, Default)]
 pub struct RunStats {
     frames: usize,
     tracking: Duration,
     stage: [Duration; 3],
     no_hand: usize,
     initialisations: usize,
+    /// The fit's time (ms) on each frame with a hand.
+    fit_ms: Vec<f64>,
+    steps: usize,
 }
 
 impl RunStats {
@@ -122,6 +133,11 @@ impl RunStats {
             Status::NoHand => self.no_hand += 1,
             Status::Initialised | Status::Recovered => self.initialisations += 1,
             Status::Tracked => {}
+        }
+        // A frame without a hand runs no fit: its zero would pull the figures down.
+        if hand.status != Status::NoHand {
+            self.fit_ms.push(hand.timings.fit.as_secs_f64() * 1e3);
+            self.steps += hand.steps;
         }
     }
 
@@ -155,6 +171,24 @@ impl RunStats {
     pub fn initialisations(&self) -> usize {
         self.initialisations
     }
+
+    /// (Re-)initialisations per 100 frames.
+    pub fn inits_per_100(&self) -> f64 {
+        100.0 * self.initialisations as f64 / self.frames.max(1) as f64
+    }
+
+    /// The fit's time (ms) at quantile `q` (0.5 the median) over the frames with a hand;
+    /// `None` without one.
+    pub fn fit_ms_quantile(&self, q: f64) -> Option<f64> {
+        quantile(&self.fit_ms, q)
+    }
+
+    /// Mean fit steps (simulation steps, or the refinement's Gauss–Newton steps) per frame
+    /// with a hand; `None` without one.
+    pub fn steps_mean(&self) -> Option<f64> {
+        let n = self.fit_ms.len();
+        (n > 0).then(|| self.steps as f64 / n as f64)
+    }
 }
 
 /// One method's run over test sequences: its named predictions, their score and what the
@@ -171,6 +205,11 @@ pub struct MethodRun {
     pub stats: RunStats,
     /// The hand scale the tracker settled on.
     pub final_scale: f32,
+    /// The errors split by whether the joint's bone is seen, over the frames with a label
+    /// image; `None` when none has one.
+    pub split: Option<SeenSplit>,
+    /// Frames to converge from perturbed starts, when the setup asks for them.
+    pub convergence: Option<Convergence>,
 }
 
 /// Runs a fresh tracker with `method` over each sequence in turn (reset between sequences, so
@@ -192,8 +231,14 @@ where
     let mut tracker = setup.tracker(method)?;
     let mut predictions = Vec::with_capacity(truth.len());
     let mut stats = RunStats::default();
-    for sequence in sequences {
+    let bones = icvl_joint_bones(tracker.model());
+    let mut seen = Vec::with_capacity(truth.len());
+    let mut convergence = setup.perturb.map(|_| Convergence::default());
+    // The perturbed starts replay each sequence, so with them its frames are kept.
+    let mut kept = Vec::new();
+    for (s, sequence) in sequences.into_iter().enumerate() {
         tracker.reset();
+        let first = predictions.len();
         for frame in sequence {
             let frame = frame?;
             let t = Instant::now();
@@ -204,7 +249,27 @@ where
                 name,
                 joints: hand.joints_uvd.to_vec(),
             });
+            seen.push(
+                frame
+                    .labels()
+                    .map(|l| joints_seen(l, &bones, SEEN_MIN_PIXELS)),
+            );
             each(&frame, &hand, &tracker)?;
+            if convergence.is_some() {
+                kept.push(frame);
+            }
+        }
+        if let (Some(spec), Some(c)) = (&setup.perturb, &mut convergence) {
+            let truth_frames =
+                truth
+                    .xyz
+                    .get(first..first + kept.len())
+                    .ok_or(Error::TruthFrames {
+                        truth: truth.len(),
+                        frames: first + kept.len(),
+                    })?;
+            perturb_sequence(setup, method, spec, s, &kept, truth_frames, intrinsics, c)?;
+            kept.clear();
         }
     }
     let pred = JointSequence::from_frames(
@@ -214,12 +279,15 @@ where
         JointFormat::Uvd,
     );
     let scored = score_sequences(dataset, truth, &pred, FrameRange::ALL, method.name())?;
+    let split = seen_split(&scored.errors, &seen);
     Ok(MethodRun {
         method,
         predictions,
         scored,
         stats,
         final_scale: tracker.scale(),
+        split,
+        convergence,
     })
 }
 
