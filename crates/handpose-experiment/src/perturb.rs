@@ -1,5 +1,5 @@
 //! Frames to converge from a perturbed start: at start frames spread through a sequence, the
-//! tracker's own state is moved off the hand ([`Tracker::perturb`]) and tracked on, each
+//! tracker's own state is moved off the hand ([`handpose_track::Tracker::perturb`]) and tracked on, each
 //! frame's error set against an unperturbed track of the same frames.
 //!
 //! The tracker cannot be cloned (the rigid-body world holds rapier's pipeline), so each start
