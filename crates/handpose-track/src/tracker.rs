@@ -148,6 +148,12 @@ impl Tracker {
         &self.points
     }
 
+    /// The hand mask of the last frame the segmentation found a hand in: that frame's depth
+    /// with every pixel outside the hand 0 (what the fit's silhouette term sees).
+    pub fn last_masked(&self) -> Option<&DepthFrame> {
+        self.masked.as_ref()
+    }
+
     /// Forgets the track: the next frame initialises from its labels (the scale is kept).
     pub fn reset(&mut self) {
         self.initialised = false;
