@@ -48,6 +48,14 @@ pub enum Error {
         /// What was expected and what was found.
         message: String,
     },
+    /// A parameter is out of its range.
+    #[error("{name}: {message}")]
+    Param {
+        /// The parameter.
+        name: &'static str,
+        /// What was given and what is accepted.
+        message: String,
+    },
     /// The operating system refused a read.
     #[error("{path}")]
     Io {

@@ -7,12 +7,14 @@
 //! - [`run`]: the run-and-score loop ([`run_method`]) and its accounting ([`RunStats`]).
 //! - [`confusion`]: per-pixel accuracy of forest labels, per bone and between parts.
 //! - [`published`]: the published ICVL results and where ICVL's test sequences sit in them.
+//! - [`open_palm`]: whether a hand held open is fitted open (issue 12's real SR305 check).
 //! - [`overlay`]: pictures of a tracked frame (depth | labels | fitted model).
 
 pub mod confusion;
 mod error;
 pub mod icvl_layout;
 pub mod masking;
+pub mod open_palm;
 pub mod overlay;
 pub mod published;
 pub mod run;
