@@ -9,6 +9,7 @@ mod eval;
 mod inspect;
 mod label;
 mod nnlabel;
+mod open_palm;
 mod score;
 mod sheet;
 mod synth;
@@ -36,6 +37,8 @@ enum Command {
     Nnlabel(nnlabel::Args),
     /// Print a frame's size, valid pixels, depth range and intrinsics.
     Inspect(inspect::Args),
+    /// Issue 12's real open-palm check: fitted digits inside the hand mask, and straight.
+    OpenPalm(open_palm::Args),
     /// Track a camera or a recording: JSON lines, overlays, recording; Ctrl-C stops cleanly.
     Track(track::Args),
     /// Train a forest on synthetic datasets; report held-out per-pixel accuracy.
@@ -59,6 +62,7 @@ fn main() -> std::process::ExitCode {
         Command::Demo(a) => demo::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Nnlabel(a) => nnlabel::run(a),
+        Command::OpenPalm(a) => open_palm::run(a),
         Command::Track(a) => track::run(a),
         Command::Train(a) => train::run(a),
         Command::Label(a) => label::run(a),

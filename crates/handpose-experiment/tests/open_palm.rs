@@ -1,0 +1,92 @@
+//! Issue 12's real open-palm check on the SR305 sequence `sr305_ondris/20210326-230536` (8
+//! frames of a right hand held open, fingers stretched and apart), with the `ci` forest the
+//! regression test trains (`ExperimentSpec::ci()`, deterministic).
+//!
+//! The goal is ≥ 90 % of the fitted digits' visible surface inside the hand mask and every
+//! digit's summed flexion < 40° in ≥ 7 of the 8 frames (`open_palm::GOAL_*`); the fits do not
+//! reach it yet. The bounds below hold the figures measured when the check was written, so
+//! that a fit that gets worse fails here and one that gets better shows in the printout:
+//! raise them in the commit that improves the fit, with the new figures.
+
+use handpose_experiment::open_palm::{
+    DEFAULT_SPACING_MM, GOAL_FLEXION_DEG, OpenPalmReport, SR305_OPEN_PALM, run_open_palm,
+    sr305_open_palm,
+};
+use handpose_experiment::{ExperimentSpec, TrackerSetup, train_synthetic_forest};
+use handpose_track::Method;
+
+/// Per method: the least share of visible digit surface inside the mask, the most mean summed
+/// flexion (degrees), the fewest frames with every digit below 40°. Measured 2026-12-15 with
+/// `cargo test --release -p handpose-experiment --test open_palm -- --nocapture`:
+/// refined 77.4 % inside, mean flexion 116.3°, 0 of 8 frames straight; combined 58.1 %, 85.3°,
+/// 0 of 8. Bounds: 4 points below the fractions, 12 % above the flexions (the run is
+/// deterministic: a change is a change of the tracker).
+const BOUNDS: [(Method, f64, f32, usize); 2] = [
+    (Method::Refined, 0.73, 130.0, 0),
+    (Method::Combined, 0.54, 95.0, 0),
+];
+
+/// The mean of every digit's summed flexion over the frames with a hand (degrees).
+fn mean_flexion(r: &OpenPalmReport) -> f32 {
+    let all: Vec<f32> = r
+        .frames
+        .iter()
+        .filter_map(|f| f.fingers)
+        .flat_map(|g| g.map(|g| g.flexion_deg))
+        .collect();
+    all.iter().sum::<f32>() / all.len().max(1) as f32
+}
+
+#[test]
+fn the_open_palm_is_fitted_no_worse_than_measured() {
+    handpose_experiment::testdata::require_data!(SR305_OPEN_PALM);
+    let frames = sr305_open_palm(&handpose_experiment::testdata::default_data_dir()).unwrap();
+    assert_eq!(frames.len(), 8);
+    let spec = ExperimentSpec::ci();
+    let forest = train_synthetic_forest(
+        &spec.forest.clone().check().unwrap(),
+        &spec.train_config().unwrap(),
+        &|_| {},
+    )
+    .unwrap();
+    let setup = TrackerSetup::new(forest);
+    let mut failures = Vec::new();
+    for (method, min_inside, max_flexion, min_straight) in BOUNDS {
+        let r = run_open_palm(&setup, method, &frames, DEFAULT_SPACING_MM).unwrap();
+        for f in &r.frames {
+            eprintln!(
+                "{} {:>4} {:?}: inside {:?}, flexion {:?}",
+                method.name(),
+                f.name,
+                f.status,
+                f.inside_fraction(),
+                f.fingers.map(|g| g.map(|g| g.flexion_deg.round()))
+            );
+        }
+        let inside = r.inside_fraction().unwrap_or(0.0);
+        let straight = r.straight_frames(GOAL_FLEXION_DEG);
+        let flexion = mean_flexion(&r);
+        eprintln!(
+            "{}: {:.1} % inside (bound {:.0} %, goal 90 %), {straight} of 8 frames straight \
+             (bound {min_straight}, goal 7), mean flexion {flexion:.1} deg (bound {max_flexion}); \
+             goal {}",
+            method.name(),
+            100.0 * inside,
+            100.0 * min_inside,
+            if r.meets_goal() { "met" } else { "not met" }
+        );
+        if inside < min_inside {
+            failures.push(format!(
+                "{}: {inside:.3} inside < {min_inside}",
+                method.name()
+            ));
+        }
+        if straight < min_straight {
+            failures.push(format!("{}: {straight} straight frames", method.name()));
+        }
+        if flexion > max_flexion {
+            failures.push(format!("{}: mean flexion {flexion:.1} deg", method.name()));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
