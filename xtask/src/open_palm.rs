@@ -35,7 +35,7 @@ pub struct Args {
     pub depth_unit: Option<f64>,
     /// Spacing of the surface points on the model (mm).
     #[arg(long, default_value_t = DEFAULT_SPACING_MM)]
-    pub spacing: f32,
+    pub spacing_mm: f32,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -59,7 +59,7 @@ pub fn run(args: Args) -> Result<()> {
         .with_context(|| format!("reading the frames of {}", args.dir.display()))?;
     let forest =
         Forest::load(&args.forest).with_context(|| format!("loading {}", args.forest.display()))?;
-    let report = run_open_palm(&TrackerSetup::new(forest), method, &frames, args.spacing)?;
+    let report = run_open_palm(&TrackerSetup::new(forest), method, &frames, args.spacing_mm)?;
     if args.json {
         println!("{}", to_json(&args, &report));
     } else {
@@ -97,7 +97,7 @@ fn to_json(args: &Args, r: &OpenPalmReport) -> serde_json::Value {
     serde_json::json!({
         "dir": args.dir,
         "method": args.method.name(),
-        "spacing_mm": args.spacing,
+        "spacing_mm": args.spacing_mm,
         "frames": frames,
         "inside_fraction": r.inside_fraction(),
         "straight_frames": r.straight_frames(GOAL_FLEXION_DEG),
