@@ -148,3 +148,29 @@ fn an_empty_frame_is_no_hand_not_an_error() {
     assert!(out.rejection.is_some());
     let _ = Method::ALL;
 }
+
+#[test]
+fn the_last_mask_is_the_segmented_hand_of_the_last_frame() {
+    let config = clean_params(7, 1);
+    let plan = plan_sequence(&config, 0).unwrap();
+    let mut maker = FrameMaker::new(&config, &plan.model).unwrap();
+    let params = TrackerParams::default().check().unwrap();
+    let mut t = Tracker::without_forest(HandModel::mean(), params).unwrap();
+    assert!(t.last_masked().is_none());
+    let sf = maker.make(&plan, 0, 0);
+    t.track_labelled(&sf.depth, &sf.labels).unwrap();
+    let m = t.last_masked().expect("a hand was segmented");
+    assert_eq!(
+        (m.width(), m.height()),
+        (sf.depth.width(), sf.depth.height())
+    );
+    let kept = m.depth().iter().filter(|&&d| d > 0).count();
+    assert!(kept > 500, "{kept} hand pixels");
+    // Every kept pixel is the frame's own reading.
+    assert!(
+        m.depth()
+            .iter()
+            .zip(sf.depth.depth())
+            .all(|(&a, &b)| a == 0 || a == b)
+    );
+}
