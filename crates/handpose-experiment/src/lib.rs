@@ -9,6 +9,7 @@
 //! - [`perturb`]: frames to converge from a perturbed start.
 //! - [`confusion`]: per-pixel accuracy of forest labels, per bone and between parts.
 //! - [`published`]: the published ICVL results and where ICVL's test sequences sit in them.
+//! - [`open_palm`]: whether a hand held open is fitted open (issue 12's real SR305 check).
 //! - [`overlay`]: pictures of a tracked frame (depth | labels | fitted model).
 
 pub mod confusion;
@@ -16,6 +17,7 @@ mod error;
 pub mod fit_figures;
 pub mod icvl_layout;
 pub mod masking;
+pub mod open_palm;
 pub mod overlay;
 pub mod perturb;
 pub mod published;
