@@ -56,6 +56,13 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Write `[depth | voxel labels | fitted model]` pictures of the tracked frames here,
+    /// named `<method>-<frame>.png`.
+    #[arg(long)]
+    pub overlays: Option<PathBuf>,
+    /// With `--overlays`, draw every Nth frame.
+    #[arg(long, default_value_t = 10)]
+    pub overlay_every: usize,
     /// Fix the model's scale (1 = the mean adult hand) instead of estimating it.
     #[arg(long, conflicts_with = "hand_length")]
     pub hand_scale: Option<f32>,
@@ -373,7 +380,13 @@ fn track(
             .progress_chars("=> "),
     );
     bar.set_prefix(name.to_string());
+    let first = range.start;
     let frames = labelled_frames(|i| seq.load(i), range);
+    if let Some(dir) = &args.overlays {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let mut overlay = handpose_experiment::overlay::Overlay::new();
+    let mut index = first;
     let run = run_method(
         setup,
         method,
@@ -381,8 +394,15 @@ fn track(
         gt,
         args.dataset,
         &seq.intrinsics(),
-        &mut |_, _, _| {
+        &mut |frame: &handpose::depth::LabelledFrame, hand, tracker| {
             bar.inc(1);
+            if let Some(dir) = &args.overlays
+                && (index - first) % args.overlay_every.max(1) == 0
+            {
+                let path = dir.join(format!("{name}-{index:05}.png"));
+                overlay.draw(&frame.frame, hand, tracker)?.save(&path)?;
+            }
+            index += 1;
             Ok(())
         },
     )?;

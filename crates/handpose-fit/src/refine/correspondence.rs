@@ -12,24 +12,12 @@ use super::surface::{HullPlanes, Match};
 use handpose_model::Bone;
 use nalgebra::{Isometry3, Point3};
 
-/// Every bone's bounding sphere at the current pose: world centre and radius.
-pub type Spheres = [(Point3<f32>, f32); Bone::COUNT];
-
-/// The bounding spheres of `planes`' bones at `poses`.
-pub fn spheres(planes: &HullPlanes, poses: &[Isometry3<f32>; Bone::COUNT]) -> Spheres {
-    std::array::from_fn(|b| {
-        let (c, r) = planes.sphere(b);
-        (poses[b] * c, r)
-    })
-}
-
 /// The bone `x` is matched to and its match: `label`, or `alternative` if nearer, or with
 /// `margin` any bone nearer than both by more than the margin. `None` when the label's
 /// match is on an ignored face (the forearm's cut end).
 pub fn correspond(
     planes: &HullPlanes,
     poses: &[Isometry3<f32>; Bone::COUNT],
-    spheres: &Spheres,
     x: &Point3<f32>,
     label: usize,
     alternative: Option<usize>,
@@ -48,8 +36,8 @@ pub fn correspond(
         return Some((b, m));
     };
     let mut best = m.distance.abs() - margin;
-    for (c, (centre, radius)) in spheres.iter().enumerate() {
-        if c == label || c == b || (x - centre).norm() - radius >= best {
+    for (c, pose) in poses.iter().enumerate() {
+        if c == label || c == b || best <= 0.0 || planes.lower_bound(c, pose, x) >= best {
             continue;
         }
         if let Some(m2) = planes.closest(c, &poses[c], x, &x.coords)
@@ -76,7 +64,6 @@ mod tests {
         let model = HandModel::mean();
         let planes = HullPlanes::new(&model);
         let poses = model.bone_poses(&HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0)));
-        let s = spheres(&planes, &poses);
         let index = Bone::IndexDistal.index();
         let ring = Bone::RingDistal.index();
         // Just outside the index distal bone's hull, towards the camera.
@@ -89,13 +76,13 @@ mod tests {
                     .is_some_and(|m| m.distance > 0.5)
             })
             .expect("leaves the hull");
-        let (b, _) = correspond(&planes, &poses, &s, &x, ring, None, None).unwrap();
+        let (b, _) = correspond(&planes, &poses, &x, ring, None, None).unwrap();
         assert_eq!(b, ring);
-        let (b, m) = correspond(&planes, &poses, &s, &x, ring, None, Some(5.0)).unwrap();
+        let (b, m) = correspond(&planes, &poses, &x, ring, None, Some(5.0)).unwrap();
         assert_eq!(b, index);
         assert!(m.distance.abs() < 1.0, "{}", m.distance);
         // The runner-up label competes without a margin.
-        let (b, _) = correspond(&planes, &poses, &s, &x, ring, Some(index), None).unwrap();
+        let (b, _) = correspond(&planes, &poses, &x, ring, Some(index), None).unwrap();
         assert_eq!(b, index);
         // A margin larger than the gap between the two keeps the label.
         let gap = planes
@@ -103,7 +90,7 @@ mod tests {
             .unwrap()
             .distance
             .abs();
-        let (b, _) = correspond(&planes, &poses, &s, &x, ring, None, Some(gap + 1.0)).unwrap();
+        let (b, _) = correspond(&planes, &poses, &x, ring, None, Some(gap + 1.0)).unwrap();
         assert_eq!(b, ring);
     }
 }

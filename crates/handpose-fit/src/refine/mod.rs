@@ -424,7 +424,6 @@ impl Refiner {
         // Everything happens in the space shrunk by the scale (see `PoseParams`).
         let scale = self.current.scale();
         let shrink = 1.0 / scale;
-        let spheres = correspondence::spheres(&self.planes, &self.kin.poses);
         if self.assigned.len() != obs.points.len() {
             self.assigned.clear();
             self.assigned.resize(obs.points.len(), u8::MAX);
@@ -467,7 +466,6 @@ impl Refiner {
                     let found = correspondence::correspond(
                         &self.planes,
                         &self.kin.poses,
-                        &spheres,
                         &x,
                         b,
                         alt,

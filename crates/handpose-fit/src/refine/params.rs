@@ -107,8 +107,11 @@ impl Default for RefineParams {
             // 13.7, 5 mm 10.7 / 75.5 %, 7 mm 12.4, 10 mm 14.5; on another 8 x 150 (seed
             // 4242) labels only 20.2 / 44.3 %, 3 mm 12.5, 5 mm 9.5 / 78.7 %, 8 mm 13.0.
             reassign_mm: Some(5.0),
-            // Every 4th step: 13.2 against 10.7 mm on the first held-out set above.
-            reassign_every: 1,
+            // Every 2nd step, on the same two held-out sets: 12.8 mm / 70.7 % and 7.8 mm /
+            // 83.7 %, against every step 14.0 / 58.7 and 8.6 / 81.8, at about half the
+            // search's cost. (The figures move by a few mm with any change: a track that
+            // loses a finger for 50 frames dominates a sequence's mean.)
+            reassign_every: 2,
             estimate_scale: false,
             scale_range: (0.75, 1.3),
             scale_prior_sd: 0.07,

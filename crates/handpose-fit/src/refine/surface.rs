@@ -33,10 +33,10 @@ struct BonePlanes {
 #[derive(Clone, Debug)]
 pub struct HullPlanes {
     bones: Vec<BonePlanes>,
-    /// Each bone's bounding sphere in its own frame (centre, radius): no point of the hull
-    /// is nearer to a point than the sphere, which rules most bones out of a nearest-bone
-    /// search at the cost of one distance.
-    spheres: Vec<(Point3<f32>, f32)>,
+    /// Each bone's bounding box in its own frame (lowest, highest corner): no point of the
+    /// hull is nearer to a point than the box, which rules most bones out of a nearest-bone
+    /// search for the cost of one transform.
+    boxes: Vec<(Vector3<f32>, Vector3<f32>)>,
 }
 
 /// A point's match on its bone.
@@ -79,31 +79,26 @@ impl HullPlanes {
                 }
             })
             .collect();
-        let spheres = model
+        let boxes = model
             .bones
             .iter()
             .map(|shape| {
-                let n = shape.hull.len().max(1) as f32;
-                let c = shape
-                    .hull
-                    .iter()
-                    .fold(Vector3::zeros(), |a, p| a + p.coords)
-                    / n;
-                let c = Point3::from(c);
-                let r = shape
-                    .hull
-                    .iter()
-                    .map(|p| (p - c).norm())
-                    .fold(0.0f32, f32::max);
-                (c, r)
+                shape.hull.iter().fold(
+                    (Vector3::repeat(f32::MAX), Vector3::repeat(f32::MIN)),
+                    |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)),
+                )
             })
             .collect();
-        HullPlanes { bones, spheres }
+        HullPlanes { bones, boxes }
     }
 
-    /// `bone`'s bounding sphere in its own frame: centre and radius.
-    pub fn sphere(&self, bone: usize) -> (Point3<f32>, f32) {
-        self.spheres[bone]
+    /// A lower bound of the distance from world point `x` to `bone`'s surface at `pose`
+    /// (0 inside its bounding box).
+    pub fn lower_bound(&self, bone: usize, pose: &Isometry3<f32>, x: &Point3<f32>) -> f32 {
+        let (lo, hi) = &self.boxes[bone];
+        let local = pose.inverse_transform_point(x).coords;
+        let out = (lo - local).sup(&(local - hi)).sup(&Vector3::zeros());
+        out.norm()
     }
 
     /// The match of world point `x` on `bone` at world pose `pose`, seen along the camera ray
@@ -171,16 +166,45 @@ impl HullPlanes {
     ) -> Option<Match> {
         let planes = &self.bones[bone];
         let mut best = (f32::INFINITY, Point3::origin(), usize::MAX);
+        // No point of the hull is nearer than the farthest plane the point lies in front of,
+        // so when its foot on that face lies inside the face it is the answer, and no face
+        // whose plane is farther than the best so far can do better.
+        let (top, s_top) =
+            signed.iter().enumerate().fold(
+                (usize::MAX, 0.0f32),
+                |b, (f, &s)| if s > b.1 { (f, s) } else { b },
+            );
+        if top != usize::MAX {
+            let n = &planes.normals[top];
+            let (q, inside) = closest_on_polygon(&planes.polygons[top], n, &(local - n * s_top));
+            best = ((local - q).norm_squared(), q, top);
+            if inside {
+                return self.outside_match(bone, pose, local, best);
+            }
+        }
         for (f, (n, &s)) in planes.normals.iter().zip(signed).enumerate() {
-            if s <= 0.0 {
+            if s <= 0.0 || f == top || s * s >= best.0 {
                 continue;
             }
-            let q = closest_on_polygon(&planes.polygons[f], n, &(local - n * s));
+            let (q, _) = closest_on_polygon(&planes.polygons[f], n, &(local - n * s));
             let dist2 = (local - q).norm_squared();
             if dist2 < best.0 {
                 best = (dist2, q, f);
             }
         }
+        self.outside_match(bone, pose, local, best)
+    }
+
+    /// The match of the outside point `local` whose nearest surface point is `best`
+    /// (squared distance, point, face).
+    fn outside_match(
+        &self,
+        bone: usize,
+        pose: &Isometry3<f32>,
+        local: &Point3<f32>,
+        best: (f32, Point3<f32>, usize),
+    ) -> Option<Match> {
+        let planes = &self.bones[bone];
         let (dist2, q, f) = best;
         if f == usize::MAX || planes.ignored[f] {
             return None;
@@ -199,8 +223,13 @@ impl HullPlanes {
     }
 }
 
-/// The point of convex polygon `poly` (normal `n`) nearest to `y`, a point in its plane.
-fn closest_on_polygon(poly: &[Point3<f32>], n: &Vector3<f32>, y: &Point3<f32>) -> Point3<f32> {
+/// The point of convex polygon `poly` (normal `n`) nearest to `y`, a point in its plane,
+/// and whether `y` itself lies inside.
+fn closest_on_polygon(
+    poly: &[Point3<f32>],
+    n: &Vector3<f32>,
+    y: &Point3<f32>,
+) -> (Point3<f32>, bool) {
     let mut inside = true;
     let mut best = (f32::INFINITY, *y);
     for (i, a) in poly.iter().enumerate() {
@@ -217,7 +246,7 @@ fn closest_on_polygon(poly: &[Point3<f32>], n: &Vector3<f32>, y: &Point3<f32>) -
             best = (d, p);
         }
     }
-    if inside { *y } else { best.1 }
+    if inside { (*y, true) } else { (best.1, false) }
 }
 
 #[cfg(test)]
