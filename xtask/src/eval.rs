@@ -397,7 +397,7 @@ fn track(
         &mut |frame: &handpose::depth::LabelledFrame, hand, tracker| {
             bar.inc(1);
             if let Some(dir) = &args.overlays
-                && (index - first) % args.overlay_every.max(1) == 0
+                && (index - first).is_multiple_of(args.overlay_every.max(1))
             {
                 let path = dir.join(format!("{name}-{index:05}.png"));
                 overlay.draw(&frame.frame, hand, tracker)?.save(&path)?;
