@@ -36,7 +36,7 @@ use normal_equations::NormalEquations;
 pub use params::{RefineParams, ValidRefineParams};
 use placement::Placement;
 use silhouette::{SampleTerm, Silhouette};
-use surface::HullPlanes;
+use surface::{HullPlanes, Match};
 
 /// One frame's observation: the labelled voxels and, for the model-to-data terms, the hand's
 /// masked depth.
@@ -72,6 +72,24 @@ pub struct RefineReport {
     pub initialised: bool,
 }
 
+/// A point's correspondence from the last search: its bone, and its foot and the normal
+/// there in the bone's frame.
+#[derive(Clone, Copy, Debug)]
+struct Held {
+    bone: u8,
+    foot: Point3<f32>,
+    normal: Vector3<f32>,
+}
+
+impl Held {
+    /// No correspondence (the point was on an ignored face).
+    const NONE: Held = Held {
+        bone: u8::MAX,
+        foot: Point3::new(0.0, 0.0, 0.0),
+        normal: Vector3::new(0.0, 0.0, 0.0),
+    };
+}
+
 /// The refinement's state: the model, the current pose and the buffers of one frame.
 #[derive(Clone, Debug)]
 pub struct Refiner {
@@ -96,8 +114,8 @@ pub struct Refiner {
     /// The frame before `previous`, for the momentum.
     before: Option<PoseParams>,
     counts: [usize; Bone::COUNT],
-    /// Each point's bone at the last correspondence search (`u8::MAX`: none).
-    assigned: Vec<u8>,
+    /// Each point's correspondence at the last search.
+    held: Vec<Held>,
     /// The data terms' share of the energy at the last linearisation.
     fit_energy: f64,
     /// Running mean of the tracked frames' data RMS (mm), `None` until one is tracked.
@@ -130,7 +148,7 @@ impl Refiner {
             previous: None,
             before: None,
             counts: [0; Bone::COUNT],
-            assigned: Vec::new(),
+            held: Vec::new(),
             fit_energy: 0.0,
             typical_rms: None,
             model,
@@ -424,9 +442,9 @@ impl Refiner {
         // Everything happens in the space shrunk by the scale (see `PoseParams`).
         let scale = self.current.scale();
         let shrink = 1.0 / scale;
-        if self.assigned.len() != obs.points.len() {
-            self.assigned.clear();
-            self.assigned.resize(obs.points.len(), u8::MAX);
+        if self.held.len() != obs.points.len() {
+            self.held.clear();
+            self.held.resize(obs.points.len(), Held::NONE);
             search = true;
         }
         for (i, ((x, &l), &w)) in obs
@@ -445,37 +463,38 @@ impl Refiner {
                 continue;
             }
             let x = x * shrink;
-            // The search for the nearest bone runs at the steps `search` says; between
-            // them each point keeps the bone it was last matched to (ICP's correspondences,
-            // held while the pose moves a little).
-            let cached = self.assigned.get(i).copied().filter(|_| !search);
-            let found = match cached {
-                Some(c) if (c as usize) < Bone::COUNT => {
-                    let c = c as usize;
-                    self.planes
-                        .closest(c, &self.kin.poses[c], &x, &x.coords)
-                        .map(|m| (c, m))
-                }
-                Some(_) => None,
-                None => {
-                    let alt = obs
-                        .alternatives
-                        .get(i)
-                        .map(|&a| a as usize)
-                        .filter(|&a| a < Bone::COUNT);
-                    let found = correspondence::correspond(
-                        &self.planes,
-                        &self.kin.poses,
-                        &x,
-                        b,
-                        alt,
-                        p.reassign_mm,
-                    );
-                    if let Some(slot) = self.assigned.get_mut(i) {
-                        *slot = found.map_or(u8::MAX, |(c, _)| c as u8);
-                    }
-                    found
-                }
+            // The search for the nearest bone and its nearest surface point runs at the
+            // steps `search` says; in between each point keeps its bone, foot and normal,
+            // moved with the bone (ICP's correspondences, held while the pose moves a
+            // little), which costs a transform instead of a search.
+            let found = if search {
+                let alt = obs
+                    .alternatives
+                    .get(i)
+                    .map(|&a| a as usize)
+                    .filter(|&a| a < Bone::COUNT);
+                let found = correspondence::correspond(
+                    &self.planes,
+                    &self.kin.poses,
+                    &x,
+                    b,
+                    alt,
+                    p.reassign_mm,
+                );
+                self.held[i] = match &found {
+                    Some((c, m)) => Held {
+                        bone: *c as u8,
+                        foot: m.local_foot,
+                        normal: m.local_normal,
+                    },
+                    None => Held::NONE,
+                };
+                found
+            } else {
+                let h = &self.held[i];
+                let c = h.bone as usize;
+                (c < Bone::COUNT)
+                    .then(|| (c, Match::held(&self.kin.poses[c], h.foot, h.normal, &x)))
             };
             let Some((b, m)) = found else {
                 continue;

@@ -48,6 +48,31 @@ pub struct Match {
     pub normal: Vector3<f32>,
     /// The point's foot on the face's plane, world frame.
     pub foot: Point3<f32>,
+    /// The normal in the bone's own frame.
+    pub local_normal: Vector3<f32>,
+    /// The foot in the bone's own frame.
+    pub local_foot: Point3<f32>,
+}
+
+impl Match {
+    /// The match of `x` against a foot and normal held in the bone's frame, the bone at
+    /// `pose`: the correspondence of an earlier search, moved with its bone.
+    pub fn held(
+        pose: &Isometry3<f32>,
+        local_foot: Point3<f32>,
+        local_normal: Vector3<f32>,
+        x: &Point3<f32>,
+    ) -> Match {
+        let foot = pose * local_foot;
+        let normal = pose * local_normal;
+        Match {
+            distance: normal.dot(&(x - foot)),
+            normal,
+            foot,
+            local_normal,
+            local_foot,
+        }
+    }
 }
 
 impl HullPlanes {
@@ -152,6 +177,8 @@ impl HullPlanes {
             distance,
             normal: pose * n,
             foot: pose * foot,
+            local_normal: n,
+            local_foot: foot,
         })
     }
 
@@ -219,6 +246,8 @@ impl HullPlanes {
             distance,
             normal: pose * n,
             foot: pose * q,
+            local_normal: n,
+            local_foot: q,
         })
     }
 }
