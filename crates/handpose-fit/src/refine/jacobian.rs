@@ -63,6 +63,27 @@ impl Kinematics {
         Point3::from(self.poses[Bone::Palm.index()].translation.vector)
     }
 
+    /// Parameter `k`'s twist `(a, c × a, s)`: its world axis `a` through centre `c` (a
+    /// translation's `a` is 0 and its direction takes the second place), `s` 1 for the scale
+    /// and 0 otherwise; `n · dp/dθ` is its dot product with `(p × n, n, rate)`.
+    pub fn twist(&self, layout: &DofLayout, k: usize) -> [f64; 7] {
+        let (a, c, s) = match k {
+            _ if k == layout.scale_index() => (Vector3::zeros(), Vector3::zeros(), 1.0),
+            0..=2 => {
+                let mut t = [0.0; 7];
+                t[3 + k] = 1.0;
+                return t;
+            }
+            3..=5 => (Vector3::ith(k - 3, 1.0), self.root_origin().coords, 0.0),
+            _ => (self.axis[k], self.centre[k].coords, 0.0),
+        };
+        // In f64: the centres lie 400 mm from the camera, and the moments' digits cancel
+        // against the points' in the products.
+        let (a, c) = (a.cast::<f64>(), c.cast::<f64>());
+        let m = c.cross(&a);
+        [a.x, a.y, a.z, m.x, m.y, m.z, s]
+    }
+
     /// `n · dp/dθ` for every parameter that moves `bone`, for a point `p` on it, written into
     /// `row` in the order of `layout.moving(bone)`; the scale's slot (the last) gets
     /// `scale_rate`, the residual's derivative by the log scale, which the caller knows (the

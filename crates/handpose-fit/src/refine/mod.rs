@@ -16,6 +16,7 @@
 //! kinematics ([`jacobian`]) from the previous frame's pose. Forward kinematics of the
 //! parameters is the output, so the joints never pull apart.
 
+pub mod bone_sums;
 pub mod correspondence;
 pub mod dofs;
 pub mod jacobian;
@@ -27,6 +28,7 @@ pub mod silhouette;
 pub mod surface;
 
 use crate::{Error, Result};
+use bone_sums::BoneSums;
 use dofs::{DofLayout, MAX_DOFS, PoseParams};
 use handpose_depth::DepthFrame;
 use handpose_model::{Bone, HandModel, HandPose};
@@ -116,6 +118,8 @@ pub struct Refiner {
     counts: [usize; Bone::COUNT],
     /// Each point's correspondence at the last search.
     held: Vec<Held>,
+    /// The data term's sums per bone.
+    sums: BoneSums,
     /// The data terms' share of the energy at the last linearisation.
     fit_energy: f64,
     /// Running mean of the tracked frames' data RMS (mm), `None` until one is tracked.
@@ -149,6 +153,7 @@ impl Refiner {
             before: None,
             counts: [0; Bone::COUNT],
             held: Vec::new(),
+            sums: BoneSums::default(),
             fit_energy: 0.0,
             typical_rms: None,
             model,
@@ -433,6 +438,7 @@ impl Refiner {
         let p = &self.params.clone();
         self.kin.update(&self.model, &self.layout, &self.current);
         self.ne.clear();
+        self.sums.clear();
         let mut row = [0.0f64; MAX_DOFS];
         let huber = p.huber_mm;
         let (mut sq, mut n) = (0.0f64, 0usize);
@@ -512,14 +518,18 @@ impl Refiner {
             } else {
                 1.0
             };
-            let moving = self.layout.moving(b);
-            let r = &mut row[..moving.len()];
             // e = n·(foot − x/s): the shrunk point moves by −x/s per unit of log scale.
             let rate = m.normal.dot(&x.coords);
-            self.kin.row(&self.layout, b, &m.foot, &m.normal, rate, r);
-            self.ne
-                .add(moving, r, e as f64, (w * robust * bone_w) as f64);
+            self.sums.add(
+                b,
+                &m.foot,
+                &m.normal,
+                rate,
+                e as f64,
+                (w * robust * bone_w) as f64,
+            );
         }
+        self.sums.flush(&self.kin, &self.layout, &mut self.ne);
         if use_silhouette {
             for (b, samples) in self.samples.iter().enumerate() {
                 let moving = self.layout.moving(b);

@@ -49,6 +49,24 @@ impl NormalEquations {
         self.energy += 0.5 * w * e * e;
     }
 
+    /// Adds a block of residuals summed elsewhere: `h(i, j)` is the `JᵀWJ` entry of
+    /// parameters `index[i]`, `index[j]` (read for `j ≤ i`), `g[i]` the `JᵀWe` entry of
+    /// `index[i]`. Their energy is added by [`NormalEquations::add_energy`].
+    pub fn add_block(&mut self, index: &[usize], h: impl Fn(usize, usize) -> f64, g: &[f64]) {
+        let n = self.n;
+        for (a, &i) in index.iter().enumerate() {
+            self.g[i] += g[a];
+            for (c, &j) in index[..=a].iter().enumerate() {
+                self.h[i * n + j] += h(a, c);
+            }
+        }
+    }
+
+    /// Adds `energy` to the energy of the residuals (see [`NormalEquations::add_block`]).
+    pub fn add_energy(&mut self, energy: f64) {
+        self.energy += energy;
+    }
+
     /// Adds a residual on one parameter: `e` with derivative `d` for parameter `k`.
     pub fn add_one(&mut self, k: usize, d: f64, e: f64, w: f64) {
         self.add(&[k], &[d], e, w);

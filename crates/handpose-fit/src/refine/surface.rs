@@ -22,11 +22,40 @@ struct BonePlanes {
     ny: Vec<f32>,
     nz: Vec<f32>,
     offsets: Vec<f32>,
-    /// Each face's corners, in order round the face.
-    polygons: Vec<Vec<Point3<f32>>>,
+    /// Each face's edges, in order round the face.
+    polygons: Vec<Vec<Edge>>,
     /// Faces whose points are not the model's to explain: the forearm's cut end, where the
     /// segmentation's sphere, not the arm, ends the cloud.
     ignored: Vec<bool>,
+}
+
+/// One edge of a face, from corner `a` along `d` to the next corner, with what the nearest
+/// point search needs of it precomputed.
+#[derive(Clone, Copy, Debug)]
+struct Edge {
+    a: Point3<f32>,
+    d: Vector3<f32>,
+    /// `1 / |d|²`.
+    inv_len2: f32,
+    /// In the face's plane, perpendicular to the edge, towards the face's inside.
+    inward: Vector3<f32>,
+}
+
+/// The edges of the convex polygon `corners` (counter-clockwise seen from outside) of the
+/// face with normal `n`.
+fn edges(corners: &[Point3<f32>], n: &Vector3<f32>) -> Vec<Edge> {
+    (0..corners.len())
+        .map(|i| {
+            let a = corners[i];
+            let d = corners[(i + 1) % corners.len()] - a;
+            Edge {
+                a,
+                d,
+                inv_len2: 1.0 / d.norm_squared().max(1e-12),
+                inward: n.cross(&d),
+            }
+        })
+        .collect()
 }
 
 /// The planes of every bone of a model.
@@ -97,7 +126,11 @@ impl HullPlanes {
                     polygons: shape
                         .faces
                         .iter()
-                        .map(|f| f.polygon.iter().map(|&i| shape.hull[i as usize]).collect())
+                        .map(|f| {
+                            let corners: Vec<_> =
+                                f.polygon.iter().map(|&i| shape.hull[i as usize]).collect();
+                            edges(&corners, &f.normal)
+                        })
                         .collect(),
                     normals,
                     ignored,
@@ -203,7 +236,7 @@ impl HullPlanes {
             );
         if top != usize::MAX {
             let n = &planes.normals[top];
-            let (q, inside) = closest_on_polygon(&planes.polygons[top], n, &(local - n * s_top));
+            let (q, inside) = closest_on_polygon(&planes.polygons[top], &(local - n * s_top));
             best = ((local - q).norm_squared(), q, top);
             if inside {
                 return self.outside_match(bone, pose, local, best);
@@ -213,7 +246,7 @@ impl HullPlanes {
             if s <= 0.0 || f == top || s * s >= best.0 {
                 continue;
             }
-            let (q, _) = closest_on_polygon(&planes.polygons[f], n, &(local - n * s));
+            let (q, _) = closest_on_polygon(&planes.polygons[f], &(local - n * s));
             let dist2 = (local - q).norm_squared();
             if dist2 < best.0 {
                 best = (dist2, q, f);
@@ -252,24 +285,20 @@ impl HullPlanes {
     }
 }
 
-/// The point of convex polygon `poly` (normal `n`) nearest to `y`, a point in its plane,
-/// and whether `y` itself lies inside.
-fn closest_on_polygon(
-    poly: &[Point3<f32>],
-    n: &Vector3<f32>,
-    y: &Point3<f32>,
-) -> (Point3<f32>, bool) {
+/// The point of the convex polygon with `edges` nearest to `y`, a point in its plane, and
+/// whether `y` itself lies inside. Outside, the nearest point lies on an edge whose line has
+/// `y` on its outer side, so only those edges are measured.
+fn closest_on_polygon(edges: &[Edge], y: &Point3<f32>) -> (Point3<f32>, bool) {
     let mut inside = true;
     let mut best = (f32::INFINITY, *y);
-    for (i, a) in poly.iter().enumerate() {
-        let b = &poly[(i + 1) % poly.len()];
-        let edge = b - a;
-        // Counter-clockwise seen from outside: the inside is to the left of every edge.
-        if edge.cross(&(y - a)).dot(n) < 0.0 {
-            inside = false;
+    for e in edges {
+        let ay = y - e.a;
+        if ay.dot(&e.inward) >= 0.0 {
+            continue;
         }
-        let t = ((y - a).dot(&edge) / edge.norm_squared().max(1e-12)).clamp(0.0, 1.0);
-        let p = a + edge * t;
+        inside = false;
+        let t = (ay.dot(&e.d) * e.inv_len2).clamp(0.0, 1.0);
+        let p = e.a + e.d * t;
         let d = (y - p).norm_squared();
         if d < best.0 {
             best = (d, p);
