@@ -4,7 +4,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use handpose_depth::{DepthFrame, Intrinsics};
-use handpose_fit::refine::surface::HullPlanes;
+use handpose_fit::refine::surface::{HullPlanes, frames};
 use handpose_fit::refine::{Observation, RefineParams, Refiner};
 use handpose_model::{Bone, HandModel, HandPose, Joint, JointAngles};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
@@ -77,7 +77,7 @@ fn bench(c: &mut Criterion) {
     });
 
     let planes = HullPlanes::new(&model);
-    let poses = model.bone_poses(&start);
+    let poses = frames(&model.bone_poses(&start));
     c.bench_function("closest_on_labelled_bone_per_point", |b| {
         b.iter(|| {
             let mut sum = 0.0f32;

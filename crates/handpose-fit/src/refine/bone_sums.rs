@@ -121,16 +121,28 @@ fn dot7(a: &[f64; 7], b: &[f64; 7]) -> f64 {
 /// The symmetric 7×7 matrix of a packed lower triangle.
 fn unpack(h: &[f64; PACKED]) -> [[f64; 7]; 7] {
     let mut full = [[0.0; 7]; 7];
-    let mut k = 0;
-    for i in 0..7 {
-        for j in 0..=i {
-            full[i][j] = h[k];
-            full[j][i] = h[k];
-            k += 1;
-        }
+    for (&v, &(i, j)) in h.iter().zip(&TRIANGLE) {
+        full[i][j] = v;
+        full[j][i] = v;
     }
     full
 }
+
+/// Row and column of each packed entry, row by row.
+const TRIANGLE: [(usize, usize); PACKED] = {
+    let mut t = [(0, 0); PACKED];
+    let (mut i, mut k) = (0, 0);
+    while i < 7 {
+        let mut j = 0;
+        while j <= i {
+            t[k] = (i, j);
+            j += 1;
+            k += 1;
+        }
+        i += 1;
+    }
+    t
+};
 
 #[cfg(test)]
 mod tests {

@@ -8,16 +8,16 @@
 //! the geometry is ambiguous, and keeps a wrongly placed finger from stealing its
 //! neighbour's points one millimetre at a time).
 
-use super::surface::{HullPlanes, Match};
+use super::surface::{Frame, HullPlanes, Match};
 use handpose_model::Bone;
-use nalgebra::{Isometry3, Point3};
+use nalgebra::Point3;
 
 /// The bone `x` is matched to and its match: `label`, or `alternative` if nearer, or with
 /// `margin` any bone nearer than both by more than the margin. `None` when the label's
 /// match is on an ignored face (the forearm's cut end).
 pub fn correspond(
     planes: &HullPlanes,
-    poses: &[Isometry3<f32>; Bone::COUNT],
+    poses: &[Frame; Bone::COUNT],
     x: &Point3<f32>,
     label: usize,
     alternative: Option<usize>,
@@ -63,7 +63,9 @@ mod tests {
     fn the_geometry_overrides_a_label_only_by_more_than_the_margin() {
         let model = HandModel::mean();
         let planes = HullPlanes::new(&model);
-        let poses = model.bone_poses(&HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0)));
+        let poses = super::super::surface::frames(
+            &model.bone_poses(&HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0))),
+        );
         let index = Bone::IndexDistal.index();
         let ring = Bone::RingDistal.index();
         // Just outside the index distal bone's hull, towards the camera.

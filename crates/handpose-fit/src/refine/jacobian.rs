@@ -6,6 +6,7 @@
 //! point by the unit vector, its rotation turns it about the palm's origin.
 
 use super::dofs::{DofLayout, PoseParams, ROOT_DOFS};
+use super::surface::{Frame, frames};
 use handpose_model::{Bone, HandModel, Joint};
 use nalgebra::{Isometry3, Point3, Quaternion, Vector3};
 
@@ -14,6 +15,8 @@ use nalgebra::{Isometry3, Point3, Quaternion, Vector3};
 pub struct Kinematics {
     /// World pose of each bone.
     pub poses: [Isometry3<f32>; Bone::COUNT],
+    /// The same with rotation matrices, for the surface matches.
+    pub frames: [Frame; Bone::COUNT],
     /// World rotation axis of each joint parameter (zero for the root's six).
     axis: Vec<Vector3<f32>>,
     /// World point each joint parameter turns about.
@@ -25,6 +28,7 @@ impl Kinematics {
     pub fn new(layout: &DofLayout) -> Kinematics {
         Kinematics {
             poses: [Isometry3::identity(); Bone::COUNT],
+            frames: [Frame::identity(); Bone::COUNT],
             axis: vec![Vector3::zeros(); layout.len()],
             centre: vec![Point3::origin(); layout.len()],
         }
@@ -34,6 +38,7 @@ impl Kinematics {
     pub fn update(&mut self, model: &HandModel, layout: &DofLayout, params: &PoseParams) {
         let pose = params.to_pose();
         model.bone_poses_into(&pose, &mut self.poses);
+        self.frames = frames(&self.poses);
         for (i, d) in layout.joint_dofs().iter().enumerate() {
             let spec = &model.joints[d.joint];
             let omega = angular_rate(params.angles[d.joint], d.axis);

@@ -481,7 +481,7 @@ impl Refiner {
                     .filter(|&a| a < Bone::COUNT);
                 let found = correspondence::correspond(
                     &self.planes,
-                    &self.kin.poses,
+                    &self.kin.frames,
                     &x,
                     b,
                     alt,
@@ -500,7 +500,7 @@ impl Refiner {
                 let h = &self.held[i];
                 let c = h.bone as usize;
                 (c < Bone::COUNT)
-                    .then(|| (c, Match::held(&self.kin.poses[c], h.foot, h.normal, &x)))
+                    .then(|| (c, Match::held(&self.kin.frames[c], h.foot, h.normal, &x)))
             };
             let Some((b, m)) = found else {
                 continue;

@@ -7,7 +7,16 @@
 //! that turn towards the camera: seen from the camera every point lies on such a surface.
 
 use handpose_model::{Bone, HandModel, MAX_HULL_VERTICES};
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, IsometryMatrix3, Point3, Vector3};
+
+/// A bone's world pose with its rotation as a matrix: a point is taken into a bone's frame
+/// for every match, and a matrix does that in a third of a quaternion's work.
+pub type Frame = IsometryMatrix3<f32>;
+
+/// The frames of `poses`.
+pub fn frames(poses: &[Isometry3<f32>; Bone::COUNT]) -> [Frame; Bone::COUNT] {
+    poses.map(|p| Frame::from_parts(p.translation, p.rotation.to_rotation_matrix()))
+}
 
 /// At most this many faces: a convex hull of `MAX_HULL_VERTICES` points has at most
 /// `2·V − 4` triangles, and its faces are coplanar unions of them.
@@ -87,7 +96,7 @@ impl Match {
     /// The match of `x` against a foot and normal held in the bone's frame, the bone at
     /// `pose`: the correspondence of an earlier search, moved with its bone.
     pub fn held(
-        pose: &Isometry3<f32>,
+        pose: &Frame,
         local_foot: Point3<f32>,
         local_normal: Vector3<f32>,
         x: &Point3<f32>,
@@ -152,7 +161,7 @@ impl HullPlanes {
 
     /// A lower bound of the distance from world point `x` to `bone`'s surface at `pose`
     /// (0 inside its bounding box).
-    pub fn lower_bound(&self, bone: usize, pose: &Isometry3<f32>, x: &Point3<f32>) -> f32 {
+    pub fn lower_bound(&self, bone: usize, pose: &Frame, x: &Point3<f32>) -> f32 {
         let (lo, hi) = &self.boxes[bone];
         let local = pose.inverse_transform_point(x).coords;
         let out = (lo - local).sup(&(local - hi)).sup(&Vector3::zeros());
@@ -165,7 +174,7 @@ impl HullPlanes {
     pub fn closest(
         &self,
         bone: usize,
-        pose: &Isometry3<f32>,
+        pose: &Frame,
         x: &Point3<f32>,
         ray: &Vector3<f32>,
     ) -> Option<Match> {
@@ -220,7 +229,7 @@ impl HullPlanes {
     fn outside(
         &self,
         bone: usize,
-        pose: &Isometry3<f32>,
+        pose: &Frame,
         local: &Point3<f32>,
         signed: &[f32],
     ) -> Option<Match> {
@@ -260,7 +269,7 @@ impl HullPlanes {
     fn outside_match(
         &self,
         bone: usize,
-        pose: &Isometry3<f32>,
+        pose: &Frame,
         local: &Point3<f32>,
         best: (f32, Point3<f32>, usize),
     ) -> Option<Match> {
@@ -320,7 +329,7 @@ mod tests {
         let model = HandModel::mean();
         let planes = HullPlanes::new(&model);
         let bone = Bone::IndexMiddle.index();
-        let pose = Isometry3::identity();
+        let pose = Frame::identity();
         let shape = &model.bones[bone];
         // Dense samples of the surface: each face's polygon, fanned and subdivided.
         let mut surface = Vec::new();
