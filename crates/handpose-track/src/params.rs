@@ -31,6 +31,13 @@ pub struct TrackerParams {
     pub calibration_frames: usize,
     /// Frames between scale re-checks after calibration (0 = never).
     pub scale_recheck_frames: usize,
+    /// The refined fit's size search ([`handpose_fit::refine::size_search`]): the sizes
+    /// tried side by side for a new hand, as factors of `hand_scale`.
+    pub size_factors: Vec<f32>,
+    /// Frames of each of the size search's two rounds.
+    pub size_search_frames: usize,
+    /// The second round's step either side of the first round's winner (0: one round).
+    pub size_fine_step: f32,
     /// A fit residual (`FitResidual::total`, mm) above this tries a re-initialisation.
     pub recover_residual_mm: f32,
     /// The palm's labels this far (mm) from the model's palm count as a jump: re-initialise.
@@ -52,6 +59,11 @@ impl Default for TrackerParams {
             scale_range: (0.75, 1.3),
             calibration_frames: 30,
             scale_recheck_frames: 30,
+            // Adult hand lengths spread by about 7 % (Buchholz et al. 1992): ±2 standard
+            // deviations in steps under the 0.05 the search can tell apart.
+            size_factors: vec![0.88, 1.0, 1.12],
+            size_search_frames: 20,
+            size_fine_step: 0.04,
             recover_residual_mm: 14.0,
             jump_mm: 50.0,
             min_voxels: 30,
@@ -89,6 +101,21 @@ impl TrackerParams {
                 format!(
                     "({lo}, {hi}) must be positive and hold hand_scale {}",
                     self.hand_scale
+                ),
+            );
+        }
+        if !(self.size_fine_step.is_finite() && (0.0..0.5).contains(&self.size_fine_step)) {
+            return bad(
+                "size_fine_step",
+                format!("{} is not in [0, 0.5)", self.size_fine_step),
+            );
+        }
+        if self.size_factors.is_empty() || !self.size_factors.iter().all(|&f| pos(f)) {
+            return bad(
+                "size_factors",
+                format!(
+                    "{:?} must be one or more positive numbers",
+                    self.size_factors
                 ),
             );
         }

@@ -6,6 +6,7 @@ use crate::params::{TrackerParams, ValidTrackerParams};
 use crate::tracked_hand::{StageTimings, Status, TrackedHand};
 use crate::{Error, Result};
 use handpose_depth::{DepthFrame, LabelImage};
+use handpose_fit::refine::size_search::SizeSearch;
 use handpose_fit::refine::{Observation, Refiner};
 use handpose_fit::{
     BODIES, Binding, FitResidual, Fitter, HandSpec, HandWorld, ValidFitParams, WorldParams,
@@ -44,6 +45,10 @@ pub struct Tracker {
     alternatives: Vec<u8>,
     label_centroids: [Option<(Point3<f32>, f32)>; BODIES],
     initialised: bool,
+    /// Whether the refined fit's size search has run for this hand.
+    sized: bool,
+    /// The refined fit's size search while it runs.
+    size_search: Option<SizeSearch>,
     frames_since_init: usize,
     scale: f32,
     scale_step: f32,
@@ -103,6 +108,8 @@ impl Tracker {
             alternatives: Vec::new(),
             label_centroids: [None; BODIES],
             initialised: false,
+            sized: false,
+            size_search: None,
             frames_since_init: 0,
             hint: None,
             masked: None,
@@ -115,9 +122,18 @@ impl Tracker {
         &self.geo.model
     }
 
-    /// The current hand-size estimate (model scale).
+    /// The current hand-size estimate (model scale): the refined fit's own size on top of
+    /// the model's with [`Method::Refined`].
     pub fn scale(&self) -> f32 {
-        self.scale
+        if self.params.method == Method::Refined {
+            let refiner = self
+                .size_search
+                .as_ref()
+                .map_or(&self.refiner, |s| s.leader());
+            self.scale * refiner.scale()
+        } else {
+            self.scale
+        }
     }
 
     /// The parameters.
@@ -156,8 +172,11 @@ impl Tracker {
         self.masked.as_ref()
     }
 
-    /// Forgets the track: the next frame initialises from its labels (the scale is kept).
+    /// Forgets the track and the hand: the next frame initialises from its labels, and the
+    /// refined fit searches the new hand's size again (the combined fit keeps its scale).
     pub fn reset(&mut self) {
+        self.sized = false;
+        self.size_search = None;
         self.initialised = false;
         self.frames_since_init = 0;
         self.hint = None;
@@ -490,7 +509,37 @@ impl Tracker {
             alternatives: &self.alternatives,
             masked: Some(masked),
         };
-        let (report, status) = if self.initialised {
+        let searching = self.params.estimate_scale && !self.sized;
+        let (report, status) = if searching {
+            let search = self.size_search.get_or_insert_with(|| {
+                SizeSearch::new(
+                    &self.refiner,
+                    &self.params.size_factors,
+                    self.params.size_search_frames,
+                    self.params.size_fine_step,
+                )
+            });
+            let fresh = !self.initialised;
+            let Some(r) = search.track(&obs, fresh) else {
+                return self.no_hand(None, Duration::ZERO);
+            };
+            if search.is_done()
+                && let Some(search) = self.size_search.take()
+            {
+                self.refiner = search.finish();
+                self.sized = true;
+            }
+            let status = match (fresh, r.initialised) {
+                (true, _) => Status::Initialised,
+                (false, true) => Status::Recovered,
+                (false, false) => Status::Tracked,
+            };
+            if fresh {
+                self.initialised = true;
+                self.frames_since_init = 0;
+            }
+            (r, status)
+        } else if self.initialised {
             let r = self.refiner.track(&obs);
             let status = if r.initialised {
                 Status::Recovered
@@ -507,17 +556,23 @@ impl Tracker {
             (r, Status::Initialised)
         };
         self.frames_since_init += 1;
-        let s = self.refiner.scale();
+        // While the size search runs, its leader speaks for the tracker.
+        let refiner = self
+            .size_search
+            .as_ref()
+            .map_or(&self.refiner, |s| s.leader());
+        let s = refiner.scale();
         let model = &self.geo.model;
-        let poses = self.refiner.bone_poses();
+        let poses = refiner.bone_poses();
         let palm = Bone::Palm.index();
+        let joints = refiner.icvl_joints();
+        let pose = refiner.pose();
         self.hint = Some(poses[palm] * (model.bones[palm].centroid * s));
-        let joints = self.refiner.icvl_joints();
         TrackedHand {
             status,
             rejection: None,
             bone_poses: poses,
-            pose: self.refiner.pose(),
+            pose,
             centroids: std::array::from_fn(|b| poses[b] * (model.bones[b].centroid * s)),
             joints,
             joints_uvd: joints.map(|p| frame.intrinsics.xyz_to_uvd(&p)),

@@ -25,6 +25,7 @@ mod params;
 pub mod placement;
 pub mod priors;
 pub mod silhouette;
+pub mod size_search;
 pub mod surface;
 
 use crate::{Error, Result};
@@ -236,6 +237,17 @@ impl Refiner {
     pub fn set_tracked_pose(&mut self, pose: &HandPose) {
         self.set_pose(pose);
         self.previous = Some(self.current.clone());
+    }
+
+    /// Changes the hand's scale (clamped into the range) keeping the pose and the track: the
+    /// next frame tracks on at the new size.
+    pub fn rescale(&mut self, scale: f32) {
+        let (lo, hi) = self.params.scale_range;
+        let log = scale.clamp(lo, hi).ln();
+        self.current.log_scale = log;
+        for p in [&mut self.previous, &mut self.before].into_iter().flatten() {
+            p.log_scale = log;
+        }
     }
 
     /// Forgets the hand: the next frame is initialised afresh, and the scale (a new hand

@@ -75,3 +75,58 @@ fn gradient_matches_finite_differences_of_the_energy() {
         );
     }
 }
+
+/// The size search finds a hand 10 % smaller and one 8 % larger than the model to within
+/// one fine step (0.04), from the same coarse grid the tracker uses.
+#[test]
+fn the_size_search_finds_the_hands_size() {
+    let model = HandModel::mean();
+    let k = Intrinsics::ICVL;
+    let mut pose = HandPose::facing_camera(Point3::new(5.0, 10.0, 420.0));
+    for (i, j) in handpose_model::Joint::ALL.iter().enumerate() {
+        pose.set_joint_angles(
+            *j,
+            handpose_model::JointAngles::new(0.1 + 0.02 * i as f32, 0.0, 0.0),
+        );
+    }
+    for truth in [0.9f32, 1.08] {
+        let hand = model.scaled(truth, truth).unwrap();
+        let (mut depth, labels) = handpose_synth::render(&hand, &pose, &k, 320, 240).unwrap();
+        for (d, &l) in depth.depth_mut().iter_mut().zip(labels.labels()) {
+            if l > 16 {
+                *d = 0;
+            }
+        }
+        let (mut pts, mut lab) = (Vec::new(), Vec::new());
+        for v in (0..240).step_by(2) {
+            for u in (0..320).step_by(2) {
+                let (l, d) = (labels.get(u, v).unwrap(), depth.get(u, v).unwrap());
+                if l <= 16 && d > 0 {
+                    pts.push(k.back_project(u as f32, v as f32, d as f32));
+                    lab.push(l);
+                }
+            }
+        }
+        let w = vec![1.0; pts.len()];
+        let obs = Observation {
+            points: &pts,
+            labels: &lab,
+            weights: &w,
+            alternatives: &[],
+            masked: Some(&depth),
+        };
+        let base = Refiner::new(model.clone(), RefineParams::default().check().unwrap()).unwrap();
+        let mut search = size_search::SizeSearch::new(&base, &[0.88, 1.0, 1.12], 10, 0.04);
+        let mut fresh = true;
+        while !search.is_done() {
+            search.track(&obs, fresh).expect("labels");
+            fresh = false;
+        }
+        let found = search.finish().scale();
+        eprintln!("a hand of scale {truth}: found {found}");
+        assert!(
+            (found - truth).abs() <= 0.045,
+            "a hand of scale {truth}: found {found}"
+        );
+    }
+}

@@ -21,15 +21,25 @@ impl Tracker {
         match self.params.method {
             Method::ForestOnly => false,
             Method::Refined => {
-                let s = self.refiner.scale();
-                let c = self.refiner.bone_poses()[palm] * (self.geo.model.bones[palm].centroid * s);
-                let g = about(c, translation, rotation);
-                let mut pose = self.refiner.pose();
-                pose.root = g * pose.root;
-                self.refiner.set_tracked_pose(&pose);
+                let centroid = self.geo.model.bones[palm].centroid;
+                let palm_of = |r: &handpose_fit::refine::Refiner| {
+                    r.bone_poses()[palm] * (centroid * r.scale())
+                };
+                // While the size search runs, every size it tries is moved alike.
+                let searching = self.size_search.iter_mut().flat_map(|s| s.refiners_mut());
+                for r in std::iter::once(&mut self.refiner).chain(searching) {
+                    let g = about(palm_of(r), translation, rotation);
+                    let mut pose = r.pose();
+                    pose.root = g * pose.root;
+                    r.set_tracked_pose(&pose);
+                }
                 // The refined fit centres the next frame's segmentation on its palm, so a wrong
                 // pose misplaces that sphere too.
-                self.hint = Some(g * c);
+                let leader = self
+                    .size_search
+                    .as_ref()
+                    .map_or(&self.refiner, |s| s.leader());
+                self.hint = Some(palm_of(leader));
                 true
             }
             Method::Combined | Method::ModelOnly => {
