@@ -18,11 +18,12 @@ use handpose_track::Method;
 /// Per method: the least share of visible digit surface inside the mask, the most mean summed
 /// flexion (degrees), the fewest frames with every digit below 40°. Measured 2026-12-15 with
 /// `cargo test --release -p handpose-experiment --test open_palm -- --nocapture`:
-/// refined 77.4 % inside, mean flexion 116.3°, 0 of 8 frames straight; combined 58.1 %, 85.3°,
-/// 0 of 8. Bounds: 4 points below the fractions, 12 % above the flexions (the run is
-/// deterministic: a change is a change of the tracker).
+/// refined 92.3 % inside, mean flexion 20.2°, 1 of 8 frames straight (with the nearest-bone
+/// correspondences and the size search; before them 77.4 %, 116.3°, 0 of 8); combined 58.1 %,
+/// 85.3°, 0 of 8. Bounds: 4 points below the fractions, 12 % above the flexions, or 5° where
+/// that is more (the run is deterministic: a change is a change of the tracker).
 const BOUNDS: [(Method, f64, f32, usize); 2] = [
-    (Method::Refined, 0.73, 130.0, 0),
+    (Method::Refined, 0.88, 25.2, 1),
     (Method::Combined, 0.54, 95.0, 0),
 ];
 
