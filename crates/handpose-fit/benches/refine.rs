@@ -1,9 +1,11 @@
 //! The joint-space refinement's per-frame cost: one tracked frame from a start 8 mm and 6°
-//! off, on a rendered hand with the renderer's labels, and the surface search it is made of.
+//! off, on a rendered hand with the renderer's labels (the silhouette built once, as the
+//! tracker builds it once a frame), and the surface search it is made of.
 //! `cargo bench -p handpose-fit --bench refine`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use handpose_depth::{DepthFrame, Intrinsics};
+use handpose_fit::refine::silhouette::Silhouette;
 use handpose_fit::refine::surface::{HullPlanes, frames};
 use handpose_fit::refine::{Observation, RefineParams, Refiner};
 use handpose_model::{Bone, HandModel, HandPose, Joint, JointAngles};
@@ -54,12 +56,14 @@ fn bench(c: &mut Criterion) {
     let (depth, points, labels) = observation(&model, &truth);
     let weights = vec![1.0f32; points.len()];
     eprintln!("{} labelled points", points.len());
+    let mut silhouette = Silhouette::new();
+    silhouette.update(&depth);
     let obs = Observation {
         points: &points,
         labels: &labels,
         weights: &weights,
         alternatives: &[],
-        masked: Some(&depth),
+        silhouette: Some(&silhouette),
     };
     let mut start = truth.clone();
     start.root = Translation3::new(6.0, -4.0, 3.0)

@@ -2,6 +2,7 @@
 //! ray caster, its own labels): what it must do when the data are perfect.
 
 use handpose_depth::{Dataset, DepthFrame, Intrinsics};
+use handpose_fit::refine::silhouette::Silhouette;
 use handpose_fit::refine::{Observation, RefineParams, Refiner};
 use handpose_model::{HandModel, HandPose, Joint, JointAngles};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -39,6 +40,7 @@ struct Cloud {
     labels: Vec<u8>,
     weights: Vec<f32>,
     masked: DepthFrame,
+    silhouette: Silhouette,
 }
 
 fn cloud(model: &HandModel, pose: &HandPose) -> Cloud {
@@ -49,12 +51,14 @@ fn cloud(model: &HandModel, pose: &HandPose) -> Cloud {
         labels: Vec::new(),
         weights: Vec::new(),
         masked: depth.clone(),
+        silhouette: Silhouette::new(),
     };
     for (d, &l) in depth.depth_mut().iter_mut().zip(labels.labels()) {
         if l > 16 {
             *d = 0;
         }
     }
+    c.silhouette.update(&depth);
     c.masked = depth;
     for v in (0..H as i32).step_by(2) {
         for u in (0..W as i32).step_by(2) {
@@ -76,7 +80,7 @@ fn obs(c: &Cloud) -> Observation<'_> {
         labels: &c.labels,
         weights: &c.weights,
         alternatives: &[],
-        masked: Some(&c.masked),
+        silhouette: Some(&c.silhouette),
     }
 }
 

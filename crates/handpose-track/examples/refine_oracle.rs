@@ -4,6 +4,7 @@
 //! `cargo run --release -p handpose-fit --example refine_oracle -- [SEQUENCES] [FRAMES] [SEED] [true|mean]`
 
 use handpose_depth::Intrinsics;
+use handpose_fit::refine::silhouette::Silhouette;
 use handpose_fit::refine::{Observation, RefineParams, Refiner};
 use handpose_model::HandModel;
 use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
@@ -64,6 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (mut seq_sum, mut seq_n) = (0.0f64, 0usize);
         let mut labels = Vec::new();
         let mut weights = Vec::new();
+        let mut silhouette = Silhouette::new();
         for f in 0..frames {
             let sf = maker.make(&plan, s, f);
             let Some(hand) = extractor.extract(&sf.depth, hint.map(Hint::Previous), None)? else {
@@ -100,12 +102,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 labels.push(if l < 17 { l } else { 255 });
                 weights.push(if l < 17 { 1.0 } else { 0.0 });
             }
+            silhouette.update(hand.masked_depth);
             let obs = Observation {
                 points: hand.points,
                 labels: &labels,
                 weights: &weights,
                 alternatives: &[],
-                masked: Some(hand.masked_depth),
+                silhouette: Some(&silhouette),
             };
             let t = Instant::now();
             let report = if initialised {

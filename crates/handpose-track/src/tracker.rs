@@ -6,6 +6,7 @@ use crate::params::{TrackerParams, ValidTrackerParams};
 use crate::tracked_hand::{StageTimings, Status, TrackedHand};
 use crate::{Error, Result};
 use handpose_depth::{DepthFrame, LabelImage};
+use handpose_fit::refine::silhouette::Silhouette;
 use handpose_fit::refine::size_search::SizeSearch;
 use handpose_fit::refine::{Observation, Refiner};
 use handpose_fit::{
@@ -49,6 +50,8 @@ pub struct Tracker {
     sized: bool,
     /// The refined fit's size search while it runs.
     size_search: Option<SizeSearch>,
+    /// The refined fit's view of the frame's hand mask, built once a frame.
+    silhouette: Silhouette,
     frames_since_init: usize,
     scale: f32,
     scale_step: f32,
@@ -110,6 +113,7 @@ impl Tracker {
             initialised: false,
             sized: false,
             size_search: None,
+            silhouette: Silhouette::new(),
             frames_since_init: 0,
             hint: None,
             masked: None,
@@ -502,12 +506,13 @@ impl Tracker {
     /// (which may recover by itself); the fitted palm centres the next frame's hand sphere,
     /// which the segmentation's own centre, drawn down the forearm, would not.
     fn refined(&mut self, frame: &DepthFrame, masked: &DepthFrame) -> TrackedHand {
+        self.silhouette.update(masked);
         let obs = Observation {
             points: &self.points,
             labels: &self.labels,
             weights: &self.weights,
             alternatives: &self.alternatives,
-            masked: Some(masked),
+            silhouette: Some(&self.silhouette),
         };
         let searching = self.params.estimate_scale && !self.sized;
         let (report, status) = if searching {

@@ -31,7 +31,6 @@ pub mod surface;
 use crate::{Error, Result};
 use bone_sums::BoneSums;
 use dofs::{DofLayout, MAX_DOFS, PoseParams};
-use handpose_depth::DepthFrame;
 use handpose_model::{Bone, HandModel, HandPose};
 use jacobian::Kinematics;
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -42,7 +41,7 @@ use silhouette::{SampleTerm, Silhouette};
 use surface::{HullPlanes, Match};
 
 /// One frame's observation: the labelled voxels and, for the model-to-data terms, the hand's
-/// masked depth.
+/// silhouette.
 #[derive(Clone, Copy, Debug)]
 pub struct Observation<'a> {
     /// Voxel centroids, camera frame (mm).
@@ -55,8 +54,10 @@ pub struct Observation<'a> {
     /// matched to whichever of its two bones is nearer, so that the geometry decides between
     /// neighbouring fingers the forest confuses.
     pub alternatives: &'a [u8],
-    /// The frame with every non-hand pixel 0 (its intrinsics are used), if any.
-    pub masked: Option<&'a DepthFrame>,
+    /// The hand's silhouette and masked depth, built once a frame
+    /// ([`Silhouette::update`]) and shared by every solve on it (recoveries, the size
+    /// search's candidates), if any.
+    pub silhouette: Option<&'a Silhouette>,
 }
 
 /// What one frame's refinement did.
@@ -103,7 +104,6 @@ pub struct Refiner {
     samples: Vec<Vec<Point3<f32>>>,
     kin: Kinematics,
     ne: NormalEquations,
-    silhouette: Silhouette,
     placement: Placement,
     /// Each bone's labels' centroid and weight, for the initialisation's centroid term.
     targets: [Option<(Point3<f32>, f32)>; Bone::COUNT],
@@ -143,7 +143,6 @@ impl Refiner {
             samples: silhouette::bone_samples(&model),
             kin: Kinematics::new(&layout),
             ne: NormalEquations::new(layout.len()),
-            silhouette: Silhouette::new(),
             placement: Placement::new(&model),
             targets: [None; Bone::COUNT],
             centroid_w: 0.0,
@@ -333,10 +332,7 @@ impl Refiner {
 
     fn solve(&mut self, obs: &Observation<'_>, steps: usize, initialising: bool) -> RefineReport {
         self.initialising = initialising;
-        if let Some(m) = obs.masked {
-            self.silhouette.update(m);
-        }
-        let use_silhouette = obs.masked.is_some() && self.silhouette.is_ready();
+        let use_silhouette = obs.silhouette.is_some_and(Silhouette::is_ready);
         let previous = self.previous.clone();
         self.counts = [0; Bone::COUNT];
         for &l in obs.labels {
@@ -542,13 +538,13 @@ impl Refiner {
             );
         }
         self.sums.flush(&self.kin, &self.layout, &mut self.ne);
-        if use_silhouette {
+        if let Some(silhouette) = obs.silhouette.filter(|_| use_silhouette) {
             for (b, samples) in self.samples.iter().enumerate() {
                 let moving = self.layout.moving(b);
                 for s in samples {
                     let q = self.kin.poses[b] * s;
                     // Pixels do not change with the scale about the camera; depths do.
-                    match self.silhouette.term(&(q * scale)) {
+                    match silhouette.term(&(q * scale)) {
                         SampleTerm::Fine => {}
                         SampleTerm::InFront(dz) => {
                             let e = dz * shrink;

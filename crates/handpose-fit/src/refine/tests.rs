@@ -27,12 +27,14 @@ fn gradient_matches_finite_differences_of_the_energy() {
         }
     }
     let w = vec![1.0; pts.len()];
+    let mut silhouette = Silhouette::new();
+    silhouette.update(&depth);
     let obs = Observation {
         points: &pts,
         labels: &lab,
         weights: &w,
         alternatives: &[],
-        masked: Some(&depth),
+        silhouette: Some(&silhouette),
     };
     let params = RefineParams {
         estimate_scale: true,
@@ -41,7 +43,6 @@ fn gradient_matches_finite_differences_of_the_energy() {
         ..RefineParams::default()
     };
     let mut r = Refiner::new(model, params.check().unwrap()).unwrap();
-    r.silhouette.update(&depth);
     r.counts = [0; Bone::COUNT];
     for &l in &lab {
         r.counts[l as usize] += 1;
@@ -108,12 +109,14 @@ fn the_size_search_finds_the_hands_size() {
             }
         }
         let w = vec![1.0; pts.len()];
+        let mut silhouette = Silhouette::new();
+        silhouette.update(&depth);
         let obs = Observation {
             points: &pts,
             labels: &lab,
             weights: &w,
             alternatives: &[],
-            masked: Some(&depth),
+            silhouette: Some(&silhouette),
         };
         let base = Refiner::new(model.clone(), RefineParams::default().check().unwrap()).unwrap();
         let mut search = size_search::SizeSearch::new(&base, &[0.88, 1.0, 1.12], 10, 0.04);
