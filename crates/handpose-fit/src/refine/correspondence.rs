@@ -18,6 +18,7 @@ use nalgebra::Point3;
 pub fn correspond(
     planes: &HullPlanes,
     poses: &[Frame; Bone::COUNT],
+    spheres: &[(Point3<f32>, f32); Bone::COUNT],
     x: &Point3<f32>,
     label: usize,
     alternative: Option<usize>,
@@ -36,8 +37,12 @@ pub fn correspond(
         return Some((b, m));
     };
     let mut best = m.distance.abs() - margin;
-    for (c, pose) in poses.iter().enumerate() {
-        if c == label || c == b || best <= 0.0 || planes.lower_bound(c, pose, x) >= best {
+    for (c, (pose, (centre, radius))) in poses.iter().zip(spheres).enumerate() {
+        if c == label || c == b || best <= 0.0 {
+            continue;
+        }
+        let reach = best + radius;
+        if (x - centre).norm_squared() >= reach * reach || planes.lower_bound(c, pose, x) >= best {
             continue;
         }
         if let Some(m2) = planes.closest(c, &poses[c], x, &x.coords)
@@ -66,6 +71,7 @@ mod tests {
         let poses = super::super::surface::frames(
             &model.bone_poses(&HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0))),
         );
+        let s = planes.spheres(&poses);
         let index = Bone::IndexDistal.index();
         let ring = Bone::RingDistal.index();
         // Just outside the index distal bone's hull, towards the camera.
@@ -78,13 +84,13 @@ mod tests {
                     .is_some_and(|m| m.distance > 0.5)
             })
             .expect("leaves the hull");
-        let (b, _) = correspond(&planes, &poses, &x, ring, None, None).unwrap();
+        let (b, _) = correspond(&planes, &poses, &s, &x, ring, None, None).unwrap();
         assert_eq!(b, ring);
-        let (b, m) = correspond(&planes, &poses, &x, ring, None, Some(5.0)).unwrap();
+        let (b, m) = correspond(&planes, &poses, &s, &x, ring, None, Some(5.0)).unwrap();
         assert_eq!(b, index);
         assert!(m.distance.abs() < 1.0, "{}", m.distance);
         // The runner-up label competes without a margin.
-        let (b, _) = correspond(&planes, &poses, &x, ring, Some(index), None).unwrap();
+        let (b, _) = correspond(&planes, &poses, &s, &x, ring, Some(index), None).unwrap();
         assert_eq!(b, index);
         // A margin larger than the gap between the two keeps the label.
         let gap = planes
@@ -92,7 +98,7 @@ mod tests {
             .unwrap()
             .distance
             .abs();
-        let (b, _) = correspond(&planes, &poses, &x, ring, None, Some(gap + 1.0)).unwrap();
+        let (b, _) = correspond(&planes, &poses, &s, &x, ring, None, Some(gap + 1.0)).unwrap();
         assert_eq!(b, ring);
     }
 }

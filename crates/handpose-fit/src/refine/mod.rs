@@ -456,6 +456,7 @@ impl Refiner {
         // Everything happens in the space shrunk by the scale (see `PoseParams`).
         let scale = self.current.scale();
         let shrink = 1.0 / scale;
+        let spheres = self.planes.spheres(&self.kin.frames);
         if self.held.len() != obs.points.len() {
             self.held.clear();
             self.held.resize(obs.points.len(), Held::NONE);
@@ -490,6 +491,7 @@ impl Refiner {
                 let found = correspondence::correspond(
                     &self.planes,
                     &self.kin.frames,
+                    &spheres,
                     &x,
                     b,
                     alt,

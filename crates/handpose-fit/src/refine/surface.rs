@@ -75,6 +75,9 @@ pub struct HullPlanes {
     /// hull is nearer to a point than the box, which rules most bones out of a nearest-bone
     /// search for the cost of one transform.
     boxes: Vec<(Vector3<f32>, Vector3<f32>)>,
+    /// Each box's centre (bone frame) and half diagonal: a sphere round the hull, tested
+    /// before the box because it needs no rotation.
+    spheres: Vec<(Point3<f32>, f32)>,
 }
 
 /// A point's match on its bone.
@@ -146,7 +149,7 @@ impl HullPlanes {
                 }
             })
             .collect();
-        let boxes = model
+        let boxes: Vec<(Vector3<f32>, Vector3<f32>)> = model
             .bones
             .iter()
             .map(|shape| {
@@ -156,7 +159,23 @@ impl HullPlanes {
                 )
             })
             .collect();
-        HullPlanes { bones, boxes }
+        let spheres = boxes
+            .iter()
+            .map(|(lo, hi)| (Point3::from((lo + hi) * 0.5), (hi - lo).norm() * 0.5))
+            .collect();
+        HullPlanes {
+            bones,
+            boxes,
+            spheres,
+        }
+    }
+
+    /// Every bone's bounding sphere at `poses`: world centre and radius.
+    pub fn spheres(&self, poses: &[Frame; Bone::COUNT]) -> [(Point3<f32>, f32); Bone::COUNT] {
+        std::array::from_fn(|b| {
+            let (c, r) = self.spheres[b];
+            (poses[b] * c, r)
+        })
     }
 
     /// A lower bound of the distance from world point `x` to `bone`'s surface at `pose`
