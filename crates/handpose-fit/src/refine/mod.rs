@@ -119,6 +119,8 @@ pub struct Refiner {
     counts: [usize; Bone::COUNT],
     /// Each point's correspondence at the last search.
     held: Vec<Held>,
+    /// Whether a poor tracked frame tries a fresh initialisation.
+    recovering: bool,
     /// The data term's sums per bone.
     sums: BoneSums,
     /// The data terms' share of the energy at the last linearisation.
@@ -153,6 +155,7 @@ impl Refiner {
             before: None,
             counts: [0; Bone::COUNT],
             held: Vec::new(),
+            recovering: true,
             sums: BoneSums::default(),
             fit_energy: 0.0,
             typical_rms: None,
@@ -249,6 +252,13 @@ impl Refiner {
         }
     }
 
+    /// Whether a poorly fitted frame also tries a fresh initialisation (the default; the
+    /// size search lets only its leader do so, the others would spend most of their time
+    /// recovering from being the wrong size).
+    pub fn set_recovering(&mut self, on: bool) {
+        self.recovering = on;
+    }
+
     /// Forgets the hand: the next frame is initialised afresh, and the scale (a new hand
     /// may be another size) returns to `scale`.
     pub fn reset(&mut self, scale: f32) {
@@ -308,7 +318,7 @@ impl Refiner {
         if report.data_rms_mm <= limit {
             self.typical_rms = Some(0.9 * typical + 0.1 * report.data_rms_mm);
         }
-        if report.data_rms_mm > limit {
+        if report.data_rms_mm > limit && self.recovering {
             let kept_before = Some(prev.clone());
             if let Some(fresh) = self.initialise(obs)
                 && fresh.fit_energy < tracked.0.fit_energy

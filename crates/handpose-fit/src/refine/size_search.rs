@@ -63,7 +63,13 @@ impl SizeSearch {
     /// candidate could initialise (no labels).
     pub fn track(&mut self, obs: &Observation<'_>, fresh: bool) -> Option<RefineReport> {
         let mut any = false;
-        for c in &mut self.candidates {
+        // Only the leader may try a fresh start on a poor frame: the others, being the wrong
+        // size, would try on most frames, at 30 steps from three shapes each (the search's
+        // frames took 50 ms at p95 on bench's sequence). Over 20 held-out sequences this
+        // costs 7.63 against 7.22 mm and halves the search's time.
+        let leader = self.leader_index();
+        for (i, c) in self.candidates.iter_mut().enumerate() {
+            c.refiner.set_recovering(i == leader);
             let report = if fresh {
                 c.refiner.initialise(obs)
             } else {
@@ -132,7 +138,9 @@ impl SizeSearch {
     /// The leader, to carry on alone.
     pub fn finish(mut self) -> Refiner {
         let i = self.leader_index();
-        self.candidates.swap_remove(i).refiner
+        let mut r = self.candidates.swap_remove(i).refiner;
+        r.set_recovering(true);
+        r
     }
 
     fn leader_index(&self) -> usize {
