@@ -2,40 +2,65 @@
 use super::*;
 use handpose_depth::Intrinsics;
 
+/// A rendered hand as the refinement sees it: the renderer's labels on every `step`th pixel
+/// and the silhouette of the masked frame.
+struct Rendered {
+    points: Vec<Point3<f32>>,
+    labels: Vec<u8>,
+    weights: Vec<f32>,
+    silhouette: Silhouette,
+}
+
+impl Rendered {
+    fn new(hand: &HandModel, pose: &HandPose, step: usize) -> Rendered {
+        let k = Intrinsics::ICVL;
+        let (mut depth, labels) = handpose_synth::render(hand, pose, &k, 320, 240).unwrap();
+        for (d, &l) in depth.depth_mut().iter_mut().zip(labels.labels()) {
+            if l > 16 {
+                *d = 0;
+            }
+        }
+        let (mut points, mut lab) = (Vec::new(), Vec::new());
+        for v in (0..240).step_by(step) {
+            for u in (0..320).step_by(step) {
+                let (l, d) = (labels.get(u, v).unwrap(), depth.get(u, v).unwrap());
+                if l <= 16 && d > 0 {
+                    points.push(k.back_project(u as f32, v as f32, d as f32));
+                    lab.push(l);
+                }
+            }
+        }
+        let mut silhouette = Silhouette::new();
+        silhouette.update(&depth);
+        Rendered {
+            weights: vec![1.0; points.len()],
+            points,
+            labels: lab,
+            silhouette,
+        }
+    }
+
+    fn observation(&self) -> Observation<'_> {
+        Observation {
+            points: &self.points,
+            labels: &self.labels,
+            weights: &self.weights,
+            alternatives: &[],
+            silhouette: Some(&self.silhouette),
+        }
+    }
+}
+
+
 /// The gradient the normal equations hold agrees with finite differences of the energy,
 /// for every parameter including the scale, on a rendered cloud at a pose off the truth.
 #[test]
 fn gradient_matches_finite_differences_of_the_energy() {
     let model = HandModel::mean();
     let big = model.scaled(1.1, 1.1).unwrap();
-    let k = Intrinsics::ICVL;
     let truth = HandPose::facing_camera(Point3::new(10.0, 40.0, 380.0));
-    let (mut depth, labels) = handpose_synth::render(&big, &truth, &k, 320, 240).unwrap();
-    for (d, &l) in depth.depth_mut().iter_mut().zip(labels.labels()) {
-        if l > 16 {
-            *d = 0;
-        }
-    }
-    let (mut pts, mut lab) = (Vec::new(), Vec::new());
-    for v in (0..240).step_by(3) {
-        for u in (0..320).step_by(3) {
-            let (l, d) = (labels.get(u, v).unwrap(), depth.get(u, v).unwrap());
-            if l <= 16 && d > 0 {
-                pts.push(k.back_project(u as f32, v as f32, d as f32));
-                lab.push(l);
-            }
-        }
-    }
-    let w = vec![1.0; pts.len()];
-    let mut silhouette = Silhouette::new();
-    silhouette.update(&depth);
-    let obs = Observation {
-        points: &pts,
-        labels: &lab,
-        weights: &w,
-        alternatives: &[],
-        silhouette: Some(&silhouette),
-    };
+    let rendered = Rendered::new(&big, &truth, 3);
+    let obs = rendered.observation();
     let params = RefineParams {
         estimate_scale: true,
         huber_mm: 1e3,
@@ -44,7 +69,7 @@ fn gradient_matches_finite_differences_of_the_energy() {
     };
     let mut r = Refiner::new(model, params.check().unwrap()).unwrap();
     r.counts = [0; Bone::COUNT];
-    for &l in &lab {
+    for &l in &rendered.labels {
         r.counts[l as usize] += 1;
     }
     r.current = PoseParams::from_pose(&r.model, &truth, 1.05);
@@ -82,7 +107,6 @@ fn gradient_matches_finite_differences_of_the_energy() {
 #[test]
 fn the_size_search_finds_the_hands_size() {
     let model = HandModel::mean();
-    let k = Intrinsics::ICVL;
     let mut pose = HandPose::facing_camera(Point3::new(5.0, 10.0, 420.0));
     for (i, j) in handpose_model::Joint::ALL.iter().enumerate() {
         pose.set_joint_angles(
@@ -92,32 +116,8 @@ fn the_size_search_finds_the_hands_size() {
     }
     for truth in [0.9f32, 1.08] {
         let hand = model.scaled(truth, truth).unwrap();
-        let (mut depth, labels) = handpose_synth::render(&hand, &pose, &k, 320, 240).unwrap();
-        for (d, &l) in depth.depth_mut().iter_mut().zip(labels.labels()) {
-            if l > 16 {
-                *d = 0;
-            }
-        }
-        let (mut pts, mut lab) = (Vec::new(), Vec::new());
-        for v in (0..240).step_by(2) {
-            for u in (0..320).step_by(2) {
-                let (l, d) = (labels.get(u, v).unwrap(), depth.get(u, v).unwrap());
-                if l <= 16 && d > 0 {
-                    pts.push(k.back_project(u as f32, v as f32, d as f32));
-                    lab.push(l);
-                }
-            }
-        }
-        let w = vec![1.0; pts.len()];
-        let mut silhouette = Silhouette::new();
-        silhouette.update(&depth);
-        let obs = Observation {
-            points: &pts,
-            labels: &lab,
-            weights: &w,
-            alternatives: &[],
-            silhouette: Some(&silhouette),
-        };
+        let rendered = Rendered::new(&hand, &pose, 2);
+        let obs = rendered.observation();
         let base = Refiner::new(model.clone(), RefineParams::default().check().unwrap()).unwrap();
         let mut search = size_search::SizeSearch::new(&base, &[0.88, 1.0, 1.12], 10, 0.04);
         let mut fresh = true;
