@@ -6,7 +6,7 @@ use handpose::forest::Forest;
 use handpose::model::HandModel;
 use handpose::synth::dataset::SynthFrame;
 use handpose::track::{Tracker, TrackerParams};
-use handpose_experiment::{ExperimentSpec, RunStats, synthetic_sequence, train_synthetic_forest};
+use handpose_experiment::{ExperimentSpec, RunStats, synthetic_sequence};
 use rayon::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -69,11 +69,7 @@ pub fn run(args: Args) -> Result<()> {
         Some(p) => Forest::load(p).with_context(|| format!("loading {}", p.display()))?,
         None => {
             eprintln!("training a ci forest for the benchmark (pass --forest to skip)");
-            train_synthetic_forest(
-                &spec.forest.clone().check()?,
-                &spec.train_config()?,
-                &|_| {},
-            )?
+            spec.train_forest()?
         }
     };
     let forest = Arc::new(forest);

@@ -92,6 +92,16 @@ impl ExperimentSpec {
         Ok(p.check()?)
     }
 
+    /// The experiment's forest, trained on its training sequences (deterministic); the
+    /// regression test, the open-palm check and `cargo xtask bench` train the same one.
+    pub fn train_forest(&self) -> Result<handpose_forest::Forest> {
+        crate::train_synthetic_forest(
+            &self.forest.clone().check()?,
+            &self.train_config()?,
+            &|_| {},
+        )
+    }
+
     /// The checked synthetic parameters of the held-out test sequences.
     pub fn test_config(&self) -> Result<ValidSynthParams> {
         let mut p = handpose_synth::dataset::SynthParams::icvl(

@@ -12,7 +12,7 @@ use handpose_experiment::open_palm::{
     DEFAULT_SPACING_MM, GOAL_FLEXION_DEG, OpenPalmReport, SR305_OPEN_PALM, run_open_palm,
     sr305_open_palm,
 };
-use handpose_experiment::{ExperimentSpec, TrackerSetup, train_synthetic_forest};
+use handpose_experiment::{ExperimentSpec, TrackerSetup};
 use handpose_track::Method;
 
 /// Per method: the least share of visible digit surface inside the mask, the most mean summed
@@ -44,12 +44,7 @@ fn the_open_palm_is_fitted_no_worse_than_measured() {
     let frames = sr305_open_palm(&handpose_experiment::testdata::default_data_dir()).unwrap();
     assert_eq!(frames.len(), 8);
     let spec = ExperimentSpec::ci();
-    let forest = train_synthetic_forest(
-        &spec.forest.clone().check().unwrap(),
-        &spec.train_config().unwrap(),
-        &|_| {},
-    )
-    .unwrap();
+    let forest = spec.train_forest().unwrap();
     let setup = TrackerSetup::new(forest);
     let mut failures = Vec::new();
     for (method, min_inside, max_flexion, min_straight) in BOUNDS {

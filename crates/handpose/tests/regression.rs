@@ -6,7 +6,6 @@ use handpose::depth::Dataset;
 use handpose::track::Method;
 use handpose_experiment::{
     ExperimentSpec, TrackerSetup, run_method, synthetic_sequences, synthetic_truth,
-    train_synthetic_forest,
 };
 
 #[derive(serde::Deserialize)]
@@ -36,12 +35,7 @@ fn tracker_meets_the_recorded_synthetic_figures() {
     let fixture: Fixture = toml::from_str(&text).expect("fixtures/regression.toml parses");
 
     let spec = ExperimentSpec::ci();
-    let forest = train_synthetic_forest(
-        &spec.forest.clone().check().unwrap(),
-        &spec.train_config().unwrap(),
-        &|_| {},
-    )
-    .unwrap();
+    let forest = spec.train_forest().unwrap();
     let test = spec.test_config().unwrap();
     let sequences = synthetic_sequences(&test).unwrap();
     let setup = TrackerSetup::new(forest);

@@ -51,7 +51,6 @@ impl Rendered {
     }
 }
 
-
 /// The gradient the normal equations hold agrees with finite differences of the energy,
 /// for every parameter including the scale, on a rendered cloud at a pose off the truth.
 #[test]
