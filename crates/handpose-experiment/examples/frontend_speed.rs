@@ -36,7 +36,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     pool.install(|| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         // 1. The whole tracker, for the digest and the hints.
-        let params = TrackerParams::default().check()?;
+        let params = TrackerParams::default()
+            .with_method(handpose_track::Method::Refined)
+            .check()?;
         let mut tracker = Tracker::new(forest.clone(), HandModel::mean(), params)?;
         let mut h = DefaultHasher::new();
         let mut hints: Vec<Option<Hint>> = Vec::with_capacity(frames.len());
