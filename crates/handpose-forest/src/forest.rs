@@ -119,13 +119,28 @@ impl Forest {
             g.inv[j] = if d != 0 { inv_metres(d) } else { 0.0 };
         }
         let scale = 1.0 / self.trees.len() as f32;
-        let mut leaf = [0u32; LANES];
-        for t in &self.trees {
-            let nodes = &t.nodes[..];
-            walk(nodes, view, &g, &mut leaf);
-            for j in 0..n {
-                if valid[j] {
-                    let l = (nodes[leaf[j] as usize].next & !LEAF) as usize * c;
+        // Up to `DEFERRED` trees are walked before their leaves are read: each walk's leaf
+        // rows are prefetched as it ends, so their cache misses overlap the next walks
+        // instead of stalling the sums. The sums still run tree by tree (the same order).
+        const DEFERRED: usize = 4;
+        let mut leaves = [[0u32; LANES]; DEFERRED];
+        for trees in self.trees.chunks(DEFERRED) {
+            for (t, leaf) in trees.iter().zip(&mut leaves) {
+                let nodes = &t.nodes[..];
+                walk(nodes, view, &g, leaf);
+                for (j, l) in leaf[..n].iter_mut().enumerate() {
+                    // The distribution's index (0 for a pixel without depth, never read).
+                    *l = if valid[j] {
+                        (nodes[*l as usize].next & !LEAF) * c as u32
+                    } else {
+                        0
+                    };
+                    prefetch(&t.leaves[*l as usize..]);
+                }
+            }
+            for (t, leaf) in trees.iter().zip(&leaves) {
+                for j in (0..n).filter(|&j| valid[j]) {
+                    let l = leaf[j] as usize;
                     for (o, &p) in out[j * c..(j + 1) * c].iter_mut().zip(&t.leaves[l..l + c]) {
                         *o += p * scale;
                     }
@@ -238,6 +253,25 @@ pub fn argmax(dist: &[f32]) -> u8 {
         }
     }
     best as u8
+}
+
+/// Asks for the cache lines of a leaf distribution (its first two: 18 classes of `f32` span
+/// at most two 64-byte lines, more classes fetch the rest on demand).
+#[inline(always)]
+fn prefetch(dist: &[f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = dist.as_ptr() as *const i8;
+        // SAFETY: a prefetch is a hint that never faults, whatever the address; the second
+        // line's address is only computed (`wrapping_add`), never dereferenced.
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = dist;
 }
 
 fn frame_view(frame: &DepthFrame) -> DepthView<'_> {

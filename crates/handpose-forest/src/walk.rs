@@ -65,7 +65,7 @@ pub(crate) fn walk_scalar(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mu
 unsafe fn walk_avx2(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mut [u32; LANES]) {
     use std::arch::x86_64::*;
     const _: () = assert!(std::mem::size_of::<Node>() == 24);
-    const FIELDS: i32 = 6;
+    // A node is 6 dwords (the gathers' index scale is 4 bytes).
     let base = nodes.as_ptr() as *const i32;
     // SAFETY: AVX2 is available (the caller's contract). The loads read lanes `8 h..8 h + 8`,
     // h < 2, of the group's 16-lane arrays; node gathers read dword `6 i + k`, k < 6, of a node
@@ -74,7 +74,6 @@ unsafe fn walk_avx2(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mut [u32
     // gather are inside the slice; the two stores fill `leaf`'s 16 lanes.
     unsafe {
         let zero = _mm256_setzero_si256();
-        let fields = _mm256_set1_epi32(FIELDS);
         let one = _mm256_set1_epi32(1);
         let last_node = _mm256_set1_epi32(nodes.len() as i32 - 1);
         let ld = |a: &[f32; LANES], h: usize| _mm256_loadu_ps(a.as_ptr().add(8 * h));
@@ -97,7 +96,10 @@ unsafe fn walk_avx2(nodes: &[Node], view: &DepthView, g: &Group, leaf: &mut [u32
                 if !open[h] {
                     continue;
                 }
-                let f0 = _mm256_mullo_epi32(idx[h], fields);
+                // idx · 6 as (idx · 4 + idx · 2): 2 cycles on the dependency chain, where
+                // `vpmulld` takes 10.
+                let f0 =
+                    _mm256_add_epi32(_mm256_slli_epi32(idx[h], 2), _mm256_slli_epi32(idx[h], 1));
                 let next = _mm256_i32gather_epi32::<4>(base.add(5), f0);
                 // LEAF is the sign bit.
                 let is_leaf = _mm256_cmpgt_epi32(zero, next);
