@@ -18,6 +18,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 mod perturb;
+mod top_two;
+
+use top_two::top_two;
 
 /// Where the voxels' labels come from.
 enum Labels<'a> {
@@ -49,6 +52,8 @@ pub struct Tracker {
     scale_step: f32,
     hint: Option<Point3<f32>>,
     masked: Option<DepthFrame>,
+    /// The pixels not 0 in `masked` (the hand of the frame it was copied from).
+    masked_pixels: Vec<(u16, u16)>,
     last: Option<TrackedHand>,
 }
 
@@ -106,6 +111,7 @@ impl Tracker {
             frames_since_init: 0,
             hint: None,
             masked: None,
+            masked_pixels: Vec::new(),
             last: None,
         })
     }
@@ -210,6 +216,7 @@ impl Tracker {
             alternatives,
             hint,
             masked,
+            masked_pixels,
             ..
         } = self;
         let extractor = extractor.as_mut().expect("created above");
@@ -235,15 +242,9 @@ impl Tracker {
                 dist.resize(hand.pixels.len() * c, 0.0);
                 forest.predict_pixels(hand.masked_depth, hand.pixels, dist);
                 for d in dist.chunks_exact(c) {
-                    let (best, p) = d.iter().enumerate().fold((0usize, f32::MIN), |b, (i, &x)| {
-                        if x > b.1 { (i, x) } else { b }
-                    });
                     // The runner-up bone, when the forest is nearly as sure of it: the refined
                     // fit lets the geometry choose between the two.
-                    let (second, p2) =
-                        d.iter().enumerate().fold((0usize, f32::MIN), |b, (i, &x)| {
-                            if i != best && x > b.1 { (i, x) } else { b }
-                        });
+                    let ((best, p), (second, p2)) = top_two(d);
                     let alt = second < BODIES && p2 >= 0.5 * p && p2 > 0.0;
                     alternatives.push(if alt { second as u8 } else { LabelImage::NONE });
                     if best < BODIES && p > 0.0 {
@@ -268,13 +269,25 @@ impl Tracker {
         let t_forest = t1.elapsed();
         // The masked depth lives in the extractor; the fit error reads it below, so copy it
         // into a buffer of our own (allocated once per frame size).
+        // The hand's pixels are the only ones not 0 there, so only the last copy's hand is
+        // cleared and this one's copied, not the whole frame.
         match masked {
             Some(m) if m.width() == frame.width() && m.height() == frame.height() => {
-                m.depth_mut().copy_from_slice(hand.masked_depth.depth());
+                let w = m.width() as usize;
+                let (src, dst) = (hand.masked_depth.depth(), m.depth_mut());
+                for &(x, y) in masked_pixels.iter() {
+                    dst[y as usize * w + x as usize] = 0;
+                }
+                for &(x, y) in hand.cloud_pixels {
+                    let i = y as usize * w + x as usize;
+                    dst[i] = src[i];
+                }
                 m.intrinsics = frame.intrinsics;
             }
             _ => *masked = Some(hand.masked_depth.clone()),
         }
+        masked_pixels.clear();
+        masked_pixels.extend_from_slice(hand.cloud_pixels);
         let voxels = points.len();
         let labelled = labels.iter().filter(|&&l| (l as usize) < BODIES).count();
         if labelled < self.params.min_voxels {
