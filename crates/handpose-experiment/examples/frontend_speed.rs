@@ -27,7 +27,9 @@ fn cpu_ns() -> u64 {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let forest_path = args.next().ok_or("usage: frontend_speed FOREST [REPEATS]")?;
+    let forest_path = args
+        .next()
+        .ok_or("usage: frontend_speed FOREST [REPEATS]")?;
     let repeats: usize = args.next().map_or(Ok(5), |a| a.parse())?;
     let mut spec = ExperimentSpec::ci();
     spec.test_frames = 300;
