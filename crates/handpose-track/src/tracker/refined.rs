@@ -1,0 +1,110 @@
+//! The joint-space refinement's frame ([`Method::Refined`](crate::Method::Refined)): the
+//! silhouette built once, the size search for a new hand, tracking with its own recovery, and
+//! the tracker's answer from the refiner in charge.
+
+use super::Tracker;
+use crate::tracked_hand::{StageTimings, Status, TrackedHand};
+use handpose_depth::DepthFrame;
+use handpose_fit::refine::Observation;
+use handpose_fit::refine::size_search::SizeSearch;
+use handpose_fit::{BODIES, FitResidual};
+use handpose_model::Bone;
+use std::time::Duration;
+
+impl Tracker {
+    /// The joint-space refinement's frame: a fresh start when not initialised, else tracking
+    /// (which may recover by itself); the fitted palm centres the next frame's hand sphere,
+    /// which the segmentation's own centre, drawn down the forearm, would not.
+    pub(super) fn refined(&mut self, frame: &DepthFrame, masked: &DepthFrame) -> TrackedHand {
+        self.silhouette.update(masked);
+        let obs = Observation {
+            points: &self.points,
+            labels: &self.labels,
+            weights: &self.weights,
+            alternatives: &self.alternatives,
+            silhouette: Some(&self.silhouette),
+        };
+        let searching = self.params.estimate_scale && !self.sized;
+        let (report, status) = if searching {
+            let search = self.size_search.get_or_insert_with(|| {
+                SizeSearch::new(
+                    &self.refiner,
+                    &self.params.size_factors,
+                    self.params.size_search_frames,
+                    self.params.size_fine_step,
+                )
+            });
+            let fresh = !self.initialised;
+            let Some(r) = search.track(&obs, fresh) else {
+                return self.no_hand(None, Duration::ZERO);
+            };
+            if search.is_done()
+                && let Some(search) = self.size_search.take()
+            {
+                self.refiner = search.finish();
+                self.sized = true;
+            }
+            let status = match (fresh, r.initialised) {
+                (true, _) => Status::Initialised,
+                (false, true) => Status::Recovered,
+                (false, false) => Status::Tracked,
+            };
+            if fresh {
+                self.initialised = true;
+                self.frames_since_init = 0;
+            }
+            (r, status)
+        } else if self.initialised {
+            let r = self.refiner.track(&obs);
+            let status = if r.initialised {
+                Status::Recovered
+            } else {
+                Status::Tracked
+            };
+            (r, status)
+        } else {
+            let Some(r) = self.refiner.initialise(&obs) else {
+                return self.no_hand(None, Duration::ZERO);
+            };
+            self.initialised = true;
+            self.frames_since_init = 0;
+            (r, Status::Initialised)
+        };
+        self.frames_since_init += 1;
+        // While the size search runs, its leader speaks for the tracker.
+        let refiner = self
+            .size_search
+            .as_ref()
+            .map_or(&self.refiner, |s| s.leader());
+        let s = refiner.scale();
+        let model = &self.geo.model;
+        let poses = refiner.bone_poses();
+        let palm = Bone::Palm.index();
+        let joints = refiner.icvl_joints();
+        let pose = refiner.pose();
+        self.hint = Some(poses[palm] * (model.bones[palm].centroid * s));
+        TrackedHand {
+            status,
+            rejection: None,
+            bone_poses: poses,
+            pose,
+            centroids: std::array::from_fn(|b| poses[b] * (model.bones[b].centroid * s)),
+            joints,
+            joints_uvd: joints.map(|p| frame.intrinsics.xyz_to_uvd(&p)),
+            residual: FitResidual {
+                mean_distance: report.data_rms_mm,
+                total: report.data_rms_mm,
+                ..FitResidual::default()
+            },
+            scale: self.scale * s,
+            voxels: 0,
+            constraints: self
+                .labels
+                .iter()
+                .filter(|&&l| (l as usize) < BODIES)
+                .count(),
+            steps: report.steps,
+            timings: StageTimings::default(),
+        }
+    }
+}
