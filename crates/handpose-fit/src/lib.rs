@@ -32,7 +32,7 @@ pub mod world;
 pub use align::kabsch;
 pub use error::{Error, Result};
 pub use fit::{Binding, FitParams, FitResidual, Fitter, ValidFitParams};
-pub use world::{BODIES, BodyJoint, BodySpec, HandSpec, HandWorld, WorldParams};
+pub use world::{BODIES, BodyJoint, BodySpec, HandSpec, HandWorld, Pull, WorldParams};
 
 #[cfg(test)]
 mod tests;

@@ -128,12 +128,15 @@ fn converges_from_a_perturbed_start_on_an_oracle_cloud() {
 #[test]
 fn bad_params_and_bad_worlds_get_typed_errors() {
     let bad = FitParams {
-        gain: 0.0,
+        stiffness: 0.0,
         ..FitParams::default()
     };
     assert!(matches!(
         bad.check(),
-        Err(Error::Param { name: "gain", .. })
+        Err(Error::Param {
+            name: "stiffness",
+            ..
+        })
     ));
     let model = HandModel::mean();
     let build = |spec: &HandSpec| HandWorld::new(spec, &WorldParams::default());

@@ -12,11 +12,11 @@ use handpose_model::Error as ModelError;
 use handpose_model::{Bone, HandModel, HandPose};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::dynamics::{
-    GenericJointBuilder, ImpulseJointSet, IntegrationParameters, JointAxesMask, JointAxis,
-    RigidBodyBuilder, RigidBodyHandle,
+    GenericJointBuilder, ImpulseJointHandle, ImpulseJointSet, IntegrationParameters, JointAxesMask,
+    JointAxis, MotorModel, RigidBodyBuilder, RigidBodyHandle,
 };
 use rapier3d::geometry::{ColliderBuilder, Group, InteractionGroups, InteractionTestMode, Ray};
-use rapier3d::math::Vector;
+use rapier3d::math::{Pose, Vector};
 use rapier3d::parry::query::{PointQuery, RayCast};
 use rapier3d::parry::shape::{ConvexPolyhedron, Shape};
 use rapier3d::pipeline::PhysicsWorld;
@@ -124,6 +124,9 @@ impl Default for WorldParams {
     fn default() -> Self {
         WorldParams {
             dt: 1.0 / 60.0,
+            // 16 iterations (the reference tracker's sweeps) measured 31.6 against 33.4 mm with
+            // the data inside the solver and the labels alone (before the final settings): not
+            // worth 1.5x the fit's time.
             solver_iterations: 4,
             linear_damping: 20.0,
             angular_damping: 20.0,
@@ -135,6 +138,32 @@ impl Default for WorldParams {
     }
 }
 
+/// A body's pull towards the pose its data asks for, solved inside rapier's solver together
+/// with the joints, their limits and the contacts: six motors (three linear axes at the body's
+/// centroid, three angular) on a joint from a kinematic anchor placed at `target`. The motors
+/// are force-based implicit springs, so a stiff pull on a light finger bone stays stable (an
+/// explicit spring force must stay below `m/dt²`), and their bounded impulse lets the joints
+/// win against noisy data, as the reference tracker's capped data constraints do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pull {
+    /// Where the body should be (world frame).
+    pub target: Isometry3<f32>,
+    /// Force per mm of the centroid's offset from its target, kg/s².
+    pub stiffness: f32,
+    /// Torque per radian of the body's turn from its target, kg·mm²/s².
+    pub angular_stiffness: f32,
+    /// Damping of the pull as a fraction of critical (for the body alone).
+    pub damping_ratio: f32,
+    /// Largest force of each linear motor, kg·mm/s².
+    pub max_force: f32,
+    /// Largest torque of each angular motor, kg·mm²/s².
+    pub max_torque: f32,
+}
+
+/// The linear and the angular axes, in rapier's order.
+const LIN_AXES: [JointAxis; 3] = [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ];
+const ANG_AXES: [JointAxis; 3] = [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ];
+
 /// The hand as a rapier simulation.
 pub struct HandWorld {
     world: PhysicsWorld,
@@ -143,6 +172,10 @@ pub struct HandWorld {
     /// Local centroid of each hull and the radius of a sphere about it holding the hull.
     spheres: Vec<(Point3<f32>, f32)>,
     masses: Vec<f32>,
+    /// Mean principal moment of inertia of each body about its centroid, kg·mm².
+    inertia: Vec<f32>,
+    /// Per body: the kinematic anchor of its data pull and the motor joint from it.
+    anchors: Vec<(RigidBodyHandle, ImpulseJointHandle)>,
     /// Joint handles with the child body and the flexion (x) limits of each.
     joints: Vec<(rapier3d::dynamics::ImpulseJointHandle, usize, [f32; 2])>,
     dt: f32,
@@ -212,6 +245,7 @@ impl HandWorld {
         let mut shapes = Vec::with_capacity(BODIES);
         let mut spheres = Vec::with_capacity(BODIES);
         let mut masses = Vec::with_capacity(BODIES);
+        let mut inertia = Vec::with_capacity(BODIES);
         for (i, body) in spec.bodies.iter().enumerate() {
             let pts: Vec<Vector> = body.hull.iter().map(v).collect();
             let finite = pts.iter().all(|q| q.is_finite());
@@ -268,6 +302,8 @@ impl HandWorld {
             shapes.push(shape);
             spheres.push((c, r));
             masses.push(mprops.mass());
+            let pi = mprops.principal_inertia();
+            inertia.push((pi.x + pi.y + pi.z) / 3.0);
         }
 
         let mut joint_handles = Vec::with_capacity(spec.joints.len());
@@ -287,12 +323,38 @@ impl HandWorld {
             joint_handles.push((h, j.child, j.limits[0]));
         }
 
+        // The data pulls: an anchor per body (no collider) and a joint whose six motors start
+        // switched off (no force).
+        let mut anchors = Vec::with_capacity(BODIES);
+        for (i, &h) in handles.iter().enumerate() {
+            let a = world.insert_body(
+                RigidBodyBuilder::kinematic_position_based()
+                    .pose(pose(&spec.rest[i]))
+                    .can_sleep(false),
+            );
+            let at = Pose::from_translation(v(&spheres[i].0));
+            let mut b = GenericJointBuilder::new(JointAxesMask::empty())
+                .local_frame1(at)
+                .local_frame2(at)
+                .contacts_enabled(false);
+            for axis in LIN_AXES.into_iter().chain(ANG_AXES) {
+                b = b
+                    .motor_model(axis, MotorModel::ForceBased)
+                    .motor_position(axis, 0.0, 0.0, 0.0)
+                    .motor_max_force(axis, 0.0);
+            }
+            let jh = world.impulse_joints.insert(a, h, b.build(), true);
+            anchors.push((a, jh));
+        }
+
         Ok(HandWorld {
             world,
             handles,
             shapes,
             spheres,
             masses,
+            inertia,
+            anchors,
             joints: joint_handles,
             dt: params.dt,
         })
@@ -308,9 +370,11 @@ impl HandWorld {
         &self.masses
     }
 
-    /// Places every body (teleport) and clears velocities and forces.
+    /// Places every body (teleport) and clears velocities and forces; the data pulls' anchors
+    /// go with them.
     pub fn set_bone_poses(&mut self, poses: &[Isometry3<f32>; BODIES]) {
-        for (h, q) in self.handles.iter().zip(poses) {
+        for ((h, q), (a, _)) in self.handles.iter().zip(poses).zip(&self.anchors) {
+            self.world.bodies[*a].set_position(pose(q), false);
             let b = &mut self.world.bodies[*h];
             b.set_position(pose(q), true);
             b.set_linvel(Vector::ZERO, true);
@@ -369,6 +433,26 @@ impl HandWorld {
         self.shapes[i].cast_ray(pos, &ray, max_t, true)
     }
 
+    /// Like [`HandWorld::camera_ray`], with the body's outward surface normal at the hit.
+    #[inline]
+    pub fn camera_ray_normal(
+        &self,
+        i: usize,
+        dir: &Vector3<f32>,
+        max_t: f32,
+    ) -> Option<(f32, Vector3<f32>)> {
+        let pos = self.world.bodies[self.handles[i]].position();
+        let ray = Ray::new(Vector::ZERO, Vector::new(dir.x, dir.y, dir.z));
+        self.shapes[i]
+            .cast_ray_and_get_normal(pos, &ray, max_t, true)
+            .map(|hit| {
+                (
+                    hit.time_of_impact,
+                    Vector3::new(hit.normal.x, hit.normal.y, hit.normal.z),
+                )
+            })
+    }
+
     /// Drives the flexion of the joint above body `child` towards `fraction` of its flexion
     /// range (a relaxed curl) with a soft motor, or releases it (`None`). For bodies the camera
     /// does not see: without data they would otherwise drift wherever momentum takes them.
@@ -393,6 +477,42 @@ impl HandWorld {
                         .set_motor_position(JointAxis::AngX, 0.0, 0.0, 0.0);
                 }
             }
+        }
+    }
+
+    /// Sets body `i`'s data pull for the next steps (`None` switches it off). The anchor is
+    /// teleported (no velocity of its own), so the motors' damping acts on the body's velocity.
+    pub fn set_pull(&mut self, i: usize, pull: Option<&Pull>) {
+        let (a, jh) = self.anchors[i];
+        if let Some(p) = pull {
+            self.world.bodies[a].set_position(pose(&p.target), false);
+        }
+        let (m, inertia) = (self.masses[i], self.inertia[i]);
+        let Some(joint) = self.world.impulse_joints.get_mut(jh, false) else {
+            return;
+        };
+        let off = Pull {
+            target: Isometry3::identity(),
+            stiffness: 0.0,
+            angular_stiffness: 0.0,
+            damping_ratio: 0.0,
+            max_force: 0.0,
+            max_torque: 0.0,
+        };
+        let p = pull.unwrap_or(&off);
+        let c_lin = 2.0 * p.damping_ratio * (p.stiffness * m).sqrt();
+        let c_ang = 2.0 * p.damping_ratio * (p.angular_stiffness * inertia).sqrt();
+        for axis in LIN_AXES {
+            joint
+                .data
+                .set_motor(axis, 0.0, 0.0, p.stiffness, c_lin)
+                .set_motor_max_force(axis, p.max_force);
+        }
+        for axis in ANG_AXES {
+            joint
+                .data
+                .set_motor(axis, 0.0, 0.0, p.angular_stiffness, c_ang)
+                .set_motor_max_force(axis, p.max_torque);
         }
     }
 

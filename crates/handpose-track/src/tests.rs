@@ -83,8 +83,9 @@ fn joint_limits_hold_and_bodies_do_not_interpenetrate() {
     let (t, _, _) = run(5, 20, TrackerParams::default());
     let model = t.model();
     let pose = model.pose_from_bone_poses(&t.fitter_world().bone_poses());
-    // Impulse joints are soft under the data springs: the limits hold to about 12° here
-    // (measured: a ring PIP at 11° of abduction against a locked axis); 15° is the bound.
+    // Impulse joints are soft under the data pulls (4 solver iterations); 15° is the bound.
+    // Turning pulls on the finger bones broke it (31° of twist on an index PIP): they pull on
+    // their centroids only.
     let v = model.limit_violations(&pose, 15f32.to_radians());
     assert!(v.is_empty(), "{v:?}");
     // Contacts between the shrunk collision hulls: measured under 1 mm.

@@ -1,31 +1,34 @@
 //! Point-to-surface constraints (the paper's Eq. 4) and the per-frame convergence loop.
 //!
-//! Each labelled voxel `p` is bound to the closest point `p'` of its labelled body (parry's GJK
-//! projection onto that body only); when the body lies in front of `p` as the camera sees it
-//! (the ray from the camera to `p` enters the body first), `p'` is where the ray enters, so the
-//! body is pushed back rather than sideways. The pair is a spring pulling `p'` towards `p` with
-//! a mass-scaled gain `k = gain · m / (max(W, n₀) · dt²)` (`W` the body's total label weight,
-//! `n₀` a nominal count so that a handful of stray labels pull weakly). Each point's stretch is
-//! capped at `point_cap_mm` and each body's total pull at that of `body_cap_mm`, so mislabelled
-//! voxels cannot overpower the joints.
+//! Each labelled voxel is bound to its labelled body (or, when another body's surface lies
+//! clearly nearer, to that one: [`FitParams::reassign_margin_mm`]) as a point-to-plane residual:
+//! the closest surface point, or where the camera ray enters the body when the body lies in front
+//! of the voxel, and the surface normal there. Per body and step, the damped least-squares rigid
+//! motion of those residuals is the target of an implicit spring that rapier solves together with
+//! the joints, their limits and the contacts ([`crate::world::Pull`]): the data constraints live
+//! inside the solver with a bounded force, as in the reference tracker, so a stiff pull is stable
+//! on light finger bones and the residual shrinks by a large fraction every step. A body's pull
+//! grows with its label weight (not its mass); the forearm's is scaled down and its cut end
+//! ignored.
+
+mod bind;
+mod sums;
 
 use crate::world::{BODIES, HandWorld};
 use crate::{Error, Result};
 use handpose_depth::{DepthFrame, Intrinsics};
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Point3};
 
 /// Settings of the constraints and of the convergence loop, unchecked; [`FitParams::check`]
 /// validates them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FitParams {
-    /// Spring gain as a fraction of the stiffest stable explicit spring (`0.1` in the notes).
-    pub gain: f32,
-    /// Label weight below which a body's pull is scaled down (`n₀` above).
+    /// Label weight of the pull keeping a body without labels behind the surface, per
+    /// `unseen_weight` (a nominal count of points).
     pub nominal_points: f32,
-    /// Largest stretch of one point's spring, mm.
+    /// Huber threshold of a point's residual, mm: beyond it the point pulls with a constant force,
+    /// so that mislabelled voxels cannot overpower the joints.
     pub point_cap_mm: f32,
-    /// Largest mean stretch of a body's springs (its total pull), mm.
-    pub body_cap_mm: f32,
     /// At most this many constraint points per body and frame (evenly subsampled).
     pub max_points_per_body: usize,
     /// Simulation steps per frame at most.
@@ -43,15 +46,39 @@ pub struct FitParams {
     pub unseen_curl: f32,
     /// Stiffness of that relaxation (rapier motor, 1/s²); 0 turns it off.
     pub unseen_curl_stiffness: f32,
+    /// Stiffness of a body's pull per unit of label weight, kg/s² (force per mm of its
+    /// centroid's offset from the target; the turn's stiffness scales with the points' levers).
+    pub stiffness: f32,
+    /// Damping of the pull as a fraction of critical for the body alone (the bodies' own
+    /// velocity damping, [`crate::WorldParams`], acts besides).
+    pub damping_ratio: f32,
+    /// Levenberg–Marquardt damping of each body's target motion, times the diagonal of its
+    /// normal equations: directions the data hardly constrains stay put.
+    pub lm_damping: f32,
+    /// Largest shift of a body's target from its pose per step, mm.
+    pub max_shift_mm: f32,
+    /// Largest turn of a body's target from its pose per step, rad.
+    pub max_turn: f32,
+    /// The pull's largest force: the stiffness times this stretch, mm (its largest torque: the
+    /// angular stiffness times this / 20 mm, rad). The joints win beyond it.
+    pub motor_cap_mm: f32,
+    /// Weight of a forearm point relative to a hand point: the segmentation cuts the forearm
+    /// wherever its sphere ends, and its mass would otherwise not matter.
+    pub forearm_weight: f32,
+    /// A point behind its body binds along the face normal at the camera ray's entry (the normal
+    /// part of the depth gap) rather than along the ray (the whole gap).
+    pub normal_binding: bool,
+    /// A point binds to another body than its label's when that body's surface is nearer by
+    /// more than this margin divided by `1 − p` (`p` the label's probability, so a sure label
+    /// keeps its point), mm; 0 binds by the labels alone (the paper).
+    pub reassign_margin_mm: f32,
 }
 
 impl Default for FitParams {
     fn default() -> Self {
         FitParams {
-            gain: 0.3,
             nominal_points: 8.0,
             point_cap_mm: 20.0,
-            body_cap_mm: 12.0,
             max_points_per_body: 24,
             iterations: 8,
             min_iterations: 2,
@@ -60,6 +87,15 @@ impl Default for FitParams {
             unseen_weight: 0.5,
             unseen_curl: 0.4,
             unseen_curl_stiffness: 100.0,
+            stiffness: 10.0,
+            damping_ratio: 0.0,
+            lm_damping: 0.3,
+            max_shift_mm: 20.0,
+            max_turn: 0.35,
+            motor_cap_mm: 20.0,
+            forearm_weight: 1.0,
+            normal_binding: true,
+            reassign_margin_mm: 3.0,
         }
     }
 }
@@ -69,17 +105,29 @@ impl FitParams {
     pub fn check(self) -> Result<ValidFitParams> {
         let bad = |name: &'static str, message: String| Err(Error::Param { name, message });
         let pos = |x: f32| x.is_finite() && x > 0.0;
-        if !pos(self.gain) || self.gain > 2.0 {
-            return bad("gain", format!("{} is not in (0, 2]", self.gain));
-        }
         for (name, x) in [
             ("nominal_points", self.nominal_points),
             ("point_cap_mm", self.point_cap_mm),
-            ("body_cap_mm", self.body_cap_mm),
             ("settle_mm", self.settle_mm),
+            ("stiffness", self.stiffness),
+            ("max_shift_mm", self.max_shift_mm),
+            ("max_turn", self.max_turn),
+            ("motor_cap_mm", self.motor_cap_mm),
         ] {
             if !pos(x) {
                 return bad(name, format!("{x} is not a positive number"));
+            }
+        }
+        for (name, x) in [
+            ("damping_ratio", self.damping_ratio),
+            ("lm_damping", self.lm_damping),
+            ("forearm_weight", self.forearm_weight),
+            ("reassign_margin_mm", self.reassign_margin_mm),
+            ("unseen_weight", self.unseen_weight),
+            ("unseen_curl_stiffness", self.unseen_curl_stiffness),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return bad(name, format!("{x} is not a number >= 0"));
             }
         }
         if self.iterations == 0
@@ -273,132 +321,6 @@ impl Fitter {
         best.0
     }
 
-    /// The surface point bound to constraint `i`: the camera ray's entry if the body is in
-    /// front of the point, else the closest surface point.
-    #[inline]
-    fn surface_point(&self, i: usize, poses: &[Isometry3<f32>; BODIES]) -> Point3<f32> {
-        let q = &self.pts[i];
-        let b = self.body[i] as usize;
-        let r = q.coords.norm();
-        if r > 1e-3 {
-            let dir = q.coords / r;
-            let (c, rad) = self.world.bounding_sphere(b);
-            let cw = poses[b] * c;
-            // Distance of the sphere's centre from the ray segment, before the exact cast.
-            let t = cw.coords.dot(&dir).clamp(0.0, r);
-            if (cw.coords - dir * t).norm() <= rad
-                && let Some(hit) = self.world.camera_ray(b, &dir, r)
-                && hit < r - 0.5
-            {
-                return Point3::from(dir * hit);
-            }
-        }
-        self.world.project(b, q).0
-    }
-
-    /// Where an unseen body's centroid should go: nowhere if it projects onto the hand behind
-    /// the observed surface; pushed behind the surface if it floats in front of it; pulled to
-    /// the silhouette (the first hand pixel on the image line towards the palm) if it projects
-    /// off the hand. The paper's precondition 4: what is not observed lies behind what is.
-    fn unseen_target(
-        &self,
-        c: &Point3<f32>,
-        palm: &Point3<f32>,
-        radius: f32,
-        masked: &DepthFrame,
-    ) -> Option<Point3<f32>> {
-        let k = masked.intrinsics;
-        if c.z <= 1.0 {
-            return None;
-        }
-        let uv = k.project(c);
-        let read = |u: f32, v: f32| match masked.get(u.round() as i32, v.round() as i32) {
-            Some(d) if d > 0 => Some(d as f32),
-            _ => None,
-        };
-        if let Some(d) = read(uv.x, uv.y) {
-            let behind = d + radius;
-            return (c.z < behind - 2.0).then(|| {
-                let p = k.back_project(uv.x, uv.y, behind);
-                Point3::new(p.x, p.y, behind)
-            });
-        }
-        let to = k.project(palm);
-        let (du, dv) = (to.x - uv.x, to.y - uv.y);
-        let n = du.abs().max(dv.abs()).ceil().clamp(1.0, 400.0) as usize;
-        for i in 1..=n {
-            let t = i as f32 / n as f32;
-            let (u, v) = (uv.x + du * t, uv.y + dv * t);
-            if let Some(d) = read(u, v) {
-                return Some(k.back_project(u, v, d + radius));
-            }
-        }
-        None
-    }
-
-    /// Springs of the current constraints for one step (forces persist until the next call);
-    /// records each point's distance. With `masked`, bodies without points are kept behind
-    /// the observed surface and within the silhouette.
-    fn apply_springs(&mut self, masked: Option<&DepthFrame>, radius: &[f32; BODIES]) {
-        let poses = self.world.bone_poses();
-        let mut force = [Vector3::zeros(); BODIES];
-        let mut torque = [Vector3::zeros(); BODIES];
-        let mut wsum = [0.0f32; BODIES];
-        let com: [Point3<f32>; BODIES] = std::array::from_fn(|b| self.world.centroid(b));
-        self.dist.clear();
-        for i in 0..self.pts.len() {
-            let b = self.body[i] as usize;
-            let s = self.surface_point(i, &poses);
-            let mut d = self.pts[i] - s;
-            let len = d.norm();
-            self.dist.push(len);
-            if len > self.params.point_cap_mm {
-                d *= self.params.point_cap_mm / len;
-            }
-            let f = d * self.weight[i];
-            force[b] += f;
-            torque[b] += (s - com[b]).cross(&f);
-            wsum[b] += self.weight[i];
-        }
-        if let Some(m) = masked.filter(|_| self.params.unseen_weight > 0.0) {
-            let palm = com[1];
-            for b in 0..BODIES {
-                if self.counts[b] >= 3 {
-                    continue;
-                }
-                if let Some(t) = self.unseen_target(&com[b], &palm, radius[b], m) {
-                    let mut d = t - com[b];
-                    let len = d.norm();
-                    if len > self.params.point_cap_mm {
-                        d *= self.params.point_cap_mm / len;
-                    }
-                    let w = self.params.unseen_weight * self.params.nominal_points;
-                    force[b] += d * w;
-                    wsum[b] += w;
-                }
-            }
-        }
-        self.world.clear_forces();
-        let dt = self.world.dt();
-        for b in 0..BODIES {
-            if wsum[b] <= 0.0 {
-                continue;
-            }
-            let m = self.world.masses()[b];
-            let k = self.params.gain * m / (wsum[b].max(self.params.nominal_points) * dt * dt);
-            let mut f = force[b] * k;
-            let mut t = torque[b] * k;
-            let fmax = self.params.gain * m * self.params.body_cap_mm / (dt * dt);
-            let fl = f.norm();
-            if fl > fmax {
-                let s = fmax / fl;
-                f *= s;
-                t *= s;
-            }
-            self.world.add_wrench(b, &f, &t);
-        }
-    }
-
     /// Runs the convergence loop on the current constraints: at most `iterations` steps (at
     /// least `min_iterations`), stopping once the pose stops moving. Returns the steps taken.
     /// `masked` (the hand's depth, non-hand = 0) keeps unseen bodies behind the surface and
@@ -422,7 +344,7 @@ impl Fitter {
         }
         let mut steps = 0;
         for it in 0..iterations {
-            self.apply_springs(masked, radius);
+            self.apply_pull(masked, radius);
             self.world.step();
             steps += 1;
             let mut moved = 0.0f32;
@@ -436,6 +358,9 @@ impl Fitter {
             }
         }
         self.world.clear_forces();
+        for b in 0..BODIES {
+            self.world.set_pull(b, None);
+        }
         steps
     }
 
@@ -447,10 +372,13 @@ impl Fitter {
         masked: Option<&DepthFrame>,
     ) -> FitResidual {
         let poses = self.world.bone_poses();
+        let com: [Point3<f32>; BODIES] = std::array::from_fn(|b| self.world.centroid(b));
         self.dist.clear();
         for i in 0..self.pts.len() {
-            let s = self.surface_point(i, &poses);
-            self.dist.push((self.pts[i] - s).norm());
+            let d = self
+                .bind_reassigned(i, &poses, &com)
+                .map_or(0.0, |(_, _, _, r)| r.abs());
+            self.dist.push(d);
         }
         let n = self.dist.len();
         let mean_distance = if n > 0 {
