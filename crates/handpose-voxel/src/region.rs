@@ -245,22 +245,11 @@ impl Region {
                 if self.stamp[j1] == g {
                     continue;
                 }
-                let d1 = depth[j1];
-                if d1 != 0 {
-                    let c = Next {
-                        j: j1,
-                        x: nx,
-                        y: ny,
-                        depth: d1,
-                        reach: 1.0,
-                    };
-                    self.offer(scan, sphere, i, c, step);
-                } else {
-                    let (n, next) = bridges(&self.raster, depth, (nx, ny), (dx, dy), interior);
-                    for &c in &next[..n] {
-                        if self.stamp[c.j] != g {
-                            self.offer(scan, sphere, i, c, step);
-                        }
+                let (n, next) =
+                    continuations(&self.raster, depth, j1, (nx, ny), (dx, dy), interior);
+                for &c in &next[..n] {
+                    if self.stamp[c.j] != g {
+                        self.offer(scan, sphere, i, c, step);
                     }
                 }
             }
@@ -399,6 +388,31 @@ pub(crate) struct Next {
     pub depth: u16,
     /// How many depth steps it may differ by: 1 next door, 2 across a missing reading.
     pub reach: f32,
+}
+
+/// The pixels that continue a pixel towards its neighbour `j1` at `(nx, ny)`, direction
+/// `(dx, dy)`: the neighbour itself when it has a reading, else the [`bridges`] over it.
+#[inline]
+pub(crate) fn continuations(
+    raster: &Raster,
+    depth: &[u16],
+    j1: usize,
+    (nx, ny): (i32, i32),
+    (dx, dy): (i32, i32),
+    interior: bool,
+) -> (usize, [Next; 3]) {
+    let d1 = depth[j1];
+    if d1 == 0 {
+        return bridges(raster, depth, (nx, ny), (dx, dy), interior);
+    }
+    let c = Next {
+        j: j1,
+        x: nx,
+        y: ny,
+        depth: d1,
+        reach: 1.0,
+    };
+    (1, [c; 3])
 }
 
 /// Where growing goes on across the missing reading at `(nx, ny)`, reached in direction

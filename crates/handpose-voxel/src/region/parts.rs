@@ -10,7 +10,7 @@
 //! finger does; sensor junk at the silhouette is across a step too, but far smaller than any
 //! piece of finger.
 
-use super::{Next, Region, Scan, Sphere, bridges};
+use super::{Next, Region, Scan, Sphere, continuations};
 use crate::ExtractorParams;
 use crate::raster::NEIGHBOURS;
 
@@ -106,19 +106,8 @@ impl Region {
                     continue;
                 }
                 let j1 = (i as isize + off) as usize;
-                let d1 = depth[j1];
-                let (n, next) = if d1 != 0 {
-                    let c = Next {
-                        j: j1,
-                        x: nx,
-                        y: ny,
-                        depth: d1,
-                        reach: 1.0,
-                    };
-                    (1, [c; 3])
-                } else {
-                    bridges(&self.raster, depth, (nx, ny), (dx, dy), interior)
-                };
+                let (n, next) =
+                    continuations(&self.raster, depth, j1, (nx, ny), (dx, dy), interior);
                 for &c in &next[..n] {
                     if !self.offer_to_part(scan, hand, i, c, step) {
                         joined = false;
