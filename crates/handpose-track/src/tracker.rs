@@ -137,14 +137,17 @@ impl Tracker {
     /// the model's with [`Method::Refined`].
     pub fn scale(&self) -> f32 {
         if self.params.method == Method::Refined {
-            let refiner = self
-                .size_search
-                .as_ref()
-                .map_or(&self.refiner, |s| s.leader());
-            self.scale * refiner.scale()
+            self.scale * self.active_refiner().scale()
         } else {
             self.scale
         }
+    }
+
+    /// The refined fit's refiner in charge: the size search's leader while it runs.
+    fn active_refiner(&self) -> &Refiner {
+        self.size_search
+            .as_ref()
+            .map_or(&self.refiner, |s| s.leader())
     }
 
     /// The parameters.

@@ -35,10 +35,7 @@ impl Tracker {
                 }
                 // The refined fit centres the next frame's segmentation on its palm, so a wrong
                 // pose misplaces that sphere too.
-                let leader = self
-                    .size_search
-                    .as_ref()
-                    .map_or(&self.refiner, |s| s.leader());
+                let leader = self.active_refiner();
                 self.hint = Some(palm_of(leader));
                 true
             }

@@ -72,10 +72,7 @@ impl Tracker {
         };
         self.frames_since_init += 1;
         // While the size search runs, its leader speaks for the tracker.
-        let refiner = self
-            .size_search
-            .as_ref()
-            .map_or(&self.refiner, |s| s.leader());
+        let refiner = self.active_refiner();
         let s = refiner.scale();
         let model = &self.geo.model;
         let poses = refiner.bone_poses();
