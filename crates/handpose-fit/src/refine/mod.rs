@@ -107,6 +107,8 @@ pub struct Refiner {
     placement: Placement,
     /// Each bone's labels' centroid and weight, for the initialisation's centroid term.
     targets: [Option<(Point3<f32>, f32)>; Bone::COUNT],
+    /// The last frame's `targets`, for the shift of the labels between frames.
+    last_targets: [Option<(Point3<f32>, f32)>; Bone::COUNT],
     /// Weight of the centroid term in the current step, and the distance it starts at.
     centroid_w: f32,
     centroid_slack: f32,
@@ -147,6 +149,7 @@ impl Refiner {
             ne: NormalEquations::new(layout.len()),
             placement: Placement::new(&model),
             targets: [None; Bone::COUNT],
+            last_targets: [None; Bone::COUNT],
             centroid_w: 0.0,
             centroid_slack: 0.0,
             initialising: false,
@@ -287,6 +290,7 @@ impl Refiner {
                 best = Some((report, self.current.clone()));
             }
         }
+        self.last_targets = self.targets;
         let (mut report, params) = best?;
         self.current = params;
         self.previous = Some(self.current.clone());
@@ -308,6 +312,13 @@ impl Refiner {
         self.targets = self
             .placement
             .label_centroids(obs.points, obs.labels, obs.weights);
+        if self.params.follow_labels
+            && let Some(shift) = self.label_shift()
+        {
+            let s = self.current.scale();
+            self.current.root.translation.vector += shift / s;
+        }
+        self.last_targets = self.targets;
         let report = self.solve(obs, self.params.iterations, false);
         let tracked = (report, self.current.clone());
         let typical = self.typical_rms.unwrap_or(report.data_rms_mm);
@@ -332,6 +343,23 @@ impl Refiner {
         }
         self.before = Some(prev);
         report
+    }
+
+    /// How far the labels moved since the last frame (mm): the mean of the shifts of the
+    /// bones' label centroids seen in both frames, each weighted by its smaller weight.
+    fn label_shift(&self) -> Option<Vector3<f32>> {
+        let (mut sum, mut total) = (Vector3::zeros(), 0.0f32);
+        for (b, (now, last)) in self.targets.iter().zip(&self.last_targets).enumerate() {
+            if b == Bone::Forearm.index() {
+                continue;
+            }
+            if let (Some((c, w)), Some((l, v))) = (now, last) {
+                let w = w.min(*v);
+                sum += (c - l) * w;
+                total += w;
+            }
+        }
+        (total > 0.0).then(|| sum / total)
     }
 
     /// The energy of the current pose on `obs`, without moving it (with the previous frame's

@@ -48,6 +48,10 @@ pub struct RefineParams {
     pub recover_rms_mm: f32,
     /// See `recover_rms_mm`.
     pub recover_ratio: f32,
+    /// Each tracked frame starts with the palm moved by as much as the labels moved since
+    /// the last frame (the bones' label centroids, each bone seen in both frames): a
+    /// prediction from the data, where momentum would be one from the noisy fits.
+    pub follow_labels: bool,
     /// A point lying nearer than this (mm) to another bone's surface than to its labelled
     /// bones' is matched to that bone instead (articulated ICP's nearest-surface
     /// correspondence, the labels breaking ties); `None`: the labels decide.
@@ -104,6 +108,12 @@ impl Default for RefineParams {
             momentum: 0.0,
             recover_rms_mm: 3.0,
             recover_ratio: 1.8,
+            // Over the 20 held-out sequences (seeds 31337, 4242, 777) with the demo's forest:
+            // 6.80 mm, 87.1 % of frames within 40 mm, 3.97 (re)initialisations per 100 frames,
+            // against 7.64 mm, 85.2 %, 5.90 without; oracle labels 2.43 against 2.76 mm. The
+            // sequences' hands move up to 27 mm a frame, beyond the point-to-plane terms' reach
+            // from the last frame's pose.
+            follow_labels: true,
             // Measured with the demo's forest, mean joint error / frames within 40 mm: on the
             // held-out 4 x 150 frames (seed 31337) labels only 20.9 mm / 46.7 %, margin 3 mm
             // 13.7, 5 mm 10.7 / 75.5 %, 7 mm 12.4, 10 mm 14.5; on another 8 x 150 (seed

@@ -132,3 +132,53 @@ fn the_size_search_finds_the_hands_size() {
         );
     }
 }
+
+/// A hand moving 25 mm a frame (the held-out sequences' fastest) is followed: with the
+/// palm moved by the labels' shift every frame ends near the truth without a fresh start,
+/// where from the last frame's pose alone the point-to-plane terms lose it (measured: worst
+/// mean joint error 0.2 mm following the labels, 16.0 mm without).
+#[test]
+fn a_fast_hand_is_followed_by_the_labels_shift() {
+    let model = HandModel::mean();
+    let start = Point3::new(-40.0, 0.0, 400.0);
+    let step = Vector3::new(25.0, 5.0, 0.0);
+    let frames: Vec<(HandPose, Rendered)> = (0..5)
+        .map(|i| {
+            let pose = HandPose::facing_camera(start + step * i as f32);
+            let rendered = Rendered::new(&model, &pose, 3);
+            (pose, rendered)
+        })
+        .collect();
+    let run = |follow: bool| {
+        let params = RefineParams {
+            follow_labels: follow,
+            ..RefineParams::default()
+        };
+        let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
+        r.set_recovering(false);
+        let mut worst = 0.0f32;
+        for (i, (pose, rendered)) in frames.iter().enumerate() {
+            let obs = rendered.observation();
+            if i == 0 {
+                r.initialise(&obs).expect("labels");
+                continue;
+            }
+            let report = r.track(&obs);
+            assert!(!report.initialised);
+            let truth = model.icvl_joints(&model.bone_poses(pose));
+            let mean = r
+                .icvl_joints()
+                .iter()
+                .zip(&truth)
+                .map(|(a, b)| (a - b).norm())
+                .sum::<f32>()
+                / 16.0;
+            worst = worst.max(mean);
+        }
+        worst
+    };
+    let (with, without) = (run(true), run(false));
+    eprintln!("worst mean joint error: following the labels {with:.1} mm, without {without:.1} mm");
+    assert!(with < 2.0, "following the labels: {with} mm");
+    assert!(without > 8.0, "without: {without} mm");
+}
