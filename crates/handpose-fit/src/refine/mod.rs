@@ -112,6 +112,9 @@ pub struct Refiner {
     /// Weight of the centroid term in the current step, and the distance it starts at.
     centroid_w: f32,
     centroid_slack: f32,
+    /// While an initialisation's best start goes on after its trial: the steps done and the
+    /// steps in all, over which the centroid term fades.
+    centroid_fade: Option<(usize, usize)>,
     /// Whether the current solve is an initialisation.
     initialising: bool,
     current: PoseParams,
@@ -152,6 +155,7 @@ impl Refiner {
             last_targets: [None; Bone::COUNT],
             centroid_w: 0.0,
             centroid_slack: 0.0,
+            centroid_fade: None,
             initialising: false,
             current: PoseParams::from_pose(&model, &pose, 1.0),
             previous: None,
@@ -279,13 +283,15 @@ impl Refiner {
         let mut best: Option<(RefineReport, PoseParams)> = None;
         let scale = self.current.scale();
         let shrunk = self.targets.map(|t| t.map(|(c, w)| (c / scale, w)));
+        let total = self.params.init_iterations;
+        let trial = self.params.init_trial_iterations.min(total);
         for t in 0..self.placement.templates() {
             let start = self.placement.place(&shrunk, t)?;
             self.current = PoseParams::from_pose(&self.model, &start, 1.0);
             self.current.log_scale = scale.ln();
             self.previous = None;
             self.before = None;
-            let report = self.solve(obs, self.params.init_iterations, true);
+            let report = self.solve(obs, trial, true);
             if best.as_ref().is_none_or(|(r, _)| report.energy < r.energy) {
                 best = Some((report, self.current.clone()));
             }
@@ -293,6 +299,13 @@ impl Refiner {
         self.last_targets = self.targets;
         let (mut report, params) = best?;
         self.current = params;
+        if trial < total {
+            // Only the best start goes on, the centroid term fading from where its trial left it.
+            self.previous = None;
+            self.centroid_fade = Some((trial, total));
+            report = self.solve(obs, total - trial, true);
+            self.centroid_fade = None;
+        }
         self.previous = Some(self.current.clone());
         self.before = None;
         report.initialised = true;
@@ -332,7 +345,7 @@ impl Refiner {
         if report.data_rms_mm > limit && self.recovering {
             let kept_before = Some(prev.clone());
             if let Some(fresh) = self.initialise(obs)
-                && fresh.fit_energy < tracked.0.fit_energy
+                && fresh.fit_energy < self.params.recover_gain as f64 * tracked.0.fit_energy
             {
                 return fresh;
             }
@@ -384,7 +397,10 @@ impl Refiner {
         let mut report = RefineReport::default();
         for step in 0..steps {
             (self.centroid_w, self.centroid_slack) = if initialising {
-                let f = 1.0 - step as f32 / steps as f32;
+                let f = match self.centroid_fade {
+                    Some((done, total)) => 1.0 - (done + step) as f32 / total as f32,
+                    None => 1.0 - step as f32 / steps as f32,
+                };
                 (self.params.centroid_weight * f * f, 0.0)
             } else {
                 (

@@ -8,8 +8,11 @@ use crate::{Error, Result};
 pub struct RefineParams {
     /// Gauss–Newton steps per tracked frame.
     pub iterations: usize,
-    /// Steps after an initialisation.
+    /// Steps of an initialisation.
     pub init_iterations: usize,
+    /// Steps each of the initialisation's starting shapes takes before the best of them
+    /// alone takes the rest of `init_iterations`.
+    pub init_trial_iterations: usize,
     /// Residuals beyond this (mm) count linearly, not quadratically (Huber).
     pub huber_mm: f32,
     /// Weight of a forearm point relative to a hand point: the forearm is cut at a varying
@@ -48,6 +51,10 @@ pub struct RefineParams {
     pub recover_rms_mm: f32,
     /// See `recover_rms_mm`.
     pub recover_ratio: f32,
+    /// A fresh initialisation replaces the tracked pose only when its energy is below this
+    /// fraction of the tracked pose's: a fresh start that is barely better is as likely a
+    /// wrong pose that happens to fit the frame's noise, and a switch is a jump in the track.
+    pub recover_gain: f32,
     /// Each tracked frame starts with the palm moved by as much as the labels moved since
     /// the last frame (the bones' label centroids, each bone seen in both frames): a
     /// prediction from the data, where momentum would be one from the noisy fits.
@@ -79,6 +86,10 @@ impl Default for RefineParams {
             // forest: 8 steps 7.51 mm, 6 steps 7.22 mm, 6 steps stopping at 1 mm 7.49 mm.
             iterations: 6,
             init_iterations: 30,
+            // 10 (each start 10 steps, the best 20 more), with recover_gain 0.6, over the 20
+            // held-out sequences: 6.68 mm, 85.5 % within 40 mm, fit 5.19 ms a frame on average,
+            // against 6.65 mm, 87.5 %, 7.73 ms with every start taking all 30.
+            init_trial_iterations: 30,
             // Measured on held-out sequences with the demo's forest (4 x 150 frames): Huber 5 mm
             // 28.3 mm mean joint error, 10 mm 25.9, 20 mm (with 64 points per bone) 20.9: a
             // forest's labels put many points a finger's width off, and a wide Huber lets the
@@ -108,6 +119,10 @@ impl Default for RefineParams {
             momentum: 0.0,
             recover_rms_mm: 3.0,
             recover_ratio: 1.8,
+            // Over the 20 held-out sequences with the demo's forest (and follow_labels): 1.0
+            // 6.80 mm, 87.1 % within 40 mm, 3.97 (re)initialisations per 100 frames; 0.8
+            // 6.66 mm, 87.5 %, 3.17; 0.6 6.65 mm, 87.5 %, 2.77; 0.4 7.11 mm, 83.9 %, 2.20.
+            recover_gain: 0.6,
             // Over the 20 held-out sequences (seeds 31337, 4242, 777) with the demo's forest:
             // 6.80 mm, 87.1 % of frames within 40 mm, 3.97 (re)initialisations per 100 frames,
             // against 7.64 mm, 85.2 %, 5.90 without; oracle labels 2.43 against 2.76 mm. The
@@ -168,6 +183,7 @@ impl RefineParams {
             ("refine.momentum", self.momentum),
             ("refine.recover_rms_mm", self.recover_rms_mm),
             ("refine.recover_ratio", self.recover_ratio),
+            ("refine.recover_gain", self.recover_gain),
             ("refine.scale_temporal", self.scale_temporal),
         ] {
             if !(x.is_finite() && x >= 0.0) {
@@ -197,12 +213,13 @@ impl RefineParams {
         }
         if self.iterations == 0
             || self.init_iterations == 0
+            || self.init_trial_iterations == 0
             || self.points_per_bone == 0
             || self.reassign_every == 0
         {
             return bad(
                 "refine.iterations",
-                "iterations, init_iterations, points_per_bone and reassign_every must be at least 1"
+                "iterations, init_iterations, init_trial_iterations, points_per_bone and reassign_every must be at least 1"
                     .into(),
             );
         }
