@@ -8,7 +8,7 @@ use handpose::depth::labels::{JointFrame, write_joint_file};
 use handpose::depth::{Dataset, IcvlSequence, Intrinsics, LabelledSource};
 use handpose::eval::{FrameRange, JointFormat, JointSequence, Scored, plot};
 use handpose::forest::Forest;
-use handpose::model::HandDimensions;
+use handpose::model::{Bone, HandDimensions};
 use handpose::synth::dataset::Manifest;
 use handpose::track::Method;
 use handpose_experiment::published::published_beside;
@@ -75,6 +75,10 @@ pub struct Args {
     /// compared with the unperturbed track (docs/fit.md).
     #[arg(long)]
     pub perturb: bool,
+    /// Average each voxel's forest distribution with those of the voxels within this radius
+    /// (mm) before its label is read (0: off, the default; see `TrackerParams::label_vote_mm`).
+    #[arg(long, default_value_t = 0.0)]
+    pub label_vote: f32,
 }
 
 /// One method's run (its score and what the tracker did) and where its predictions went.
@@ -111,6 +115,7 @@ pub fn run(args: Args) -> Result<()> {
         Forest::load(&args.forest).with_context(|| format!("loading {}", args.forest.display()))?,
     );
     setup.perturb = args.perturb.then(PerturbSpec::default);
+    setup.params.label_vote_mm = args.label_vote;
     let fixed_scale = args
         .hand_scale
         .or(args.hand_length.map(|l| l / HandDimensions::MEAN.length));
@@ -280,6 +285,34 @@ fn fit_alone(run: &MethodRun) -> Vec<(&'static str, serde_json::Value)> {
         ("fit_ms_median", opt(st.fit_ms_quantile(0.5))),
         ("fit_ms_p95", opt(st.fit_ms_quantile(0.95))),
         ("steps_mean", opt(st.steps_mean())),
+        (
+            "voxel_accuracy",
+            opt(run.voxel_labels.as_ref().map(|c| c.overall())),
+        ),
+        (
+            "voxel_mean_bone_accuracy",
+            opt(run
+                .voxel_labels
+                .as_ref()
+                .and_then(|c| c.mean_recall(0..Bone::COUNT))),
+        ),
+        (
+            "voxel_digit_accuracy",
+            opt(run
+                .voxel_labels
+                .as_ref()
+                .and_then(|c| c.mean_recall(Bone::ThumbMetacarpal.index()..Bone::COUNT))),
+        ),
+        (
+            "voxel_per_bone_accuracy",
+            run.voxel_labels.as_ref().map_or(Value::Null, |c| {
+                Value::from(
+                    (0..Bone::COUNT)
+                        .map(|b| (c.row(b) > 0).then(|| c.recall(b)))
+                        .collect::<Vec<_>>(),
+                )
+            }),
+        ),
         ("inits_per_100", st.inits_per_100().into()),
         ("converge_frames_median", opt(conv.and_then(|c| c.median()))),
         (

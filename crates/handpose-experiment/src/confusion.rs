@@ -1,8 +1,9 @@
 //! Per-pixel accuracy of a forest's labels against the truth: the confusion matrix, per-bone
 //! recall and the confusion between parts of the hand (forearm, palm, each finger).
 
-use handpose_depth::LabelImage;
+use handpose_depth::{Intrinsics, LabelImage};
 use handpose_model::{Bone, Finger};
+use nalgebra::Point3;
 
 /// Per-pixel confusion counts, `[truth][prediction]`, over the classes `0..n`; pixels whose
 /// truth or prediction is outside them are not counted.
@@ -43,6 +44,36 @@ impl Confusion {
                 self.counts[t as usize * self.n + p as usize] += 1;
             }
         }
+    }
+
+    /// Counts voxels: each centroid of `points` projected by `k` to its pixel of `truth`,
+    /// against its label in `labels`; a label beyond the classes counts as the last class
+    /// (so with the bones and a background class, a hand voxel called "not hand" is wrong).
+    /// Voxels whose pixel is not a class in `truth` (background, off the image) are skipped.
+    pub fn add_voxels(
+        &mut self,
+        points: &[Point3<f32>],
+        labels: &[u8],
+        truth: &LabelImage,
+        k: &Intrinsics,
+    ) {
+        let last = self.n - 1;
+        for (p, &l) in points.iter().zip(labels) {
+            let uvd = k.xyz_to_uvd(p);
+            let Some(t) = truth.get(uvd.x.round() as i32, uvd.y.round() as i32) else {
+                continue;
+            };
+            if (t as usize) < self.n {
+                self.counts[t as usize * self.n + (l as usize).min(last)] += 1;
+            }
+        }
+    }
+
+    /// The mean recall over the classes `classes` that are present.
+    pub fn mean_recall(&self, classes: std::ops::Range<usize>) -> Option<f64> {
+        let present: Vec<usize> = classes.filter(|&t| t < self.n && self.row(t) > 0).collect();
+        (!present.is_empty())
+            .then(|| present.iter().map(|&t| self.recall(t)).sum::<f64>() / present.len() as f64)
     }
 
     /// The number of classes.
@@ -123,5 +154,40 @@ mod tests {
         assert_eq!(part(17), 7);
         assert_eq!(class_names(18)[4], "thumb_distal");
         assert_eq!(class_names(18)[17], "background");
+    }
+
+    /// Voxels are scored at their projected pixels; "not hand" labels count as wrong;
+    /// background pixels are skipped.
+    #[test]
+    fn voxels_are_scored_at_their_pixels() {
+        let k = Intrinsics::ICVL;
+        let (w, h) = (320u32, 240u32);
+        let palm = Bone::Palm.index() as u8;
+        let tip = Bone::IndexDistal.index() as u8;
+        let img: Vec<u8> = (0..w * h)
+            .map(|i| match i % w {
+                0..160 => palm,
+                160..200 => tip,
+                _ => LabelImage::NONE,
+            })
+            .collect();
+        let truth = LabelImage::new(w, h, img).unwrap();
+        let at = |u: f32, v: f32| k.back_project(u, v, 400.0);
+        let points = [
+            at(10.0, 10.0),
+            at(20.0, 10.0),
+            at(170.0, 50.0),
+            at(250.0, 50.0),
+            at(30.0, 9.0),
+        ];
+        let labels = [palm, 0, palm, palm, LabelImage::NONE];
+        let mut c = Confusion::new(18);
+        c.add_voxels(&points, &labels, &truth, &k);
+        assert_eq!(c.row(palm as usize), 3);
+        assert_eq!(c.row(tip as usize), 1);
+        assert_eq!(c.pixels(), 4);
+        assert!((c.recall(palm as usize) - 1.0 / 3.0).abs() < 1e-12);
+        assert_eq!(c.mean_recall(2..17), Some(0.0));
+        assert_eq!(c.mean_recall(0..17), Some(1.0 / 6.0));
     }
 }

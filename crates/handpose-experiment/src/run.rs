@@ -7,11 +7,11 @@ use crate::fit_figures::{
     SEEN_MIN_PIXELS, SeenSplit, icvl_joint_bones, joints_seen, quantile, seen_split,
 };
 use crate::perturb::{Convergence, PerturbSpec, perturb_sequence};
-use crate::{Error, Result};
+use crate::{Confusion, Error, Result};
 use handpose_depth::{Dataset, DepthFrame, Intrinsics, JointFrame, LabelImage, LabelledFrame};
 use handpose_eval::{FrameRange, JointFormat, JointSequence, Scored, score_sequences};
 use handpose_forest::Forest;
-use handpose_model::HandModel;
+use handpose_model::{Bone, HandModel};
 use handpose_synth::dataset::SynthFrame;
 use handpose_track::{Method, Status, TrackedHand, Tracker, TrackerParams};
 use std::sync::Arc;
@@ -210,6 +210,9 @@ pub struct MethodRun {
     pub split: Option<SeenSplit>,
     /// Frames to converge from perturbed starts, when the setup asks for them.
     pub convergence: Option<Convergence>,
+    /// The tracker's per-voxel labels against the frames' label images (the bones and a
+    /// "not hand" class); `None` for oracle runs and when no frame has a label image.
+    pub voxel_labels: Option<Confusion>,
 }
 
 /// Runs a fresh tracker with `method` over each sequence in turn (reset between sequences, so
@@ -236,6 +239,7 @@ where
     let mut convergence = setup.perturb.map(|_| Convergence::default());
     // The perturbed starts replay each sequence, so with them its frames are kept.
     let mut kept = Vec::new();
+    let mut voxel_labels = Confusion::new(Bone::COUNT + 1);
     for (s, sequence) in sequences.into_iter().enumerate() {
         tracker.reset();
         let first = predictions.len();
@@ -254,6 +258,17 @@ where
                     .labels()
                     .map(|l| joints_seen(l, &bones, SEEN_MIN_PIXELS)),
             );
+            if !setup.oracle
+                && hand.status != Status::NoHand
+                && let Some(truth) = frame.labels()
+            {
+                voxel_labels.add_voxels(
+                    tracker.last_points(),
+                    tracker.last_labels(),
+                    truth,
+                    &frame.depth().intrinsics,
+                );
+            }
             each(&frame, &hand, &tracker)?;
             if convergence.is_some() {
                 kept.push(frame);
@@ -288,6 +303,7 @@ where
         final_scale: tracker.scale(),
         split,
         convergence,
+        voxel_labels: (voxel_labels.pixels() > 0).then_some(voxel_labels),
     })
 }
 

@@ -44,6 +44,9 @@ pub struct TrackerParams {
     pub jump_mm: f32,
     /// Fewer labelled voxels than this is "no hand".
     pub min_voxels: usize,
+    /// Each voxel's forest distribution is averaged with those of the voxels within this
+    /// radius (mm; 0: off) before its labels are read ([`handpose_voxel::NeighbourVote`]).
+    pub label_vote_mm: f32,
 }
 
 impl Default for TrackerParams {
@@ -67,6 +70,11 @@ impl Default for TrackerParams {
             recover_residual_mm: 14.0,
             jump_mm: 50.0,
             min_voxels: 30,
+            // Off: over the 20 held-out sequences with the demo's forest, a vote over 6 mm
+            // takes the voxels' labels from 61.8 to 71.6 % right (12 mm: 76.2 %), but the
+            // refined fit, which already weighs each point's label against the geometry, goes
+            // from 6.65 to 7.31 mm mean joint error.
+            label_vote_mm: 0.0,
         }
     }
 }
@@ -93,6 +101,12 @@ impl TrackerParams {
             if !pos(x) {
                 return bad(name, format!("{x} is not a positive number"));
             }
+        }
+        if !(self.label_vote_mm.is_finite() && self.label_vote_mm >= 0.0) {
+            return bad(
+                "label_vote_mm",
+                format!("{} is not a non-negative number", self.label_vote_mm),
+            );
         }
         let (lo, hi) = self.scale_range;
         if !(pos(lo) && pos(hi) && lo <= self.hand_scale && self.hand_scale <= hi) {

@@ -14,7 +14,7 @@ use handpose_fit::{
 };
 use handpose_forest::Forest;
 use handpose_model::{Bone, HandModel};
-use handpose_voxel::{ExtractorParams, HandExtractor, Hint, Rejection};
+use handpose_voxel::{ExtractorParams, HandExtractor, Hint, NeighbourVote, Rejection};
 use nalgebra::{Isometry3, Point3};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -43,6 +43,8 @@ pub struct Tracker {
     refiner: Refiner,
     extractor: Option<HandExtractor>,
     dist: Vec<f32>,
+    /// Smooths the forest's distributions over neighbouring voxels.
+    vote: NeighbourVote,
     points: Vec<Point3<f32>>,
     labels: Vec<u8>,
     weights: Vec<f32>,
@@ -111,6 +113,7 @@ impl Tracker {
             refiner,
             extractor,
             dist: Vec::new(),
+            vote: NeighbourVote::new(),
             points: Vec::new(),
             labels: Vec::new(),
             weights: Vec::new(),
@@ -237,6 +240,7 @@ impl Tracker {
         let Tracker {
             extractor,
             dist,
+            vote,
             points,
             labels,
             weights,
@@ -247,6 +251,7 @@ impl Tracker {
             ..
         } = self;
         let extractor = extractor.as_mut().expect("created above");
+        let vote_mm = self.params.label_vote_mm;
         let hand = extractor.extract(frame, hint.map(Hint::Previous), None)?;
         let Some(hand) = hand else {
             let rejection = extractor.last_rejection();
@@ -268,6 +273,7 @@ impl Tracker {
                 let c = forest.num_classes();
                 dist.resize(hand.pixels.len() * c, 0.0);
                 forest.predict_pixels(hand.masked_depth, hand.pixels, dist);
+                vote.smooth(hand.points, dist, c, vote_mm);
                 for d in dist.chunks_exact(c) {
                     // The runner-up bone, when the forest is nearly as sure of it: the refined
                     // fit lets the geometry choose between the two.

@@ -20,9 +20,11 @@ mod outliers;
 mod params;
 mod raster;
 mod region;
+mod vote;
 mod voxel;
 
 pub use error::{Error, Result};
 pub use extractor::{HandExtractor, Hint};
 pub use hand::{Aabb, Hand, OwnedHand, Rejection};
 pub use params::{ExtractorParams, ValidExtractorParams};
+pub use vote::NeighbourVote;
