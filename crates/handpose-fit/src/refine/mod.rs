@@ -5,8 +5,8 @@
 //! locked axes stay locked), the energy is
 //!
 //! - **data → model**: every labelled point against its bone's hull, point-to-plane, Huber
-//!   robust, weighted by the forest's probability (the forearm down-weighted, its cut end
-//!   ignored);
+//!   robust (the forearm down-weighted, its cut end ignored; the forest's probability as a
+//!   weight is an option, measured worse);
 //! - **model → data**: samples on each bone kept inside the hand's silhouette and behind the
 //!   observed surface ([`silhouette`]);
 //! - **priors**: the previous frame's angles (hard for occluded bones), DIP–PIP coupling
@@ -277,9 +277,12 @@ impl Refiner {
     /// rigidly on the labels' centroids and refined with the centroid term fading out; the
     /// one with the lowest energy is kept. `None` when no bone has labels.
     pub fn initialise(&mut self, obs: &Observation<'_>) -> Option<RefineReport> {
-        self.targets = self
-            .placement
-            .label_centroids(obs.points, obs.labels, obs.weights);
+        self.targets = self.placement.label_centroids(
+            obs.points,
+            obs.labels,
+            obs.weights,
+            !self.params.weigh_by_probability,
+        );
         let mut best: Option<(RefineReport, PoseParams)> = None;
         let scale = self.current.scale();
         let shrunk = self.targets.map(|t| t.map(|(c, w)| (c / scale, w)));
@@ -322,9 +325,12 @@ impl Refiner {
         if let Some(before) = &self.before {
             self.current = prev.extrapolated(before, self.params.momentum, &self.model);
         }
-        self.targets = self
-            .placement
-            .label_centroids(obs.points, obs.labels, obs.weights);
+        self.targets = self.placement.label_centroids(
+            obs.points,
+            obs.labels,
+            obs.weights,
+            !self.params.weigh_by_probability,
+        );
         if self.params.follow_labels
             && let Some(shift) = self.label_shift()
         {
@@ -527,6 +533,7 @@ impl Refiner {
             if b >= Bone::COUNT || w <= 0.0 {
                 continue;
             }
+            let w = if p.weigh_by_probability { w } else { 1.0 };
             seen[b] += 1;
             if (seen[b] - 1) % stride[b] != 0 {
                 continue;
