@@ -15,8 +15,10 @@ pub struct DepthFrame {
 }
 
 impl DepthFrame {
-    /// A frame from row-major depth in mm; errors if `depth.len() != width * height`.
+    /// A frame from row-major depth in mm; errors if `depth.len() != width * height` or the
+    /// intrinsics fail [`Intrinsics::check`] (zero, negative or NaN focal lengths).
     pub fn new(width: u32, height: u32, depth: Vec<u16>, intrinsics: Intrinsics) -> Result<Self> {
+        intrinsics.check()?;
         let expected = width as usize * height as usize;
         if depth.len() != expected {
             return Err(Error::BufferSize {

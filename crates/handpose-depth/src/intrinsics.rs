@@ -1,3 +1,4 @@
+use crate::{Error, Result};
 use nalgebra::{Point2, Point3};
 use serde::{Deserialize, Serialize};
 
@@ -75,6 +76,28 @@ impl Intrinsics {
         cy: 242.755,
         y_axis: YAxis::Down,
     };
+
+    /// Errors unless the focal lengths are finite and > 0 and the principal point is finite:
+    /// anything else back-projects every pixel to infinity or NaN.
+    pub fn check(&self) -> Result<()> {
+        let bad = [("fx", self.fx), ("fy", self.fy)]
+            .into_iter()
+            .find(|(_, f)| !(f.is_finite() && *f > 0.0))
+            .map(|(n, f)| format!("{n} = {f}: focal lengths must be finite and > 0 pixels"))
+            .or_else(|| {
+                [("cx", self.cx), ("cy", self.cy)]
+                    .into_iter()
+                    .find(|(_, c)| !c.is_finite())
+                    .map(|(n, c)| format!("{n} = {c}: the principal point must be finite"))
+            });
+        match bad {
+            None => Ok(()),
+            Some(message) => Err(Error::InvalidParameter {
+                name: "intrinsics",
+                message,
+            }),
+        }
+    }
 
     /// These intrinsics for an image scaled by `s` (e.g. 0.5 for a half-size image).
     pub fn scaled(&self, s: f32) -> Intrinsics {

@@ -1,6 +1,7 @@
 //! OpenEXR depth: one float channel, its unit stated in the `depthUnit` attribute.
 
 use super::DepthUnit;
+use super::limits::check_frame_size;
 use crate::{DepthFrame, Error, Intrinsics, Result};
 use exr::prelude::{
     AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image, Layer, LayerAttributes,
@@ -74,6 +75,18 @@ fn read_exr(
 ) -> Result<DepthFrame> {
     if let Err(e) = std::fs::metadata(path) {
         return Err(Error::io(path, e));
+    }
+    // The headers first: the image reader allocates every layer's samples from the header's
+    // data window before it reads a pixel.
+    let meta = exr::meta::MetaData::read_from_file(path, true).map_err(|e| exr_error(path, e))?;
+    for header in &meta.headers {
+        let size = header.layer_size;
+        check_frame_size(
+            path,
+            "the OpenEXR header",
+            size.width() as u64,
+            size.height() as u64,
+        )?;
     }
     let image = exr::prelude::read()
         .no_deep_data()

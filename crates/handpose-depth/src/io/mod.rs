@@ -2,9 +2,11 @@
 //!
 //! Every reader returns depth in millimetres as `u16` (0 = no reading) and refuses input whose
 //! meaning is uncertain (an 8-bit image where 16-bit depth is expected, NaN in an EXR) with an
-//! [`Error`](crate::Error) naming the file and what was expected.
+//! [`Error`](crate::Error) naming the file and what was expected. No reader allocates for a
+//! frame larger than [`MAX_FRAME_SIDE`] / [`MAX_FRAME_PIXELS`] that a header announces.
 
 mod exr;
+mod limits;
 mod msra;
 mod nyu;
 mod oni;
@@ -14,6 +16,8 @@ mod unit;
 pub use self::exr::{
     EXR_UNIT_ATTRIBUTE, read_depth_exr, read_depth_exr_with, write_depth_exr, write_depth_exr_with,
 };
+pub(crate) use self::limits::check_frame_size;
+pub use self::limits::{MAX_FRAME_PIXELS, MAX_FRAME_SIDE};
 pub use self::msra::{parse_msra_joints, read_msra_bin, read_msra_joints, write_msra_bin};
 pub use self::nyu::{read_nyu_png, write_nyu_png};
 pub use self::oni::{
@@ -21,7 +25,8 @@ pub use self::oni::{
     read_oni_info,
 };
 pub use self::png::{
-    read_depth_png, read_depth_png_with, read_label_png, write_depth_png, write_label_png,
+    MAX_LABEL, read_depth_png, read_depth_png_with, read_label_png, write_depth_png,
+    write_label_png,
 };
 pub use self::unit::DepthUnit;
 

@@ -1,12 +1,11 @@
 //! MSRA 2015 (Sun et al.) depth `.bin` files and `joint.txt` ground truth.
 
+use super::limits::check_frame_size;
 use crate::{DepthFrame, Error, Intrinsics, Result};
 use nalgebra::Point3;
 use std::path::Path;
 
 const HEADER_BYTES: usize = 24;
-/// Larger sizes are taken as a corrupt header rather than allocated.
-const MAX_SIDE: u32 = 16384;
 
 /// Reads an MSRA 2015 `.bin` depth frame.
 ///
@@ -30,19 +29,12 @@ pub fn read_msra_bin(path: impl AsRef<Path>, intrinsics: &Intrinsics) -> Result<
         .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
         .collect();
     let (width, height, left, top, right, bottom) = (h[0], h[1], h[2], h[3], h[4], h[5]);
-    if width == 0
-        || height == 0
-        || width > MAX_SIDE
-        || height > MAX_SIDE
-        || left > right
-        || right > width
-        || top > bottom
-        || bottom > height
-    {
+    check_frame_size(path, "the MSRA .bin header", width.into(), height.into())?;
+    if left > right || right > width || top > bottom || bottom > height {
         return Err(Error::format(
             path,
             format!(
-                "not an MSRA .bin header: image {width}x{height}, box left {left} top {top} right {right} bottom {bottom} (expected 0 <= left <= right <= width, 0 <= top <= bottom <= height, sides <= {MAX_SIDE})"
+                "not an MSRA .bin header: image {width}x{height}, box left {left} top {top} right {right} bottom {bottom} (expected 0 <= left <= right <= width, 0 <= top <= bottom <= height)"
             ),
         ));
     }
@@ -134,7 +126,9 @@ pub fn parse_msra_joints(text: &str, path: &Path) -> Result<Vec<Vec<Point3<f32>>
             format!("expected the frame count (one integer), found {first:?}"),
         )
     })?;
-    let mut frames = Vec::with_capacity(count);
+    // Not `with_capacity(count)`: the count is the file's claim, and a forged one must not
+    // reserve memory; the check below compares it with the lines actually there.
+    let mut frames = Vec::new();
     let mut last_no = first_no;
     for (no, line) in lines {
         last_no = no;

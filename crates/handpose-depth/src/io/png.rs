@@ -1,6 +1,7 @@
 //! 16-bit grayscale depth PNGs and 8-bit grayscale label PNGs.
 
 use super::DepthUnit;
+use super::limits::check_frame_size;
 use crate::{DepthFrame, Error, Intrinsics, LabelImage, Result};
 use image::codecs::png::{CompressionType, FilterType, PngDecoder, PngEncoder};
 use image::{ColorType, ExtendedColorType, ImageDecoder, ImageEncoder, ImageError};
@@ -15,8 +16,11 @@ pub(crate) fn open_png(path: &Path) -> Result<PngDecoder<BufReader<File>>> {
     PngDecoder::new(BufReader::new(file)).map_err(|e| image_error(path, e))
 }
 
-/// Decodes the whole image into native-endian bytes.
+/// Decodes the whole image into native-endian bytes, once its header's size is one a frame
+/// may have (a forged header must not make this allocate gigabytes).
 pub(crate) fn decode_png(path: &Path, decoder: PngDecoder<BufReader<File>>) -> Result<Vec<u8>> {
+    let (width, height) = decoder.dimensions();
+    check_frame_size(path, "the PNG header", width.into(), height.into())?;
     let mut bytes = vec![0u8; decoder.total_bytes() as usize];
     decoder
         .read_image(&mut bytes)
@@ -116,7 +120,13 @@ pub fn write_depth_png(path: impl AsRef<Path>, frame: &DepthFrame) -> Result<()>
     )
 }
 
-/// Reads an 8-bit grayscale label PNG (one class index a pixel, [`LabelImage::NONE`] = none).
+/// The largest class a label PNG holds besides [`LabelImage::NONE`]: the hand's 17 bones are
+/// 0..=16 and the background is 17 (`docs/formats.md`).
+pub const MAX_LABEL: u8 = 17;
+
+/// Reads an 8-bit grayscale label PNG: one class a pixel, bones 0..=16, 17 background,
+/// [`LabelImage::NONE`] for none. Any other value is an error naming the pixel (a picture of
+/// the labels, or a file of another label set, rather than labels).
 pub fn read_label_png(path: impl AsRef<Path>) -> Result<LabelImage> {
     let path = path.as_ref();
     let decoder = open_png(path)?;
@@ -132,6 +142,20 @@ pub fn read_label_png(path: impl AsRef<Path>) -> Result<LabelImage> {
         ));
     }
     let bytes = decode_png(path, decoder)?;
+    if let Some(i) = bytes
+        .iter()
+        .position(|&l| l > MAX_LABEL && l != LabelImage::NONE)
+    {
+        let (x, y) = (i % width as usize, i / width as usize);
+        return Err(Error::format(
+            path,
+            format!(
+                "pixel ({x}, {y}) has label {}: expected 0..={MAX_LABEL} (bones, background) or {} (none)",
+                bytes[i],
+                LabelImage::NONE
+            ),
+        ));
+    }
     LabelImage::new(width, height, bytes)
 }
 

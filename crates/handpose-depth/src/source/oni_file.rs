@@ -53,6 +53,12 @@ impl OniFile {
                 ),
             ));
         };
+        crate::io::check_frame_size(
+            &path,
+            &format!("depth stream {}'s xnMapOutputMode", node.name),
+            width.into(),
+            height.into(),
+        )?;
         let records: Vec<OniFrameRecord> = info
             .frames
             .iter()

@@ -195,6 +195,10 @@ impl Recording {
                 ),
             ));
         }
+        manifest
+            .intrinsics
+            .check()
+            .map_err(|e| Error::format(&path, format!("field \"intrinsics\": {e}")))?;
         Ok(Recording {
             dir,
             manifest,
