@@ -100,7 +100,7 @@ pub enum Error {
         supported: u32,
     },
     /// The file ends before the forest does.
-    #[error("{path}: truncated forest file ({len} bytes)")]
+    #[error("{path}: truncated forest file: it ends at byte {len}, before the forest does")]
     Truncated {
         /// The file.
         path: PathBuf,

@@ -62,7 +62,7 @@ impl Forest {
             } else {
                 Error::Corrupt {
                     path: path.into(),
-                    message: e.to_string(),
+                    message: format!("{e} (decoding stops at byte {})", failing_offset(bytes)),
                 }
             }
         })?;
@@ -98,6 +98,11 @@ impl Forest {
         if c == 0 || c > 255 {
             return Err(format!("{c} classes (1..=255 expected)"));
         }
+        if let Some(b) = self.header.background.filter(|&b| usize::from(b) >= c) {
+            return Err(format!(
+                "background label {b} outside the {c} classes (0..{c} expected)"
+            ));
+        }
         if self.trees.is_empty() {
             return Err("no trees".into());
         }
@@ -106,6 +111,18 @@ impl Forest {
         }
         Ok(())
     }
+}
+
+/// Where in `bytes` (a whole model file) MessagePack decoding stops, for the message of a
+/// file that does not decode. Decoded again from a reader, whose unread rest gives the
+/// position; only on this error path, so loading a good file pays nothing for it.
+fn failing_offset(bytes: &[u8]) -> usize {
+    let body = &bytes[12..];
+    let mut rest = body;
+    let mut de = rmp_serde::Deserializer::new(&mut rest);
+    let _ = <Forest as serde::Deserialize>::deserialize(&mut de);
+    drop(de);
+    12 + body.len() - rest.len()
 }
 
 fn is_eof(e: &rmp_serde::decode::Error) -> bool {

@@ -107,6 +107,18 @@ impl Tree {
                 self.leaves.len()
             ));
         }
+        if let Some(i) = self
+            .leaves
+            .iter()
+            .position(|p| !(p.is_finite() && *p >= 0.0))
+        {
+            return Err(format!(
+                "leaf {} holds probability {} for class {} (finite and >= 0 expected)",
+                i / classes,
+                self.leaves[i],
+                i % classes
+            ));
+        }
         let leaves = self.leaves.len() / classes;
         for (i, n) in self.nodes.iter().enumerate() {
             match n.leaf_index() {
@@ -114,9 +126,13 @@ impl Tree {
                     return Err(format!("node {i} names leaf {l} of {leaves}"));
                 }
                 None if (n.next as usize) <= i || n.next as usize + 1 >= self.nodes.len() => {
+                    // Children strictly after their parent also rule out cycles: every walk
+                    // moves forward, so it ends within the tree's length.
                     return Err(format!(
-                        "node {i} names children {} of {} nodes",
+                        "node {i} names children {} and {} of {} nodes (expected indices after {i} and below {})",
                         n.next,
+                        u64::from(n.next) + 1,
+                        self.nodes.len(),
                         self.nodes.len()
                     ));
                 }
