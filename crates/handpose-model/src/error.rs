@@ -52,6 +52,30 @@ pub enum Error {
         /// What is wrong with it.
         reason: String,
     },
+    /// A bone's vertices are not all on their convex hull: one lies inside it, so the file
+    /// describes a non-convex body, which a convex bone would silently fill in.
+    #[error(
+        "bone {bone}: vertex {vertex} lies {depth_mm:.3} mm inside the hull of the others (expected every vertex on the convex hull's surface: bones are convex)"
+    )]
+    NonConvexBone {
+        /// The bone's label.
+        bone: usize,
+        /// The vertex's index in the bone's hull.
+        vertex: usize,
+        /// How far inside the hull it lies (mm).
+        depth_mm: f32,
+    },
+    /// A model file whose content is refused: the file, then why (`error`).
+    ///
+    /// The reason is part of the message (and deliberately not a `source()`, so that error
+    /// chains do not print it twice).
+    #[error("{path}: {error}")]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with the model it holds.
+        error: Box<Error>,
+    },
     /// A joint names a bone that does not exist.
     #[error("joint {joint}: {which} bone {bone} does not exist (the model has 17 bones)")]
     MissingBone {
@@ -121,6 +145,20 @@ impl Error {
             path: path.into(),
             line,
             message: message.into(),
+        }
+    }
+
+    /// This error, named as coming from `path`, unless it already names a file.
+    pub(crate) fn in_file(self, path: &std::path::Path) -> Self {
+        match self {
+            Error::Io { .. }
+            | Error::Format { .. }
+            | Error::Parse { .. }
+            | Error::InFile { .. } => self,
+            other => Error::InFile {
+                path: path.into(),
+                error: Box::new(other),
+            },
         }
     }
 

@@ -117,6 +117,7 @@ impl HandModel {
             landmarks,
             WATER_DENSITY,
         )
+        .map_err(|e| e.in_file(path))
     }
 }
 
@@ -196,7 +197,14 @@ pub fn intel_json_pose(path: impl AsRef<Path>, model: &HandModel) -> Result<[Iso
     let mut out = [Isometry3::identity(); 17];
     for (i, p) in file.pose.iter().enumerate() {
         out[i] =
-            pose7(p).ok_or_else(|| Error::format(path, format!("pose {i} is not a rigid pose")))?;
+            pose7(p).ok_or_else(|| {
+                Error::format(
+                    path,
+                    format!(
+                        "pose {i} is not a rigid pose (expected x y z qx qy qz qw, finite, with a non-zero quaternion)"
+                    ),
+                )
+            })?;
     }
     Ok(from_com_frames(model, out))
 }
@@ -232,7 +240,13 @@ pub fn read_intel_pose_file(
         let mut poses = [Isometry3::identity(); 17];
         for (i, c) in vals.chunks_exact(7).enumerate() {
             poses[i] = pose7(c).ok_or_else(|| {
-                Error::parse(path, n + 1, format!("bone {i} is not a rigid pose"))
+                Error::parse(
+                    path,
+                    n + 1,
+                    format!(
+                        "bone {i} is not a rigid pose (expected x y z qx qy qz qw, finite, with a non-zero quaternion)"
+                    ),
+                )
             })?;
         }
         frames.push(from_com_frames(model, poses));

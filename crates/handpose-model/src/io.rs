@@ -38,7 +38,21 @@ impl From<&HandModel> for ModelFile {
             version: VERSION,
             name: m.name.clone(),
             density: m.density,
-            hulls: m.bones.iter().map(|b| b.hull.clone()).collect(),
+            // Only surface vertices: inner ones (Intel's cages have some) change nothing about
+            // the body, and a file must hold a convex shape to load.
+            hulls: m
+                .bones
+                .iter()
+                .map(|b| {
+                    let inner: Vec<usize> = b.inner_vertices().map(|(i, _)| i).collect();
+                    b.hull
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| !inner.contains(i))
+                        .map(|(_, p)| *p)
+                        .collect()
+                })
+                .collect(),
             joints: m.joints.clone(),
             landmarks: m.landmarks.clone(),
         }
@@ -63,13 +77,15 @@ impl ModelFile {
                 ),
             ));
         }
-        HandModel::new(
+        let model = HandModel::new(
             self.name,
             self.hulls,
             self.joints,
             self.landmarks,
             self.density,
-        )
+        )?;
+        model.check_convex()?;
+        Ok(model)
     }
 }
 
@@ -97,7 +113,7 @@ impl HandModel {
     pub fn from_json(text: &str, path: &Path) -> Result<HandModel> {
         let file: ModelFile = serde_json::from_str(text)
             .map_err(|e| Error::format(path, format!("line {}: {e}", e.line())))?;
-        file.into_model(path)
+        file.into_model(path).map_err(|e| e.in_file(path))
     }
 
     /// The model as MessagePack bytes.
@@ -107,9 +123,16 @@ impl HandModel {
 
     /// A model from MessagePack bytes (`path` only names the source in errors).
     pub fn from_msgpack(bytes: &[u8], path: &Path) -> Result<HandModel> {
-        let file: ModelFile = rmp_serde::from_slice(bytes)
-            .map_err(|e| Error::format(path, format!("not a MessagePack model: {e}")))?;
-        file.into_model(path)
+        let file: ModelFile = rmp_serde::from_slice(bytes).map_err(|e| {
+            Error::format(
+                path,
+                format!(
+                    "not a MessagePack model: {e} (decoding stops at byte {})",
+                    failing_offset(bytes)
+                ),
+            )
+        })?;
+        file.into_model(path).map_err(|e| e.in_file(path))
     }
 
     /// Saves the model: MessagePack if the path ends in `.msgpack` or `.mpk`, else JSON.
@@ -135,6 +158,16 @@ impl HandModel {
             HandModel::from_json(text, path)
         }
     }
+}
+
+/// Where MessagePack decoding of a model file stops: decoded again from a reader, whose unread
+/// rest gives the position (only on the error path).
+fn failing_offset(bytes: &[u8]) -> usize {
+    let mut rest = bytes;
+    let mut de = rmp_serde::Deserializer::new(&mut rest);
+    let _ = ModelFile::deserialize(&mut de);
+    drop(de);
+    bytes.len() - rest.len()
 }
 
 fn is_msgpack(path: &Path) -> bool {

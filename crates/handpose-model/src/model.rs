@@ -45,6 +45,27 @@ impl BoneShape {
     }
 }
 
+impl BoneShape {
+    /// The vertices strictly inside the hull (on none of its faces), with how deep (mm).
+    pub(crate) fn inner_vertices(&self) -> impl Iterator<Item = (usize, f32)> + '_ {
+        let (lo, hi) = self.hull.iter().fold(
+            (Vector3::repeat(f32::MAX), Vector3::repeat(f32::MIN)),
+            |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)),
+        );
+        // Well above the hull analysis's 1e-5 plane tolerance: a vertex on a face (a mid-edge
+        // point, say) is never taken as inside.
+        let tolerance = 1e-3 * (hi - lo).norm();
+        self.hull.iter().enumerate().filter_map(move |(i, p)| {
+            let depth = self
+                .faces
+                .iter()
+                .map(|f| f.offset - f.normal.dot(&p.coords))
+                .fold(f32::INFINITY, f32::min);
+            (depth > tolerance).then_some((i, depth))
+        })
+    }
+}
+
 /// Angle limits of one joint in radians, per axis of the joint frame: `[flexion (x), abduction
 /// (y), twist (z)]`. An axis with `min == max == 0` is locked.
 ///
@@ -181,6 +202,23 @@ impl HandModel {
             joints,
             landmarks,
         })
+    }
+
+    /// Errors if a bone has a vertex strictly inside its hull (a non-convex shape, filled in by
+    /// the hull). Our model files are checked, as a file may describe any shape (and
+    /// [`ModelFile`](crate::ModelFile) writes only surface vertices); Intel's control cages are
+    /// not, as they have inner vertices by design and its engine takes their hulls too.
+    pub fn check_convex(&self) -> Result<()> {
+        for (bone, shape) in self.bones.iter().enumerate() {
+            if let Some((vertex, depth_mm)) = shape.inner_vertices().next() {
+                return Err(Error::NonConvexBone {
+                    bone,
+                    vertex,
+                    depth_mm,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Re-checks a model whose public fields were edited and recomputes the derived values.
