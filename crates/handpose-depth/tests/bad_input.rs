@@ -208,7 +208,7 @@ fn a_60000_by_60000_depth_png_header_allocates_nothing() {
     let e = small_allocations(|| read_depth_png(&p, &Intrinsics::ICVL)).unwrap_err();
     assert!(matches!(e, Error::Format { .. }));
     report(
-        "depth PNG header of 60000 x 60000 (no pixel data)",
+        "depth PNG header of 60000 x 60000 (4 bytes of pixel data)",
         &e,
         &["huge.png", "60000x60000", "at most 16384"],
     );
@@ -676,7 +676,12 @@ fn an_empty_frame_is_refused_by_the_recorder() {
     let e = rec
         .write(&DepthFrame::empty(0, 0, Intrinsics::ICVL))
         .unwrap_err();
-    report("a 0 x 0 frame given to the recorder", &e, &["000000.png"]);
+    assert!(matches!(e, Error::Format { .. }));
+    report(
+        "a 0 x 0 frame given to the recorder",
+        &e,
+        &["000000.png", "0x0", "at least 1x1"],
+    );
 }
 
 #[test]

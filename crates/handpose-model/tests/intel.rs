@@ -121,3 +121,19 @@ fn intel_pose_sequence_reads_and_stays_near_its_limits() {
     }
     assert!(worst_excess < 0.16, "{worst_excess}");
 }
+
+/// Intel's cages have vertices inside their hulls (the forearm's vertex 9, 2 mm in), which our
+/// format refuses; saved in our format the model keeps its surface vertices only, and loads
+/// back as the same bodies.
+#[test]
+fn intel_model_saved_in_our_format_loads_as_the_same_bodies() {
+    require_data!(INTEL);
+    let m = HandModel::from_intel_json(model_path()).unwrap();
+    let back = HandModel::from_json(&m.to_json(), std::path::Path::new("intel.json")).unwrap();
+    assert!(back.bones[0].hull.len() < m.bones[0].hull.len());
+    for (a, b) in m.bones.iter().zip(&back.bones) {
+        assert!((a.volume - b.volume).abs() <= 1e-3 * a.volume);
+        assert!((a.centroid - b.centroid).norm() < 1e-3);
+        assert_eq!(a.faces.len(), b.faces.len());
+    }
+}

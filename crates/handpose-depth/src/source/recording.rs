@@ -89,6 +89,13 @@ impl Recorder {
     pub fn write(&mut self, frame: &DepthFrame) -> Result<()> {
         let file = format!("frames/{:06}.png", self.manifest.frames.len());
         let path = self.dir.join(&file);
+        // Refused here rather than left to the PNG encoder, which calls it an I/O error.
+        io::check_frame_size(
+            &path,
+            &format!("frame {}", frame.index),
+            frame.width().into(),
+            frame.height().into(),
+        )?;
         self.size.check(&path, frame.width(), frame.height())?;
         if frame.intrinsics != self.manifest.intrinsics {
             return Err(Error::format(
