@@ -22,9 +22,14 @@ use handpose_track::Method;
 /// correspondences and the size search; before them 77.4 %, 116.3°, 0 of 8); combined 58.1 %,
 /// 85.3°, 0 of 8. Bounds: 4 points below the fractions, 12 % above the flexions, or 5° where
 /// that is more (the run is deterministic: a change is a change of the tracker).
+/// Re-measured 2026-12-18: refined 83.1 %, 29.4°, 2 of 8, after every labelled point weighs
+/// the same in the refined fit (its label's probability before: 92.0 %, 9.0°, 2 of 8; the
+/// choice is made on 20 held-out synthetic sequences, 5.48 against 6.65 mm, and on this
+/// sequence with the demo's forest it goes the other way, 90.5 against 75.5 % inside);
+/// combined 80.6 %, 6.7°, 4 of 8 (the rigid-body loop of 2026-12-15, not re-measured then).
 const BOUNDS: [(Method, f64, f32, usize); 2] = [
-    (Method::Refined, 0.88, 25.2, 1),
-    (Method::Combined, 0.54, 95.0, 0),
+    (Method::Refined, 0.79, 34.4, 2),
+    (Method::Combined, 0.76, 11.7, 4),
 ];
 
 /// The mean of every digit's summed flexion over the frames with a hand (degrees).

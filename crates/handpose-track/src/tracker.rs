@@ -368,7 +368,7 @@ impl Tracker {
         self.label_centroids =
             self.geo
                 .placement
-                .label_centroids(&self.points, &self.labels, &self.weights, false);
+                .label_centroids(&self.points, &self.labels, &self.weights, 1.0);
     }
 
     /// The rest model placed by the rigid transform aligning its bone centroids to the labels'.

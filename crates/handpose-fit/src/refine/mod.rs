@@ -281,7 +281,7 @@ impl Refiner {
             obs.points,
             obs.labels,
             obs.weights,
-            !self.params.weigh_by_probability,
+            self.params.probability_power,
         );
         let mut best: Option<(RefineReport, PoseParams)> = None;
         let scale = self.current.scale();
@@ -329,7 +329,7 @@ impl Refiner {
             obs.points,
             obs.labels,
             obs.weights,
-            !self.params.weigh_by_probability,
+            self.params.probability_power,
         );
         if self.params.follow_labels
             && let Some(shift) = self.label_shift()
@@ -533,7 +533,7 @@ impl Refiner {
             if b >= Bone::COUNT || w <= 0.0 {
                 continue;
             }
-            let w = if p.weigh_by_probability { w } else { 1.0 };
+            let w = weight(w, p.probability_power);
             seen[b] += 1;
             if (seen[b] - 1) % stride[b] != 0 {
                 continue;
@@ -622,10 +622,11 @@ impl Refiner {
                             ] {
                                 let r = &mut row[..moving.len()];
                                 self.kin.row(&self.layout, b, &q, &g, 0.0, r);
-                                let robust = if axis.abs() <= huber {
+                                let sh = p.silhouette_huber_mm;
+                                let robust = if axis.abs() <= sh {
                                     1.0
                                 } else {
-                                    huber / axis.abs()
+                                    sh / axis.abs()
                                 };
                                 self.ne.add(
                                     moving,
@@ -692,6 +693,17 @@ impl Refiner {
             0.0
         };
         (self.ne.energy(), rms)
+    }
+}
+
+/// A labelled point's weight in the data term: its label's probability to `power`.
+fn weight(probability: f32, power: f32) -> f32 {
+    if power == 0.0 {
+        1.0
+    } else if power == 1.0 {
+        probability
+    } else {
+        probability.powf(power)
     }
 }
 

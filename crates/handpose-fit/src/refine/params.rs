@@ -15,9 +15,9 @@ pub struct RefineParams {
     pub init_trial_iterations: usize,
     /// Residuals beyond this (mm) count linearly, not quadratically (Huber).
     pub huber_mm: f32,
-    /// Weigh each labelled point by its label's probability (`Observation::weights`);
-    /// otherwise every labelled point weighs the same.
-    pub weigh_by_probability: bool,
+    /// Each labelled point weighs its label's probability (`Observation::weights`) to this
+    /// power: 1 the probability, 0 the same for every labelled point.
+    pub probability_power: f32,
     /// Weight of a forearm point relative to a hand point: the forearm is cut at a varying
     /// length by the segmentation and is the least reliable body.
     pub forearm_weight: f32,
@@ -36,6 +36,8 @@ pub struct RefineParams {
     pub centroid_slack_mm: f32,
     /// Weight of one silhouette sample (relative to one data point).
     pub silhouette_weight: f32,
+    /// Silhouette residuals beyond this (mm, in the sample's plane) count linearly (Huber).
+    pub silhouette_huber_mm: f32,
     /// Weight of one free-space sample.
     pub free_space_weight: f32,
     /// The prior terms.
@@ -98,12 +100,15 @@ impl Default for RefineParams {
             // forest's labels put many points a finger's width off, and a wide Huber lets the
             // many right ones outvote them.
             huber_mm: 20.0,
-            // Off: over the 20 held-out sequences with the demo's forest, 5.48 mm mean joint
-            // error and 93.7 % of frames within 40 mm with every labelled point weighing the
-            // same, 6.65 mm / 87.5 % weighed by the forest's probability, 5.97 mm / 91.3 % by
-            // the probability over its frame's mean. The points the forest is least sure of lie
-            // at the digits' ends and edges, where the digits' extent is read.
-            weigh_by_probability: false,
+            // 0: over the 20 held-out sequences with the demo's forest, 5.48 mm mean joint
+            // error, 93.7 % of frames within 40 mm, 2.10 inits per 100 frames with every
+            // labelled point weighing the same; power 0.5 5.51 mm, 92.2 %, 2.90; power 1 (the
+            // probability) 6.65 mm, 87.5 %, 2.77; the probability over its frame's mean 5.97 mm,
+            // 91.3 %. The points the forest is least sure of lie at the digits' ends and edges,
+            // where the digits' extent is read. On the 8 real SR305 open-palm frames the two
+            // forests disagree: demo forest 90.5 / 81.5 / 75.5 % of the digits inside the mask
+            // for powers 0 / 0.5 / 1, the `ci` forest 83.1 / 90.7 / 92.0 %.
+            probability_power: 0.0,
             forearm_weight: 0.3,
             // 24 points per bone: 23.7 mm, 20 % of frames within 40 mm, 3.3 ms; 64: 20.9 mm,
             // 46.7 %, about 6 ms (the same held-out sequences): accuracy first.
@@ -113,7 +118,14 @@ impl Default for RefineParams {
             // mislabelled points (24.6 against 25.9 mm on the held-out sequences).
             centroid_tracking_weight: 0.0,
             centroid_slack_mm: 10.0,
+            // 2: over the 20 held-out sequences 4 gave 6.20 mm, 2 5.48, 1 5.11, 0.5 4.56, 0.25
+            // 5.04, 0 5.45 (the figures move by ±0.5 mm with any change); on the real SR305
+            // open palm (demo forest) 2 keeps 90.5 % of the digits inside the mask, 1 87.6 %,
+            // 0.5 83.4 %, 0 79.6 %: the real frames need it.
             silhouette_weight: 2.0,
+            // 20 (as the data term's): 5 and 10 mm gave 5.42 and 5.25 mm held out, 87.9 and
+            // 89.7 % inside the mask on the SR305 open palm (20: 5.48 mm, 90.5 %).
+            silhouette_huber_mm: 20.0,
             free_space_weight: 2.0,
             priors: PriorWeights {
                 temporal: 3.0,
@@ -174,6 +186,8 @@ impl RefineParams {
         let p = &self.priors;
         for (name, x) in [
             ("refine.huber_mm", self.huber_mm),
+            ("refine.probability_power", self.probability_power),
+            ("refine.silhouette_huber_mm", self.silhouette_huber_mm),
             ("refine.forearm_weight", self.forearm_weight),
             ("refine.silhouette_weight", self.silhouette_weight),
             ("refine.free_space_weight", self.free_space_weight),

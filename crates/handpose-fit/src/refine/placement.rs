@@ -51,19 +51,19 @@ impl Placement {
 
     /// Per-bone weighted centroids of the labelled points, pushed back along the camera ray
     /// by about the bone's radius, with their weights (capped, so that the many palm points
-    /// do not make the fingers irrelevant). With `uniform`, every point of positive weight
-    /// weighs 1.
+    /// do not make the fingers irrelevant). Each point weighs its weight to `power` (0: every
+    /// point of positive weight weighs 1).
     pub fn label_centroids(
         &self,
         points: &[Point3<f32>],
         labels: &[u8],
         weights: &[f32],
-        uniform: bool,
+        power: f32,
     ) -> [Option<(Point3<f32>, f32)>; Bone::COUNT] {
         let mut acc = [(Vector3::<f32>::zeros(), 0.0f32, 0usize); Bone::COUNT];
         for ((p, &l), &w) in points.iter().zip(labels).zip(weights) {
             if (l as usize) < Bone::COUNT && w > 0.0 {
-                let w = if uniform { 1.0 } else { w };
+                let w = if power == 1.0 { w } else { w.powf(power) };
                 let a = &mut acc[l as usize];
                 a.0 += p.coords * w;
                 a.1 += w;
