@@ -12,6 +12,7 @@ use handpose_depth::labels::parse_joint_text;
 use handpose_depth::{
     DepthFrame, Error, Intrinsics, LabelImage, OniFile, Recorder, Recording, YAxis,
 };
+use handpose_testdata::bad_input::report;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::{Path, PathBuf};
@@ -69,24 +70,6 @@ fn small_allocations<T>(f: impl FnOnce() -> T) -> T {
     let largest = LARGEST.with(Cell::get);
     assert!(largest <= 16 << 20, "an allocation of {largest} bytes");
     out
-}
-
-/// Prints the table row of one case and checks that the message names `needle` (the file, and
-/// the place in it where there is one).
-fn report(input: &str, e: &Error, needles: &[&str]) {
-    let variant = format!("{e:?}");
-    let variant = variant
-        .split(|c: char| !c.is_alphanumeric())
-        .next()
-        .unwrap_or_default();
-    let message = e.to_string();
-    println!(
-        "| {input} | `Error::{variant}` | `{}` |",
-        message.replace('|', "\\|")
-    );
-    for n in needles {
-        assert!(message.contains(n), "{input}: {message:?} lacks {n:?}");
-    }
 }
 
 fn tmp() -> tempfile::TempDir {

@@ -8,23 +8,8 @@ use handpose_forest::{
     DataDescription, Error, FORMAT_VERSION, Forest, ForestParams, Header, MAGIC, Node, Offsets,
     Tree,
 };
+use handpose_testdata::bad_input::report;
 use std::path::{Path, PathBuf};
-
-fn report(input: &str, e: &Error, needles: &[&str]) {
-    let variant = format!("{e:?}");
-    let variant = variant
-        .split(|c: char| !c.is_alphanumeric())
-        .next()
-        .unwrap_or_default();
-    let message = e.to_string();
-    println!(
-        "| {input} | `Error::{variant}` | `{}` |",
-        message.replace('|', "\\|")
-    );
-    for n in needles {
-        assert!(message.contains(n), "{input}: {message:?} lacks {n:?}");
-    }
-}
 
 fn split(next: u32) -> Node {
     Node {

@@ -4,24 +4,9 @@
 //! --release -p handpose-model --test bad_input -- --nocapture --test-threads 1 | grep '^| '`).
 
 use handpose_model::{Error, HandModel, ModelFile, read_intel_pose_file};
+use handpose_testdata::bad_input::report;
 use nalgebra::Point3;
 use std::path::{Path, PathBuf};
-
-fn report(input: &str, e: &Error, needles: &[&str]) {
-    let variant = format!("{e:?}");
-    let variant = variant
-        .split(|c: char| !c.is_alphanumeric())
-        .next()
-        .unwrap_or_default();
-    let message = e.to_string();
-    println!(
-        "| {input} | `Error::{variant}` | `{}` |",
-        message.replace('|', "\\|")
-    );
-    for n in needles {
-        assert!(message.contains(n), "{input}: {message:?} lacks {n:?}");
-    }
-}
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
     let p = dir.join(name);

@@ -1,4 +1,5 @@
-//! Where the real data is, looked up at run time, for the tests and the xtask's defaults.
+//! Where the real data is, looked up at run time, for the tests and the xtask's defaults; and
+//! the bad-input tests' shared check ([`bad_input::report`]).
 //!
 //! The real data sets (ICVL, NYU, BigHand, the SR305 recordings, Intel's hand model, an `.oni`
 //! recording; `SOURCES.md` in the data folder lists them) are not in the repository. They are
@@ -27,6 +28,7 @@
 //! }
 //! ```
 
+pub mod bad_input;
 mod locate;
 mod require;
 
