@@ -109,8 +109,7 @@ impl Confusion {
 
     /// The mean of the per-class recalls over classes present.
     pub fn balanced(&self) -> f64 {
-        let present: Vec<usize> = (0..self.n).filter(|&t| self.row(t) > 0).collect();
-        present.iter().map(|&t| self.recall(t)).sum::<f64>() / present.len().max(1) as f64
+        self.mean_recall(0..self.n).unwrap_or(0.0)
     }
 
     /// Counts between parts, `[truth][prediction]`, in [`PARTS`] order; the eighth row and

@@ -112,9 +112,6 @@ pub struct Refiner {
     /// Weight of the centroid term in the current step, and the distance it starts at.
     centroid_w: f32,
     centroid_slack: f32,
-    /// While an initialisation's best start goes on after its trial: the steps done and the
-    /// steps in all, over which the centroid term fades.
-    centroid_fade: Option<(usize, usize)>,
     /// Whether the current solve is an initialisation.
     initialising: bool,
     current: PoseParams,
@@ -155,7 +152,6 @@ impl Refiner {
             last_targets: [None; Bone::COUNT],
             centroid_w: 0.0,
             centroid_slack: 0.0,
-            centroid_fade: None,
             initialising: false,
             current: PoseParams::from_pose(&model, &pose, 1.0),
             previous: None,
@@ -294,7 +290,7 @@ impl Refiner {
             self.current.log_scale = scale.ln();
             self.previous = None;
             self.before = None;
-            let report = self.solve(obs, trial, true);
+            let report = self.solve(obs, trial, Some((0, trial)));
             if best.as_ref().is_none_or(|(r, _)| report.energy < r.energy) {
                 best = Some((report, self.current.clone()));
             }
@@ -305,9 +301,7 @@ impl Refiner {
         if trial < total {
             // Only the best start goes on, the centroid term fading from where its trial left it.
             self.previous = None;
-            self.centroid_fade = Some((trial, total));
-            report = self.solve(obs, total - trial, true);
-            self.centroid_fade = None;
+            report = self.solve(obs, total - trial, Some((trial, total)));
         }
         self.previous = Some(self.current.clone());
         self.before = None;
@@ -338,7 +332,7 @@ impl Refiner {
             self.current.root.translation.vector += shift / s;
         }
         self.last_targets = self.targets;
-        let report = self.solve(obs, self.params.iterations, false);
+        let report = self.solve(obs, self.params.iterations, None);
         let tracked = (report, self.current.clone());
         let typical = self.typical_rms.unwrap_or(report.data_rms_mm);
         let limit = self
@@ -384,11 +378,18 @@ impl Refiner {
     /// The energy of the current pose on `obs`, without moving it (with the previous frame's
     /// prior, if any): for comparing poses.
     pub fn evaluate(&mut self, obs: &Observation<'_>) -> RefineReport {
-        self.solve(obs, 0, false)
+        self.solve(obs, 0, None)
     }
 
-    fn solve(&mut self, obs: &Observation<'_>, steps: usize, initialising: bool) -> RefineReport {
-        self.initialising = initialising;
+    /// At most `steps` LM steps on `obs`. An initialisation passes `fade`: the steps it has
+    /// done and its steps in all, over which its centroid term fades; tracking passes `None`.
+    fn solve(
+        &mut self,
+        obs: &Observation<'_>,
+        steps: usize,
+        fade: Option<(usize, usize)>,
+    ) -> RefineReport {
+        self.initialising = fade.is_some();
         let use_silhouette = obs.silhouette.is_some_and(Silhouette::is_ready);
         let previous = self.previous.clone();
         self.counts = [0; Bone::COUNT];
@@ -402,11 +403,8 @@ impl Refiner {
         let mut best: Option<(f64, PoseParams)> = None;
         let mut report = RefineReport::default();
         for step in 0..steps {
-            (self.centroid_w, self.centroid_slack) = if initialising {
-                let f = match self.centroid_fade {
-                    Some((done, total)) => 1.0 - (done + step) as f32 / total as f32,
-                    None => 1.0 - step as f32 / steps as f32,
-                };
+            (self.centroid_w, self.centroid_slack) = if let Some((done, total)) = fade {
+                let f = 1.0 - (done + step) as f32 / total as f32;
                 (self.params.centroid_weight * f * f, 0.0)
             } else {
                 (
@@ -533,7 +531,7 @@ impl Refiner {
             if b >= Bone::COUNT || w <= 0.0 {
                 continue;
             }
-            let w = weight(w, p.probability_power);
+            let w = placement::probability_weight(w, p.probability_power);
             seen[b] += 1;
             if (seen[b] - 1) % stride[b] != 0 {
                 continue;
@@ -693,17 +691,6 @@ impl Refiner {
             0.0
         };
         (self.ne.energy(), rms)
-    }
-}
-
-/// A labelled point's weight in the data term: its label's probability to `power`.
-fn weight(probability: f32, power: f32) -> f32 {
-    if power == 0.0 {
-        1.0
-    } else if power == 1.0 {
-        probability
-    } else {
-        probability.powf(power)
     }
 }
 

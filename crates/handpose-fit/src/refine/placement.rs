@@ -63,7 +63,7 @@ impl Placement {
         let mut acc = [(Vector3::<f32>::zeros(), 0.0f32, 0usize); Bone::COUNT];
         for ((p, &l), &w) in points.iter().zip(labels).zip(weights) {
             if (l as usize) < Bone::COUNT && w > 0.0 {
-                let w = if power == 1.0 { w } else { w.powf(power) };
+                let w = probability_weight(w, power);
                 let a = &mut acc[l as usize];
                 a.0 += p.coords * w;
                 a.1 += w;
@@ -134,5 +134,17 @@ impl Placement {
             root,
             joints: shape.joints,
         })
+    }
+}
+
+/// A labelled point's weight: its label's probability to `power` (0: 1 for every point, 1:
+/// the probability itself, both without a `powf`).
+pub fn probability_weight(probability: f32, power: f32) -> f32 {
+    if power == 0.0 {
+        1.0
+    } else if power == 1.0 {
+        probability
+    } else {
+        probability.powf(power)
     }
 }
