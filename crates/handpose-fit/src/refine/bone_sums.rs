@@ -82,7 +82,11 @@ impl BoneSums {
 
     /// Adds every bone's sums to `ne` through the parameters' twists at `kin`'s pose.
     pub fn flush(&self, kin: &Kinematics, layout: &DofLayout, ne: &mut NormalEquations) {
+        // Buffers for the largest bone, filled as far as each bone needs: clearing them per
+        // bone cost more than the products.
         let mut twists = [[0.0f64; 7]; MAX_DOFS];
+        let mut ht = [[0.0f64; 7]; MAX_DOFS];
+        let mut grad = [0.0f64; MAX_DOFS];
         for (b, used) in self.used.iter().enumerate() {
             if !used {
                 continue;
@@ -94,13 +98,11 @@ impl BoneSums {
             let twists = &twists[..moving.len()];
             let full = unpack(&self.h[b]);
             // H·t for every twist, then tᵢ·(H·tⱼ).
-            let mut ht = [[0.0f64; 7]; MAX_DOFS];
             for (out, t) in ht.iter_mut().zip(twists) {
                 for (r, row) in out.iter_mut().zip(&full) {
                     *r = row.iter().zip(t).map(|(a, b)| a * b).sum();
                 }
             }
-            let mut grad = [0.0f64; MAX_DOFS];
             for (g, t) in grad.iter_mut().zip(twists) {
                 *g = t.iter().zip(&self.g[b]).map(|(a, b)| a * b).sum();
             }

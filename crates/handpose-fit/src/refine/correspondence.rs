@@ -27,7 +27,7 @@ pub fn correspond(
     let mut m = planes.closest(label, &poses[label], x, &x.coords)?;
     let mut b = label;
     if let Some(alt) = alternative
-        && let Some(m2) = planes.closest(alt, &poses[alt], x, &x.coords)
+        && let Some(m2) = planes.closest_within(alt, &poses[alt], x, &x.coords, m.distance.abs())
         && m2.distance.abs() < m.distance.abs()
     {
         m = m2;
@@ -45,7 +45,7 @@ pub fn correspond(
         if (x - centre).norm_squared() >= reach * reach || planes.lower_bound(c, pose, x) >= best {
             continue;
         }
-        if let Some(m2) = planes.closest(c, &poses[c], x, &x.coords)
+        if let Some(m2) = planes.closest_within(c, &poses[c], x, &x.coords, best)
             && m2.distance.abs() < best
         {
             best = m2.distance.abs();

@@ -197,6 +197,21 @@ impl HullPlanes {
         x: &Point3<f32>,
         ray: &Vector3<f32>,
     ) -> Option<Match> {
+        self.closest_within(bone, pose, x, ray, f32::INFINITY)
+    }
+
+    /// [`HullPlanes::closest`] for a caller that only takes a match nearer than `bound`
+    /// (mm): `None` also when the point lies outside at `bound` or farther. A bone that
+    /// competes for a point is usually far from it, and its farthest plane tells that for
+    /// the cost of the planes alone, before any face's polygon is searched.
+    pub fn closest_within(
+        &self,
+        bone: usize,
+        pose: &Frame,
+        x: &Point3<f32>,
+        ray: &Vector3<f32>,
+        bound: f32,
+    ) -> Option<Match> {
         let planes = &self.bones[bone];
         let local = pose.inverse_transform_point(x);
         let nf = planes.offsets.len();
@@ -217,7 +232,10 @@ impl HullPlanes {
             }
         }
         if any.0 > 0.0 {
-            return self.outside(bone, pose, &local, signed);
+            if any.0 >= bound {
+                return None;
+            }
+            return self.outside(bone, pose, &local, signed, any, bound * bound);
         }
         // Faces turned away from the camera cannot be where the camera saw the point.
         let local_ray = pose.inverse_transform_vector(ray);
@@ -244,41 +262,40 @@ impl HullPlanes {
     }
 
     /// The exact closest surface point to `local` (bone frame), which lies outside: the
-    /// nearest over the faces it lies in front of of its foot on that face's polygon.
+    /// nearest over the faces it lies in front of (`signed` > 0) of its foot on that face's
+    /// polygon, face `top.1` the farthest (at `top.0`); `None` when it is `bound2` (squared)
+    /// or farther.
     fn outside(
         &self,
         bone: usize,
         pose: &Frame,
         local: &Point3<f32>,
         signed: &[f32],
+        top: (f32, usize),
+        bound2: f32,
     ) -> Option<Match> {
         let planes = &self.bones[bone];
-        let mut best = (f32::INFINITY, Point3::origin(), usize::MAX);
         // No point of the hull is nearer than the farthest plane the point lies in front of,
         // so when its foot on that face lies inside the face it is the answer, and no face
         // whose plane is farther than the best so far can do better.
-        let (top, s_top) =
-            signed.iter().enumerate().fold(
-                (usize::MAX, 0.0f32),
-                |b, (f, &s)| if s > b.1 { (f, s) } else { b },
-            );
-        if top != usize::MAX {
-            let n = &planes.normals[top];
-            let (q, inside) = closest_on_polygon(&planes.polygons[top], &(local - n * s_top));
-            best = ((local - q).norm_squared(), q, top);
-            if inside {
-                return self.outside_match(bone, pose, local, best);
+        let (s_top, top) = top;
+        let n = &planes.normals[top];
+        let (q, inside) = closest_on_polygon(&planes.polygons[top], &(local - n * s_top));
+        let mut best = ((local - q).norm_squared(), q, top);
+        if !inside {
+            for (f, (n, &s)) in planes.normals.iter().zip(signed).enumerate() {
+                if s <= 0.0 || f == top || s * s >= best.0 || s * s >= bound2 {
+                    continue;
+                }
+                let (q, _) = closest_on_polygon(&planes.polygons[f], &(local - n * s));
+                let dist2 = (local - q).norm_squared();
+                if dist2 < best.0 {
+                    best = (dist2, q, f);
+                }
             }
         }
-        for (f, (n, &s)) in planes.normals.iter().zip(signed).enumerate() {
-            if s <= 0.0 || f == top || s * s >= best.0 {
-                continue;
-            }
-            let (q, _) = closest_on_polygon(&planes.polygons[f], &(local - n * s));
-            let dist2 = (local - q).norm_squared();
-            if dist2 < best.0 {
-                best = (dist2, q, f);
-            }
+        if best.0 >= bound2 {
+            return None;
         }
         self.outside_match(bone, pose, local, best)
     }
