@@ -21,6 +21,8 @@ pub fn frames(poses: &[Isometry3<f32>; Bone::COUNT]) -> [Frame; Bone::COUNT] {
 /// At most this many faces: a convex hull of `MAX_HULL_VERTICES` points has at most
 /// `2·V − 4` triangles, and its faces are coplanar unions of them.
 const MAX_FACES: usize = 2 * MAX_HULL_VERTICES;
+/// Faces of the largest hull of the mean and Intel's models (the palm's 30).
+const USUAL_FACES: usize = 32;
 
 /// One bone's face planes in its own frame.
 #[derive(Clone, Debug)]
@@ -212,11 +214,32 @@ impl HullPlanes {
         ray: &Vector3<f32>,
         bound: f32,
     ) -> Option<Match> {
-        let planes = &self.bones[bone];
         let local = pose.inverse_transform_point(x);
-        let nf = planes.offsets.len();
-        let mut signed = [0.0f32; MAX_FACES];
-        let signed = &mut signed[..nf];
+        // The signed distances' buffer is cleared on every call: one sized for the usual
+        // hull, not the largest, keeps that to a few stores.
+        let nf = self.bones[bone].offsets.len();
+        if nf <= USUAL_FACES {
+            let mut signed = [0.0f32; USUAL_FACES];
+            self.closest_at(bone, pose, &local, ray, bound, &mut signed[..nf])
+        } else {
+            let mut signed = [0.0f32; MAX_FACES];
+            self.closest_at(bone, pose, &local, ray, bound, &mut signed[..nf])
+        }
+    }
+
+    /// [`HullPlanes::closest_within`] of `local` (bone frame), with a buffer for its
+    /// distances from every face's plane.
+    fn closest_at(
+        &self,
+        bone: usize,
+        pose: &Frame,
+        local: &Point3<f32>,
+        ray: &Vector3<f32>,
+        bound: f32,
+        signed: &mut [f32],
+    ) -> Option<Match> {
+        let planes = &self.bones[bone];
+        let local = *local;
         for (((s, nx), (ny, nz)), d) in signed
             .iter_mut()
             .zip(&planes.nx)
