@@ -27,8 +27,10 @@ use handpose_track::Method;
 /// choice is made on 20 held-out synthetic sequences, 5.48 against 6.65 mm, and on this
 /// sequence with the demo's forest it goes the other way, 90.5 against 75.5 % inside);
 /// combined 80.6 %, 6.7°, 4 of 8 (the rigid-body loop of 2026-12-15, not re-measured then).
+/// Re-measured 2026-12-18 (session 6) after each digit tries its own flexions at every fresh
+/// start (`RefineParams::digit_starts`): refined 89.8 %, 3.1°, 6 of 8; combined unchanged.
 const BOUNDS: [(Method, f64, f32, usize); 2] = [
-    (Method::Refined, 0.79, 34.4, 2),
+    (Method::Refined, 0.85, 8.1, 6),
     (Method::Combined, 0.76, 11.7, 4),
 ];
 

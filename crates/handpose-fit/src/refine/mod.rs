@@ -31,7 +31,7 @@ pub mod surface;
 use crate::{Error, Result};
 use bone_sums::BoneSums;
 use dofs::{DofLayout, MAX_DOFS, PoseParams};
-use handpose_model::{Bone, HandModel, HandPose};
+use handpose_model::{Bone, Finger, HandModel, HandPose};
 use jacobian::Kinematics;
 use nalgebra::{Isometry3, Point3, Vector3};
 use normal_equations::NormalEquations;
@@ -271,7 +271,8 @@ impl Refiner {
 
     /// Finds the hand from nothing: each starting shape (flat, half closed, fist) is placed
     /// rigidly on the labels' centroids and refined with the centroid term fading out; the
-    /// one with the lowest energy is kept. `None` when no bone has labels.
+    /// one with the lowest energy is kept, and then (with `digit_starts`) each digit may
+    /// swap its flexion for a better one. `None` when no bone has labels.
     pub fn initialise(&mut self, obs: &Observation<'_>) -> Option<RefineReport> {
         self.targets = self.placement.label_centroids(
             obs.points,
@@ -302,6 +303,11 @@ impl Refiner {
             // Only the best start goes on, the centroid term fading from where its trial left it.
             self.previous = None;
             report = self.solve(obs, total - trial, Some((trial, total)));
+        }
+        if self.params.digit_starts && self.try_digits(obs) {
+            // The digits that changed take their steps from where they now are.
+            self.previous = None;
+            report = self.solve(obs, self.params.iterations, None);
         }
         self.previous = Some(self.current.clone());
         self.before = None;
@@ -356,6 +362,47 @@ impl Refiner {
         }
         self.before = Some(prev);
         report
+    }
+
+    /// Each digit in turn tries four flexions in place of its own (every joint of the
+    /// digit at its extension limit, straight, half and nine tenths closed), the rest of the
+    /// pose held, and keeps whichever explains the frame best (the data and model-to-data
+    /// energy, correspondences searched afresh): a finger that settled curled where the
+    /// camera sees it straight (or the reverse) lies outside any local step's reach, and
+    /// the whole-hand starting shapes cannot choose for every finger apart. Returns whether
+    /// any digit changed.
+    fn try_digits(&mut self, obs: &Observation<'_>) -> bool {
+        let use_silhouette = obs.silhouette.is_some_and(Silhouette::is_ready);
+        self.centroid_w = 0.0;
+        self.linearise(obs, use_silhouette, None, true);
+        let mut best = self.fit_energy;
+        let mut changed = false;
+        for finger in Finger::ALL {
+            let kept = self.current.angles;
+            let mut won = None;
+            // Fractions of each joint's flexion limit; -1 stands for its extension limit.
+            for curl in [-1.0f32, 0.0, 0.5, 0.9] {
+                for j in finger.joints() {
+                    let l = &self.model.joints[j.index()].limits;
+                    self.current.angles[j.index()][0] = if curl < 0.0 {
+                        l.min[0]
+                    } else {
+                        (curl * l.max[0]).clamp(l.min[0], l.max[0])
+                    };
+                }
+                self.linearise(obs, use_silhouette, None, true);
+                if self.fit_energy < best {
+                    best = self.fit_energy;
+                    won = Some(self.current.angles);
+                }
+                self.current.angles = kept;
+            }
+            if let Some(a) = won {
+                self.current.angles = a;
+                changed = true;
+            }
+        }
+        changed
     }
 
     /// How far the labels moved since the last frame (mm): the mean of the shifts of the

@@ -13,6 +13,9 @@ pub struct RefineParams {
     /// Steps each of the initialisation's starting shapes takes before the best of them
     /// alone takes the rest of `init_iterations`.
     pub init_trial_iterations: usize,
+    /// After an initialisation each digit tries a few flexions of its own and keeps the one
+    /// that explains the frame best (see [`Refiner::initialise`](super::Refiner::initialise)).
+    pub digit_starts: bool,
     /// Residuals beyond this (mm) count linearly, not quadratically (Huber).
     pub huber_mm: f32,
     /// Each labelled point weighs its label's probability (`Observation::weights`) to this
@@ -99,6 +102,14 @@ impl Default for RefineParams {
             // 28.3 mm mean joint error, 10 mm 25.9, 20 mm (with 64 points per bone) 20.9: a
             // forest's labels put many points a finger's width off, and a wide Huber lets the
             // many right ones outvote them.
+            // Over the 20 held-out sequences with the demo's forest: 4.79 mm mean joint error,
+            // 95.7 % of frames within 40 mm, 2.10 (re)initialisations per 100 frames, against
+            // 5.48 mm, 93.7 %, 2.10 without; oracle labels 2.40 mm, 98.4 % against 2.43, 98.0 %.
+            // On the SR305 open palm (demo forest) 4 of 8 frames have every digit straight
+            // against 2 (a middle and a ring finger were fitted fully curled), 92.0 % of the
+            // digits inside the mask against 90.5 %. The same trial on every poorly fitted
+            // tracked frame too: 5.38 mm, 93.0 %, 1.37 per 100; oracle 2.41 mm; SR305 the same.
+            digit_starts: true,
             huber_mm: 20.0,
             // 0: over the 20 held-out sequences with the demo's forest, 5.48 mm mean joint
             // error, 93.7 % of frames within 40 mm, 2.10 inits per 100 frames with every

@@ -182,3 +182,45 @@ fn a_fast_hand_is_followed_by_the_labels_shift() {
     assert!(with < 2.0, "following the labels: {with} mm");
     assert!(without > 8.0, "without: {without} mm");
 }
+
+/// A fist-like start whose index finger lies curled where the camera sees it straight: the
+/// whole hand's starting shapes are all wrong for one digit at a time, and only the digits'
+/// own trial puts the finger straight (measured: the index's summed flexion 0.0° with the
+/// trial, 282.9° without it, where it started, on the flat hand rendered here).
+#[test]
+fn a_curled_finger_over_a_straight_one_is_straightened_by_the_digits_trial() {
+    let model = HandModel::mean();
+    let truth = HandPose::facing_camera(Point3::new(0.0, 10.0, 400.0));
+    let rendered = Rendered::new(&model, &truth, 2);
+    let obs = rendered.observation();
+    let index_flexion = |digit_starts: bool| {
+        let params = RefineParams {
+            digit_starts,
+            ..RefineParams::default()
+        };
+        let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
+        r.initialise(&obs).expect("labels");
+        // Curl the index as a wrong start would have it, then run initialise's last part on
+        // that pose: the digits' trial (if on) and the steps after it, which alone must
+        // not be able to straighten the finger.
+        let mut start = r.pose();
+        for j in handpose_model::Finger::Index.joints() {
+            let l = model.joint(j).limits;
+            start.set_angles(j, 0.9 * l.max[0], 0.0, 0.0);
+        }
+        r.set_pose(&start);
+        if digit_starts {
+            r.try_digits(&obs);
+        }
+        r.solve(&obs, r.params.iterations, None);
+        handpose_model::Finger::Index
+            .joints()
+            .iter()
+            .map(|&j| r.current.angles[j.index()][0].to_degrees())
+            .sum::<f32>()
+    };
+    let (with, without) = (index_flexion(true), index_flexion(false));
+    eprintln!("index flexion: with the digits' trial {with:.1}°, without {without:.1}°");
+    assert!(with < 15.0, "with the trial: {with}°");
+    assert!(without > 150.0, "without: {without}°");
+}
