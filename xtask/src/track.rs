@@ -1,5 +1,6 @@
 //! `cargo xtask track --source SOURCE --forest FILE`: tracks a live camera or a recording, writing
-//! one JSON line per frame, overlays and a recording as asked, and stopping cleanly on Ctrl-C.
+//! one JSON line per frame (the poses file of docs/formats.md), overlays and a recording as asked,
+//! and stopping cleanly on Ctrl-C.
 
 use crate::cli::{Camera, MethodArg};
 use anyhow::{Context, Result, bail};
@@ -18,6 +19,19 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+
+/// The version of the poses file's line format (docs/formats.md, "The poses file"), written in
+/// every line: raised whenever a field is removed, renamed or changes its meaning or unit, so that
+/// a reader can refuse lines it does not know. Adding a field keeps the version.
+pub const POSES_FORMAT_VERSION: u32 = 1;
+
+/// One line of the poses file: the format's version, then the tracker's record.
+#[derive(serde::Serialize)]
+struct PosesLine<'a> {
+    version: u32,
+    #[serde(flatten)]
+    record: &'a FrameRecord,
+}
 
 /// Arguments of `track`.
 #[derive(clap::Args)]
@@ -204,7 +218,11 @@ pub fn run(args: Args) -> Result<()> {
         }
         if let Some(w) = out.as_mut() {
             // One flushed line per frame, so that a stop at any moment leaves whole lines.
-            writeln!(w, "{}", FrameRecord::new(&frame, &hand).to_json_line())?;
+            let line = PosesLine {
+                version: POSES_FORMAT_VERSION,
+                record: &FrameRecord::new(&frame, &hand),
+            };
+            writeln!(w, "{}", serde_json::to_string(&line)?)?;
             w.flush()?;
         }
         if let Some(dir) = &args.overlay
