@@ -373,6 +373,9 @@ fn every_line_of_a_track_run_follows_the_documented_schema() {
 }
 
 /// The checks catch what they are for: a line that breaks the contract in each way fails.
+/// A change that makes a good line break the contract.
+type Breakage = dyn Fn(&mut Value);
+
 #[test]
 fn lines_that_break_the_schema_are_caught() {
     let schema = documented_schema();
@@ -399,7 +402,7 @@ fn lines_that_break_the_schema_are_caught() {
         f(&mut line);
         check_line(&line, &schema, &k, band)
     };
-    let cases: [(&str, &dyn Fn(&mut Value)); 12] = [
+    let cases: [(&str, &Breakage); 12] = [
         ("missing field", &|l| {
             l.as_object_mut().unwrap().remove("scale");
         }),
