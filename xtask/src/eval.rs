@@ -189,6 +189,10 @@ pub fn run(args: Args) -> Result<()> {
             o.insert("no_hand_frames".into(), st.no_hand_frames().into());
             o.insert("initialisations".into(), st.initialisations().into());
             o.insert("final_scale".into(), (r.run.final_scale as f64).into());
+            o.insert(
+                "final_digit_lengths".into(),
+                r.run.final_digit_lengths.map(f64::from).to_vec().into(),
+            );
             for (k, v) in fit_alone(&r.run) {
                 o.insert(k.into(), v);
             }

@@ -205,6 +205,9 @@ pub struct MethodRun {
     pub stats: RunStats,
     /// The hand scale the tracker settled on.
     pub final_scale: f32,
+    /// The digits' length factors found at the end (thumb first; see
+    /// [`Tracker::digit_lengths`](handpose_track::Tracker::digit_lengths)).
+    pub final_digit_lengths: [f32; 5],
     /// The errors split by whether the joint's bone is seen, over the frames with a label
     /// image; `None` when none has one.
     pub split: Option<SeenSplit>,
@@ -301,6 +304,7 @@ where
         scored,
         stats,
         final_scale: tracker.scale(),
+        final_digit_lengths: tracker.digit_lengths(),
         split,
         convergence,
         voxel_labels: (voxel_labels.pixels() > 0).then_some(voxel_labels),

@@ -38,6 +38,15 @@ pub struct TrackerParams {
     pub size_search_frames: usize,
     /// The second round's step either side of the first round's winner (0: one round).
     pub size_fine_step: f32,
+    /// The refined fit's digit search ([`handpose_fit::refine::digit_search`]), after the
+    /// size: frames of each round (0: the digits keep the model's lengths).
+    pub digit_search_frames: usize,
+    /// The digit search's relative steps, one round each.
+    pub digit_steps: Vec<f32>,
+    /// A digit changes its length in the search only when the energy of its points and
+    /// samples is this fraction lower at the other length (see
+    /// [`DigitSearch::new`](handpose_fit::refine::digit_search::DigitSearch::new)).
+    pub digit_margin: f32,
     /// A fit residual (`FitResidual::total`, mm) above this tries a re-initialisation.
     pub recover_residual_mm: f32,
     /// The palm's labels this far (mm) from the model's palm count as a jump: re-initialise.
@@ -67,6 +76,21 @@ impl Default for TrackerParams {
             size_factors: vec![0.88, 1.0, 1.12],
             size_search_frames: 20,
             size_fine_step: 0.04,
+            // 10, with the margin below: over the 20 held-out sequences (seeds 31337, 4242,
+            // 777; their digits drawn ±6 %) with oracle labels 2.40 → 2.16 mm mean joint error,
+            // 1.17 → 0.90 re-initialisations per 100 frames; with the demo's forest 4.79 →
+            // 4.71 mm, 95.7 → 95.5 % of frames within 40 mm, 1.43 → 1.57 re-initialisations.
+            // Without the margin: 10 frames oracle 2.14, forest 4.81 mm; 15 frames 2.18 and
+            // 4.84 mm, each digit's length (factor × scale) then off by 2.0 % of the mean
+            // hand's against 3.1 % with the size alone (oracle), 3.7 against 5.1 % (forest);
+            // 20 frames 2.24 and 4.69 mm. The synthetic hands' ±6 % is about a digit's spread
+            // across adults.
+            digit_search_frames: 10,
+            digit_steps: vec![0.06, 0.03],
+            // 0.15: with the weak `ci` forest of the CI regression any lower energy moved the
+            // lengths by its labels' noise (refined 11.44 → 13.01 mm with margin 0, 12.90 with
+            // 0.05, 11.47 with 0.15; oracle 2.79 → 2.39, 2.26, 2.30 mm).
+            digit_margin: 0.15,
             recover_residual_mm: 14.0,
             jump_mm: 50.0,
             min_voxels: 30,
@@ -122,6 +146,22 @@ impl TrackerParams {
             return bad(
                 "size_fine_step",
                 format!("{} is not in [0, 0.5)", self.size_fine_step),
+            );
+        }
+        if !self
+            .digit_steps
+            .iter()
+            .all(|&d| d.is_finite() && d > 0.0 && d < 0.5)
+        {
+            return bad(
+                "digit_steps",
+                format!("{:?} must each be in (0, 0.5)", self.digit_steps),
+            );
+        }
+        if !(self.digit_margin.is_finite() && (0.0..1.0).contains(&self.digit_margin)) {
+            return bad(
+                "digit_margin",
+                format!("{} is not in [0, 1)", self.digit_margin),
             );
         }
         if self.size_factors.is_empty() || !self.size_factors.iter().all(|&f| pos(f)) {

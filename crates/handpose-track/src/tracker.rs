@@ -7,6 +7,7 @@ use crate::tracked_hand::{StageTimings, Status, TrackedHand};
 use crate::{Error, Result};
 use handpose_depth::{DepthFrame, LabelImage};
 use handpose_fit::refine::Refiner;
+use handpose_fit::refine::digit_search::DigitSearch;
 use handpose_fit::refine::silhouette::Silhouette;
 use handpose_fit::refine::size_search::SizeSearch;
 use handpose_fit::{
@@ -56,6 +57,12 @@ pub struct Tracker {
     sized: bool,
     /// The refined fit's size search while it runs.
     size_search: Option<SizeSearch>,
+    /// Whether the refined fit's digits have their lengths (searched, or not to be).
+    shaped: bool,
+    /// The refined fit's digit search while it runs.
+    digit_search: Option<DigitSearch>,
+    /// The digits' length factors the search found (thumb first; 1: the model's).
+    digit_lengths: [f32; 5],
     /// The refined fit's view of the frame's hand mask, built once a frame.
     silhouette: Silhouette,
     frames_since_init: usize,
@@ -122,6 +129,9 @@ impl Tracker {
             initialised: false,
             sized: false,
             size_search: None,
+            shaped: false,
+            digit_search: None,
+            digit_lengths: [1.0; 5],
             silhouette: Silhouette::new(),
             frames_since_init: 0,
             hint: None,
@@ -131,9 +141,14 @@ impl Tracker {
         })
     }
 
-    /// The model at the current scale estimate.
+    /// The model at the current scale estimate; with [`Method::Refined`], the refined fit's
+    /// (whose digits may have other lengths).
     pub fn model(&self) -> &HandModel {
-        &self.geo.model
+        if self.params.method == Method::Refined {
+            self.active_refiner().model()
+        } else {
+            &self.geo.model
+        }
     }
 
     /// The current hand-size estimate (model scale): the refined fit's own size on top of
@@ -146,11 +161,23 @@ impl Tracker {
         }
     }
 
-    /// The refined fit's refiner in charge: the size search's leader while it runs.
-    fn active_refiner(&self) -> &Refiner {
-        self.size_search
+    /// Each digit's length relative to the model's (thumb first), as the refined fit's digit
+    /// search found it for this hand (all 1 before it has, or with another method).
+    pub fn digit_lengths(&self) -> [f32; 5] {
+        self.digit_search
             .as_ref()
-            .map_or(&self.refiner, |s| s.leader())
+            .map_or(self.digit_lengths, DigitSearch::lengths)
+    }
+
+    /// The refined fit's refiner in charge: the size or digit search's leader while it runs.
+    fn active_refiner(&self) -> &Refiner {
+        if let Some(s) = &self.size_search {
+            s.leader()
+        } else if let Some(s) = &self.digit_search {
+            s.leader()
+        } else {
+            &self.refiner
+        }
     }
 
     /// The parameters.
@@ -194,6 +221,13 @@ impl Tracker {
     pub fn reset(&mut self) {
         self.sized = false;
         self.size_search = None;
+        self.shaped = false;
+        self.digit_search = None;
+        self.digit_lengths = [1.0; 5];
+        if self.refiner.model() != &self.geo.model {
+            // The model the refiner was built with: the same joints, so this cannot fail.
+            let _ = self.refiner.set_model(self.geo.model.clone());
+        }
         self.initialised = false;
         self.frames_since_init = 0;
         self.hint = None;

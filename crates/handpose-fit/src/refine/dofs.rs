@@ -22,7 +22,7 @@ pub struct JointDof {
 }
 
 /// Which parameters exist for a model and which of them move each bone.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct DofLayout {
     joint_dofs: Vec<JointDof>,
     /// Parameter index of each joint axis, `None` when locked.

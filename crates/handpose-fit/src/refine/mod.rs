@@ -18,6 +18,7 @@
 
 pub mod bone_sums;
 pub mod correspondence;
+pub mod digit_search;
 pub mod dofs;
 pub mod jacobian;
 pub mod normal_equations;
@@ -74,6 +75,9 @@ pub struct RefineReport {
     pub fit_energy: f64,
     /// Whether the pose was found afresh (a first frame, or a recovery that won).
     pub initialised: bool,
+    /// The share of `fit_energy` of each digit's bones (thumb first): what the digits'
+    /// lengths are compared on ([`digit_search`]).
+    pub digit_energy: [f64; Finger::ALL.len()],
 }
 
 /// A point's correspondence from the last search: its bone, and its foot and the normal
@@ -127,6 +131,8 @@ pub struct Refiner {
     sums: BoneSums,
     /// The data terms' share of the energy at the last linearisation.
     fit_energy: f64,
+    /// Each bone's share of `fit_energy`, doubled (`Σ w·e²`).
+    bone_energy: [f64; Bone::COUNT],
     /// Running mean of the tracked frames' data RMS (mm), `None` until one is tracked.
     typical_rms: Option<f32>,
 }
@@ -161,6 +167,7 @@ impl Refiner {
             recovering: true,
             sums: BoneSums::default(),
             fit_energy: 0.0,
+            bone_energy: [0.0; Bone::COUNT],
             typical_rms: None,
             model,
             params: params.0,
@@ -171,6 +178,23 @@ impl Refiner {
     /// The model.
     pub fn model(&self) -> &HandModel {
         &self.model
+    }
+
+    /// Replaces the model by one of the same joints and limits (other digit lengths, say),
+    /// keeping the pose and the track; the correspondences are searched afresh.
+    pub fn set_model(&mut self, model: HandModel) -> Result<()> {
+        if DofLayout::new(&model) != self.layout {
+            return Err(Error::Param {
+                name: "model",
+                message: "the new model's free joint axes differ from the old one's".into(),
+            });
+        }
+        self.planes = HullPlanes::new(&model);
+        self.samples = silhouette::bone_samples(&model);
+        self.placement = Placement::new(&model);
+        self.held.clear();
+        self.model = model;
+        Ok(())
     }
 
     /// The settings.
@@ -534,6 +558,14 @@ impl Refiner {
             report.data_rms_mm = rms;
         }
         report.fit_energy = self.fit_energy;
+        for (d, finger) in report.digit_energy.iter_mut().zip(Finger::ALL) {
+            *d = 0.5
+                * finger
+                    .bones()
+                    .iter()
+                    .map(|b| self.bone_energy[b.index()])
+                    .sum::<f64>();
+        }
         self.previous = Some(self.current.clone());
         report
     }
@@ -552,6 +584,7 @@ impl Refiner {
         self.kin.update(&self.model, &self.layout, &self.current);
         self.ne.clear();
         self.sums.clear();
+        self.bone_energy = [0.0; Bone::COUNT];
         let mut row = [0.0f64; MAX_DOFS];
         let huber = p.huber_mm;
         let (mut sq, mut n) = (0.0f64, 0usize);
@@ -636,14 +669,9 @@ impl Refiner {
             };
             // e = n·(foot − x/s): the shrunk point moves by −x/s per unit of log scale.
             let rate = m.normal.dot(&x.coords);
-            self.sums.add(
-                b,
-                &m.foot,
-                &m.normal,
-                rate,
-                e as f64,
-                (w * robust * bone_w) as f64,
-            );
+            let weight = (w * robust * bone_w) as f64;
+            self.bone_energy[b] += weight * (e * e) as f64;
+            self.sums.add(b, &m.foot, &m.normal, rate, e as f64, weight);
         }
         self.sums.flush(&self.kin, &self.layout, &mut self.ne);
         if let Some(silhouette) = obs.silhouette.filter(|_| use_silhouette) {
@@ -656,9 +684,11 @@ impl Refiner {
                         SampleTerm::Fine => {}
                         SampleTerm::InFront(dz) => {
                             let e = dz * shrink;
+                            let w = p.free_space_weight as f64;
+                            self.bone_energy[b] += w * (e * e) as f64;
                             let r = &mut row[..moving.len()];
                             self.kin.row(&self.layout, b, &q, &Vector3::z(), q.z - e, r);
-                            self.ne.add(moving, r, e as f64, p.free_space_weight as f64);
+                            self.ne.add(moving, r, e as f64, w);
                         }
                         SampleTerm::Outside(dir) => {
                             for (axis, g) in [
@@ -673,12 +703,9 @@ impl Refiner {
                                 } else {
                                     sh / axis.abs()
                                 };
-                                self.ne.add(
-                                    moving,
-                                    r,
-                                    axis as f64,
-                                    (p.silhouette_weight * robust) as f64,
-                                );
+                                let w = (p.silhouette_weight * robust) as f64;
+                                self.bone_energy[b] += w * (axis * axis) as f64;
+                                self.ne.add(moving, r, axis as f64, w);
                             }
                         }
                     }

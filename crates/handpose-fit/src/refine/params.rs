@@ -98,10 +98,6 @@ impl Default for RefineParams {
             // held-out sequences: 6.68 mm, 85.5 % within 40 mm, fit 5.19 ms a frame on average,
             // against 6.65 mm, 87.5 %, 7.73 ms with every start taking all 30.
             init_trial_iterations: 30,
-            // Measured on held-out sequences with the demo's forest (4 x 150 frames): Huber 5 mm
-            // 28.3 mm mean joint error, 10 mm 25.9, 20 mm (with 64 points per bone) 20.9: a
-            // forest's labels put many points a finger's width off, and a wide Huber lets the
-            // many right ones outvote them.
             // Over the 20 held-out sequences with the demo's forest: 4.79 mm mean joint error,
             // 95.7 % of frames within 40 mm, 2.10 (re)initialisations per 100 frames, against
             // 5.48 mm, 93.7 %, 2.10 without; oracle labels 2.40 mm, 98.4 % against 2.43, 98.0 %.
@@ -110,6 +106,10 @@ impl Default for RefineParams {
             // digits inside the mask against 90.5 %. The same trial on every poorly fitted
             // tracked frame too: 5.38 mm, 93.0 %, 1.37 per 100; oracle 2.41 mm; SR305 the same.
             digit_starts: true,
+            // Measured on held-out sequences with the demo's forest (4 x 150 frames): Huber 5 mm
+            // 28.3 mm mean joint error, 10 mm 25.9, 20 mm (with 64 points per bone) 20.9: a
+            // forest's labels put many points a finger's width off, and a wide Huber lets the
+            // many right ones outvote them.
             huber_mm: 20.0,
             // 0: over the 20 held-out sequences with the demo's forest, 5.48 mm mean joint
             // error, 93.7 % of frames within 40 mm, 2.10 inits per 100 frames with every

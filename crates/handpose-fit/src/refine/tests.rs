@@ -133,6 +133,43 @@ fn the_size_search_finds_the_hands_size() {
     }
 }
 
+/// The digit search finds digits 8 % longer and shorter than the model's (and keeps those
+/// at the model's length) to within the second round's step, on a slightly bent hand.
+#[test]
+fn the_digit_search_finds_each_digits_length() {
+    let model = HandModel::mean();
+    let mut pose = HandPose::facing_camera(Point3::new(5.0, 10.0, 420.0));
+    for (i, j) in handpose_model::Joint::ALL.iter().enumerate() {
+        pose.set_joint_angles(
+            *j,
+            handpose_model::JointAngles::new(0.1 + 0.02 * i as f32, 0.0, 0.0),
+        );
+    }
+    let truth = [1.0f32, 1.08, 0.92, 1.0, 1.08];
+    let hand = model.with_finger_lengths(truth).unwrap();
+    let rendered = Rendered::new(&hand, &pose, 2);
+    let obs = rendered.observation();
+    let mut refiner =
+        Refiner::new(model.clone(), RefineParams::default().check().unwrap()).unwrap();
+    refiner.initialise(&obs).expect("labels");
+    let mut search = digit_search::DigitSearch::new(&refiner, &[0.06, 0.03], 5, 0.0).unwrap();
+    while !search.is_done() {
+        search.track(&obs).unwrap();
+    }
+    let found = search.lengths();
+    eprintln!("digit lengths {truth:?}: found {found:?}");
+    for (t, f) in truth.iter().zip(found) {
+        assert!(
+            (t - f).abs() <= 0.035,
+            "digit lengths {truth:?}: found {found:?}"
+        );
+    }
+    assert_eq!(
+        search.finish().model(),
+        &model.with_finger_lengths(found).unwrap()
+    );
+}
+
 /// A hand moving 25 mm a frame (the held-out sequences' fastest) is followed: with the
 /// palm moved by the labels' shift every frame ends near the truth without a fresh start,
 /// where from the last frame's pose alone the point-to-plane terms lose it (measured: worst

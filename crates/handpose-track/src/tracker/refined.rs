@@ -6,6 +6,7 @@ use super::Tracker;
 use crate::tracked_hand::{StageTimings, Status, TrackedHand};
 use handpose_depth::DepthFrame;
 use handpose_fit::refine::Observation;
+use handpose_fit::refine::digit_search::DigitSearch;
 use handpose_fit::refine::size_search::SizeSearch;
 use handpose_fit::{BODIES, FitResidual};
 use handpose_model::Bone;
@@ -55,7 +56,35 @@ impl Tracker {
             }
             (r, status)
         } else if self.initialised {
-            let r = self.refiner.track(&obs);
+            if !self.shaped && self.digit_search.is_none() && self.params.digit_search_frames > 0 {
+                match DigitSearch::new(
+                    &self.refiner,
+                    &self.params.digit_steps,
+                    self.params.digit_search_frames,
+                    self.params.digit_margin,
+                ) {
+                    Ok(search) => self.digit_search = Some(search),
+                    // A model whose digits cannot be lengthened keeps its lengths.
+                    Err(_) => self.shaped = true,
+                }
+            }
+            let r = match self.digit_search.as_mut().map(|s| s.track(&obs)) {
+                Some(Ok(r)) => {
+                    if let Some(search) = self.digit_search.take_if(|s| s.is_done()) {
+                        self.digit_lengths = search.lengths();
+                        self.refiner = search.finish();
+                        self.shaped = true;
+                    }
+                    r
+                }
+                Some(Err(_)) => {
+                    // The same: the search stops where it is, the track goes on as it was.
+                    self.digit_search = None;
+                    self.shaped = true;
+                    self.refiner.track(&obs)
+                }
+                None => self.refiner.track(&obs),
+            };
             let status = if r.initialised {
                 Status::Recovered
             } else {
@@ -71,21 +100,22 @@ impl Tracker {
             (r, Status::Initialised)
         };
         self.frames_since_init += 1;
-        // While the size search runs, its leader speaks for the tracker.
+        // While the size or digit search runs, its leader speaks for the tracker.
         let refiner = self.active_refiner();
         let s = refiner.scale();
-        let model = &self.geo.model;
+        let model = refiner.model();
         let poses = refiner.bone_poses();
         let palm = Bone::Palm.index();
         let joints = refiner.icvl_joints();
         let pose = refiner.pose();
-        self.hint = Some(poses[palm] * (model.bones[palm].centroid * s));
+        let centroids = std::array::from_fn(|b| poses[b] * (model.bones[b].centroid * s));
+        self.hint = Some(centroids[palm]);
         TrackedHand {
             status,
             rejection: None,
             bone_poses: poses,
             pose,
-            centroids: std::array::from_fn(|b| poses[b] * (model.bones[b].centroid * s)),
+            centroids,
             joints,
             joints_uvd: joints.map(|p| frame.intrinsics.xyz_to_uvd(&p)),
             residual: FitResidual {
