@@ -1,22 +1,21 @@
-//! `cargo xtask demo`: the whole method on a fresh machine in a few minutes. Renders a synthetic
-//! training set and a held-out test sequence, trains (or loads the cached) forest, tracks the
-//! test sequence with the combined method and both baselines, and writes a report with figures,
+//! `cargo xtask demo`: the whole method on a fresh machine in a few minutes. Renders a held-out
+//! test sequence, gets the forest from the forest cache (the default forest, which `track`
+//! uses too, or with --quick the CI's small one; trained there on first use), tracks the test
+//! sequence with the combined method and both baselines, and writes a report with figures,
 //! plots, overlays and the predictions in the benchmark's format.
 
 use anyhow::{Context, Result};
+use handpose::cache::{ForestCache, StderrReport, Training};
 use handpose::depth::Dataset;
 use handpose::depth::labels::write_joint_file;
 use handpose::eval::joint_names;
 use handpose::eval::plot::{Series, frame_errors, joint_error_bars, success_curves};
-use handpose::forest::Forest;
 use handpose::synth::dataset::write_dataset;
 use handpose::track::Method;
 use handpose_experiment::overlay::Overlay;
 use handpose_experiment::{
-    ExperimentSpec, MethodRun, TrackerSetup, run_method, synthetic_sequences,
-    synthetic_training_set, synthetic_truth,
+    ExperimentSpec, MethodRun, TrackerSetup, run_method, synthetic_sequences, synthetic_truth,
 };
-use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -24,13 +23,14 @@ use std::time::Instant;
 /// Arguments of `demo`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Where the demo keeps its data, its cached forest and its report.
+    /// Where the demo keeps its test data and its report (the forest is in the forest cache,
+    /// `cargo xtask forests`).
     #[arg(long, default_value = "target/handpose-demo")]
     pub dir: PathBuf,
     /// The small CI experiment (well under a minute) instead of the demo's (a few minutes).
     #[arg(long)]
     pub quick: bool,
-    /// Train again even if a forest for these settings is cached.
+    /// Train the forest again even if it is cached.
     #[arg(long)]
     pub retrain: bool,
     /// Write an overlay for every Nth test frame.
@@ -38,9 +38,9 @@ pub struct Args {
     pub overlay_every: usize,
 }
 
-/// A short stable name for the experiment's settings, so that a cached forest is only reused
-/// for the settings it was trained with: a hash of what the data and the forest are made from
-/// (both synthetic sets' parameters and the forest's), as the files record them.
+/// A short stable name for the experiment's settings, which names the folder of its held-out
+/// test sequences: a hash of what the data and the forest are made from (both synthetic sets'
+/// parameters and the forest's), as the files record them.
 fn settings_key(spec: &ExperimentSpec) -> Result<String> {
     let settings = serde_json::json!({
         "train": spec.train_config()?.params(),
@@ -79,32 +79,19 @@ pub fn run(args: Args) -> Result<()> {
     let sequences = synthetic_sequences(&test_cfg)?;
     let total_frames: usize = sequences.iter().map(Vec::len).sum();
 
-    // The forest: cached per settings.
-    let forest_path = dir.join(format!("forest-{key}.forest"));
-    let (forest, trained_s) = if forest_path.is_file() && !args.retrain {
-        eprintln!("loading the cached forest {}", forest_path.display());
-        (Forest::load(&forest_path)?, None)
+    // The forest: the default one (the CI's with --quick), from the forest cache, where `track`
+    // finds it too.
+    let recipe = crate::forests::RecipeArg::from_quick(args.quick).recipe();
+    let training = if args.retrain {
+        Training::Always
     } else {
-        let params = spec.forest.clone().check()?;
-        let train_cfg = spec.train_config()?;
-        let t = Instant::now();
-        let bar = ProgressBar::new(spec.train_sequences as u64);
-        bar.set_style(ProgressStyle::with_template(
-            "rendering training data {bar:30} {pos}/{len} sequences",
-        )?);
-        let set = synthetic_training_set(&params, &train_cfg, &|n| bar.set_position(n as u64))?;
-        bar.finish_and_clear();
-        eprintln!(
-            "training the forest on {} frames ({} trees, depth {})",
-            set.frames(),
-            spec.forest.trees,
-            spec.forest.max_depth
-        );
-        let bars = crate::train::LevelBars::default();
-        let (forest, _) = Forest::train_set(&set, &|e| bars.report(e))?;
-        forest.save(&forest_path)?;
-        (forest, Some(t.elapsed().as_secs_f64()))
+        Training::IfMissing
     };
+    let progress = StderrReport::default();
+    let cached = ForestCache::user()?.get(&recipe, training, &|e| progress.report(e))?;
+    let forest_path = cached.path;
+    let trained_s = cached.trained.then_some(cached.record.training_seconds);
+    let forest = cached.forest;
     let setup = TrackerSetup::new(forest);
     let k = test_cfg.params().intrinsics;
     let truth = synthetic_truth(&sequences, &k);
@@ -169,10 +156,15 @@ pub fn run(args: Args) -> Result<()> {
     println!();
     println!("{}", summary_table(&runs));
     println!("report: {}", md.display());
+    // The default forest is `track`'s own; the CI's must be named.
+    let forest_arg = if args.quick {
+        format!(" --forest {}", forest_path.display())
+    } else {
+        String::new()
+    };
     println!(
-        "replay:  cargo xtask track --source icvl:{} --forest {} --overlay {}",
+        "replay:  cargo xtask track --source icvl:{}{forest_arg} --overlay {}",
         test_dir.join("synth_000.txt").display(),
-        forest_path.display(),
         dir.join("track-overlays").display()
     );
     println!("demo finished in {:.0} s", started.elapsed().as_secs_f64());

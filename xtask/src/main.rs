@@ -6,6 +6,7 @@ mod bench;
 mod cli;
 mod demo;
 mod eval;
+mod forests;
 mod inspect;
 mod label;
 mod nnlabel;
@@ -35,6 +36,8 @@ enum Command {
     Demo(demo::Args),
     /// Label annotated real depth by the nearest bone (the paper's labelling), for training.
     Nnlabel(nnlabel::Args),
+    /// List the cached forests (what each was trained on); train, print or prune them.
+    Forests(forests::Args),
     /// Print a frame's size, valid pixels, depth range and intrinsics.
     Inspect(inspect::Args),
     /// Issue 12's real open-palm check: fitted digits inside the hand mask, and straight.
@@ -60,6 +63,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Bench(a) => bench::run(a),
         Command::Demo(a) => demo::run(a),
+        Command::Forests(a) => forests::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Nnlabel(a) => nnlabel::run(a),
         Command::OpenPalm(a) => open_palm::run(a),

@@ -1,6 +1,7 @@
-//! `cargo xtask track --source SOURCE --forest FILE`: tracks a live camera or a recording, writing
-//! one JSON line per frame (the poses file of docs/formats.md), overlays and a recording as asked,
-//! and stopping cleanly on Ctrl-C.
+//! `cargo xtask track --source SOURCE [--forest FILE]`: tracks a live camera or a recording,
+//! writing one JSON line per frame (the poses file of docs/formats.md), overlays and a recording
+//! as asked, and stopping cleanly on Ctrl-C. Without --forest it uses the default forest, trained
+//! on the first use on a machine and cached (`cargo xtask forests`).
 
 use crate::cli::{Camera, MethodArg};
 use anyhow::{Context, Result, bail};
@@ -40,9 +41,10 @@ pub struct Args {
     /// folder of PNG/EXR frames) or `icvl:LABELS` (an ICVL-layout labels file).
     #[arg(long)]
     pub source: String,
-    /// The forest (from `cargo xtask train` or `cargo xtask demo`).
+    /// The forest (from `cargo xtask train`); without it the default forest, which the first
+    /// use on a machine trains (minutes, once) and caches (`cargo xtask forests` lists it).
     #[arg(long)]
-    pub forest: PathBuf,
+    pub forest: Option<PathBuf>,
     /// A hand model file (JSON or MessagePack); the mean hand if not given.
     #[arg(long)]
     pub model: Option<PathBuf>,
@@ -158,18 +160,20 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     let source = open_source(&args.source, args.camera, args.depth_unit)?;
-    let mut builder = Pipeline::builder()
-        .forest_file(&args.forest)
-        .method(args.method.into());
+    let mut builder = Pipeline::builder().method(args.method.into());
+    if let Some(f) = &args.forest {
+        builder = builder.forest_file(f);
+    }
     if let Some(m) = &args.model {
         builder = builder.model_file(m);
     }
     if let Some(s) = args.hand_scale {
         builder = builder.hand_scale(s);
     }
-    let mut pipeline = builder
-        .build()
-        .with_context(|| format!("loading {}", args.forest.display()))?;
+    let mut pipeline = builder.build().with_context(|| match &args.forest {
+        Some(f) => format!("loading {}", f.display()),
+        None => "getting the default forest".to_string(),
+    })?;
 
     let stop = Arc::new(AtomicBool::new(false));
     {

@@ -20,6 +20,9 @@ pub enum Error {
     /// Invalid forest parameters.
     #[error(transparent)]
     ForestParams(#[from] handpose_forest::ParamsError),
+    /// From `handpose-cache` (synthetic training sets, cached forests).
+    #[error(transparent)]
+    Cache(#[from] handpose_cache::Error),
     /// From `handpose-track`.
     #[error(transparent)]
     Track(#[from] handpose_track::Error),

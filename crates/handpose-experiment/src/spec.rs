@@ -3,6 +3,7 @@
 //! measure the same thing.
 
 use crate::Result;
+use handpose_cache::Recipe;
 use handpose_synth::dataset::ValidSynthParams;
 
 /// A whole synthetic experiment: what to train on, what to test on, which forest.
@@ -26,18 +27,8 @@ pub struct ExperimentSpec {
     pub pose: handpose_synth::sampler::PoseParams,
 }
 
-/// ICVL-like poses: the palm towards the camera (ICVL's test sequences rarely show the back of
-/// the hand), within 30 degrees of pitch and yaw, any roll. The generator's default range (back
-/// views, ±60° pitch, ±70° yaw) is harder than the benchmark and, with the few thousand frames
-/// these experiments can afford, starves the forest (see docs/forest.md).
-pub fn icvl_like_poses() -> handpose_synth::sampler::PoseParams {
-    handpose_synth::sampler::PoseParams {
-        back_facing: 0.0,
-        max_pitch_deg: 30.0,
-        max_yaw_deg: 30.0,
-        ..Default::default()
-    }
-}
+/// The poses of every experiment's frames (defined beside the default forest's recipe).
+pub use handpose_cache::synthetic::icvl_like_poses;
 
 impl ExperimentSpec {
     /// The CI regression: the `ci` forest on 24 × 40 frames, three 100-frame test sequences
@@ -55,41 +46,39 @@ impl ExperimentSpec {
         }
     }
 
-    /// `cargo xtask demo`: a `ci` forest with more depth, trees and candidates on 200 × 30 frames (100 pixels each: more
-    /// poses and hands beat more pixels of each, see docs/forest.md), four 150-frame test
-    /// sequences; a few minutes on two cores.
+    /// `cargo xtask demo`: the default forest's recipe ([`Recipe::default_forest`]: 200 × 30
+    /// frames, 100 pixels each, since more poses and hands beat more pixels of each, see
+    /// docs/forest.md) and four 150-frame test sequences; a few minutes on two cores, seconds
+    /// once the forest is cached.
     pub fn demo() -> ExperimentSpec {
+        let recipe = Recipe::default_forest();
         ExperimentSpec {
-            train_seed: 1,
-            train_sequences: 200,
-            train_frames: 30,
+            train_seed: recipe.synth.seed,
+            train_sequences: recipe.synth.sequences,
+            train_frames: recipe.synth.frames,
             test_seed: 10_000,
             test_sequences: 4,
             test_frames: 150,
-            // Between `ci` and `default`: `default` takes over ten minutes on this many frames
-            // on two cores.
-            forest: handpose_forest::ForestParams {
-                trees: 3,
-                max_depth: 18,
-                pixels_per_image: 100,
-                candidate_offsets: 200,
-                thresholds: 32,
-                ..handpose_forest::ForestParams::ci()
-            }
-            .with_seed(1),
-            pose: icvl_like_poses(),
+            forest: recipe.forest,
+            pose: recipe.synth.pose,
         }
     }
 
-    /// The checked synthetic parameters of the training set (ICVL-like, noise and background on).
-    pub fn train_config(&self) -> Result<ValidSynthParams> {
-        let mut p = handpose_synth::dataset::SynthParams::icvl(
+    /// The experiment's forest as a recipe named `name`, for the forest cache: the demo's is
+    /// the default forest's.
+    pub fn recipe(&self, name: &str) -> Recipe {
+        let mut synth = handpose_synth::dataset::SynthParams::icvl(
             self.train_seed,
             self.train_sequences,
             self.train_frames,
         );
-        p.pose = self.pose;
-        Ok(p.check()?)
+        synth.pose = self.pose;
+        Recipe::new(name, synth, self.forest.clone())
+    }
+
+    /// The checked synthetic parameters of the training set (ICVL-like, noise and background on).
+    pub fn train_config(&self) -> Result<ValidSynthParams> {
+        Ok(self.recipe("train").synth.check()?)
     }
 
     /// The experiment's forest, trained on its training sequences (deterministic); the
@@ -111,5 +100,19 @@ impl ExperimentSpec {
         );
         p.pose = self.pose;
         Ok(p.check()?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_demo_trains_the_default_forest() {
+        let demo = ExperimentSpec::demo().recipe("demo");
+        let default = Recipe::default_forest();
+        assert_eq!(demo.key(), default.key());
+        assert_eq!(demo.synth, default.synth);
+        assert_eq!(demo.forest, default.forest);
     }
 }

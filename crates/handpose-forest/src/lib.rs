@@ -38,3 +38,13 @@ pub use model_file::{FORMAT_VERSION, MAGIC};
 pub use params::{ClassBalance, ForestParams, MAX_DEPTH, MAX_THRESHOLDS, ValidForestParams};
 pub use train::{LevelDone, TrainLevel, TrainProgress, TrainStats};
 pub use tree::{Node, Tree};
+
+/// The trainer's version. Raised whenever the same training set and parameters give a
+/// different forest, because forests cached for later (`handpose-cache`) are keyed by it: a
+/// forest trained by another trainer is then trained again rather than silently reused.
+/// `tests/trainer_version.rs` pins the forest this version stands for, so a change of output
+/// fails it until the version is raised.
+pub const TRAINER_VERSION: u32 = 1;
+
+/// This crate's version, as Cargo knows it, for the records of trained forests.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

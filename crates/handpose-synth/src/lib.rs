@@ -30,3 +30,13 @@ pub use error::{Error, Result};
 pub use hand::{HandRenderer, render};
 pub use plane::Plane;
 pub use render::{BACKGROUND, NO_DEPTH, Renderer};
+
+/// The generator's version. Raised whenever the same [`dataset::SynthParams`] render different
+/// frames (depth, labels or joints), e.g. after a change to the sampler, the renderer, the
+/// sensor model or the hand model underneath, because forests trained on synthetic frames and
+/// cached for later (`handpose-cache`) are keyed by it. `tests/generator_version.rs` pins the
+/// frames this version stands for, so a change of output fails it until the version is raised.
+pub const GENERATOR_VERSION: u32 = 1;
+
+/// This crate's version, as Cargo knows it, for the records of forests trained on its frames.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

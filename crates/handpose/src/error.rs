@@ -14,9 +14,10 @@ pub enum Error {
     /// From `handpose-track` (the tracker).
     #[error(transparent)]
     Track(#[from] handpose_track::Error),
-    /// The pipeline was built without something it needs.
-    #[error("pipeline: {0}")]
-    Missing(&'static str),
+    /// From `handpose-cache` (the default forest: its cache folder, training, a damaged or
+    /// missing entry when training is off).
+    #[error(transparent)]
+    Cache(#[from] handpose_cache::Error),
 }
 
 /// The facade's result type.

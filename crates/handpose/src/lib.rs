@@ -32,7 +32,9 @@
 //! ## Layers
 //!
 //! This crate only re-exports the layers and adds the short path, a [`Pipeline`] (a tracker
-//! with a loaded forest and model, over any depth source).
+//! with a loaded forest and model, over any depth source). Without a forest given, the
+//! pipeline uses the default one ([`cache::DefaultForest`]), trained on the first use on a
+//! machine (minutes) and loaded from the user's cache folder after that.
 //!
 //! | module | crate | what it holds |
 //! |---|---|---|
@@ -44,12 +46,15 @@
 //! | [`fit`] | `handpose-fit` | the rigid-body fit of the model to labelled points |
 //! | [`track`] | `handpose-track` | the tracker: segmentation → voxels → forest → fit per frame, initialisation, recovery, hand size |
 //! | [`eval`] | `handpose-eval` | the benchmarks' metrics and plots |
+//! | [`cache`] | `handpose-cache` | the default forest: its recipe, trained on first use, cached in the user's cache folder |
 //!
 //! ## Features
 //!
 //! - `openni2`: capture from OpenNI2 devices and `.oni` playback (needs `libopenni2-dev`).
 //! - `v4l2`: capture from V4L2 depth cameras streaming `Z16`.
 
+#[doc(inline)]
+pub use handpose_cache as cache;
 #[doc(inline)]
 pub use handpose_depth as depth;
 #[doc(inline)]

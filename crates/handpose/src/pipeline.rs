@@ -1,7 +1,8 @@
 //! The short path: a [`Pipeline`] that loads a forest and a model with sensible defaults and
 //! tracks frames from any [`DepthSource`].
 
-use crate::{Error, Result};
+use crate::Result;
+use handpose_cache::DefaultForest;
 use handpose_depth::{DepthFrame, DepthSource};
 use handpose_forest::Forest;
 use handpose_model::HandModel;
@@ -9,13 +10,27 @@ use handpose_track::{Method, TrackedHand, Tracker, TrackerParams};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// Builds a [`Pipeline`]. Only the forest is required; the model defaults to the mean hand
-/// ([`HandModel::mean`]), and the method to the joint-space refinement ([`Method::Refined`]),
-/// the best measured (docs/results.md); [`PipelineBuilder::method`] picks the paper's combined
-/// forest + rigid-body fit or a baseline instead.
+/// Builds a [`Pipeline`]. Everything has a default: the forest is the default one (below), the
+/// model the mean hand ([`HandModel::mean`]), and the method the joint-space refinement
+/// ([`Method::Refined`]), the best measured (docs/results.md); [`PipelineBuilder::method`]
+/// picks the paper's combined forest + rigid-body fit or a baseline instead.
+///
+/// # The default forest, and the minutes its first use takes
+///
+/// Without [`forest_file`](Self::forest_file) or [`forest`](Self::forest), [`build`](Self::build)
+/// gets the default forest ([`DefaultForest`]): from the user's cache folder
+/// (`$HANDPOSE_CACHE`, else `$XDG_CACHE_HOME/handpose` or `~/.cache/handpose`), where the
+/// first use on a machine puts it by **training it from the synthetic generator, which takes
+/// minutes** (the README gives the figure measured on two cores), blocking `build` meanwhile
+/// and telling stderr what it does and how long it took. Every later `build` loads it in well
+/// under a second. To never train inside `build`, give a forest, or
+/// `.default_forest(DefaultForest::new().training(Training::Never))`
+/// ([`handpose_cache::Training::Never`]): a missing forest is then a typed error
+/// ([`handpose_cache::Error::NotCached`]) at once.
 #[derive(Clone, Debug, Default)]
 pub struct PipelineBuilder {
     forest: Option<ForestChoice>,
+    default_forest: DefaultForest,
     model: Option<ModelChoice>,
     params: Option<TrackerParams>,
     method: Option<Method>,
@@ -44,6 +59,14 @@ impl PipelineBuilder {
     /// An already loaded or trained forest.
     pub fn forest(mut self, forest: impl Into<Arc<Forest>>) -> Self {
         self.forest = Some(ForestChoice::Loaded(forest.into()));
+        self
+    }
+
+    /// How to get the forest when none is given: which cache, recipe, whether it may train and
+    /// who hears of it (by default [`DefaultForest::new`]: the user's cache, the default
+    /// recipe, trained if missing, told on stderr).
+    pub fn default_forest(mut self, default: DefaultForest) -> Self {
+        self.default_forest = default;
         self
     }
 
@@ -78,14 +101,14 @@ impl PipelineBuilder {
         self
     }
 
-    /// Loads what was given by path, checks the parameters and builds the tracker.
+    /// Loads what was given by path (the default forest if none was given, which the first
+    /// time on a machine trains it: see the type's documentation), checks the parameters and
+    /// builds the tracker.
     pub fn build(self) -> Result<Pipeline> {
-        let forest = match self
-            .forest
-            .ok_or(Error::Missing("a forest (forest_file or forest)"))?
-        {
-            ForestChoice::File(p) => Arc::new(Forest::load(p)?),
-            ForestChoice::Loaded(f) => f,
+        let forest = match self.forest {
+            Some(ForestChoice::File(p)) => Arc::new(Forest::load(p)?),
+            Some(ForestChoice::Loaded(f)) => f,
+            None => Arc::new(self.default_forest.get()?.forest),
         };
         let model = match self.model {
             None => HandModel::mean(),
