@@ -92,8 +92,8 @@ pub struct ForestCache {
 }
 
 impl ForestCache {
-    /// The user's cache: `$HANDPOSE_CACHE` if set (tests and shared machines point it
-    /// elsewhere), else the platform's cache folder with `handpose` in it: on Linux
+    /// The user's cache: `$HANDPOSE_CACHE` if set (tests point it at a temporary
+    /// folder), else the platform's cache folder with `handpose` in it: on Linux
     /// `$XDG_CACHE_HOME/handpose`, else `~/.cache/handpose`.
     pub fn user() -> Result<ForestCache> {
         match std::env::var_os(CACHE_ENV) {
@@ -200,6 +200,8 @@ impl ForestCache {
             recipe: recipe.name.clone(),
             summary: recipe.summary(),
             measured_seconds: recipe.measured_seconds,
+            trees: recipe.forest.trees,
+            max_depth: recipe.forest.max_depth,
             path: paths.forest.clone(),
         });
         let trained = recipe.train(report)?;

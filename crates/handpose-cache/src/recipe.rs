@@ -103,7 +103,10 @@ impl Recipe {
                 ..ForestParams::ci()
             }
             .with_seed(1),
-            measured_seconds: None,
+            // `nice cargo xtask forests --train` in release, 2026-12-18, on the project's
+            // 2-core machine shared with other builds (load average 11-13): 3 min 29 s wall,
+            // 99 s of CPU, 0.66 GB peak memory.
+            measured_seconds: Some(209.0),
         }
     }
 

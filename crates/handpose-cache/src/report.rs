@@ -32,6 +32,10 @@ pub enum Event {
         summary: String,
         /// How long it took when measured on a 2-core machine, seconds.
         measured_seconds: Option<f64>,
+        /// Trees to train.
+        trees: usize,
+        /// Their largest depth.
+        max_depth: usize,
         /// Where the forest will be.
         path: PathBuf,
     },
@@ -74,6 +78,8 @@ pub fn human_duration(seconds: f64) -> String {
 /// bars if stderr is a terminal (nothing else, so that logs stay short).
 pub struct StderrReport {
     terminal: bool,
+    // Trees and depth of the training under way, for the bars' "tree 2/3 level 9/18".
+    shape: std::sync::Mutex<(usize, usize)>,
     // Replaced at each stage's start; the training threads only read it to count.
     bar: RwLock<ProgressBar>,
 }
@@ -82,16 +88,19 @@ impl Default for StderrReport {
     fn default() -> Self {
         StderrReport {
             terminal: std::io::stderr().is_terminal(),
+            shape: std::sync::Mutex::new((0, 0)),
             bar: RwLock::new(ProgressBar::hidden()),
         }
     }
 }
 
 impl StderrReport {
-    fn replace_bar(&self, bar: ProgressBar) {
+    /// Clears the current bar before `make` builds the next: a new bar draws as soon as it is
+    /// styled, and drawn under the old one it would leave the old one's line on the screen.
+    fn replace_bar(&self, make: impl FnOnce() -> ProgressBar) {
         let mut slot = self.bar.write().unwrap_or_else(|e| e.into_inner());
         slot.finish_and_clear();
-        *slot = bar;
+        *slot = make();
     }
 
     fn bar(&self) -> std::sync::RwLockReadGuard<'_, ProgressBar> {
@@ -126,24 +135,33 @@ impl StderrReport {
                 recipe,
                 summary,
                 measured_seconds,
+                trees,
+                max_depth,
                 path,
             } => {
+                *self.shape.lock().unwrap_or_else(|e| e.into_inner()) = (*trees, *max_depth);
                 let took = measured_seconds.map_or(String::new(), |s| {
-                    format!("; it took {} on 2 cores when measured", human_duration(s))
+                    format!(
+                        "{} on a busy 2-core machine when measured, ",
+                        human_duration(s)
+                    )
                 });
                 eprintln!(
-                    "handpose: training the {recipe} forest once, on {summary}{took}, {} thread(s) \
-                     here; cached as {}",
+                    "handpose: training the {recipe} forest on {summary} ({took}{} threads here), \
+                     to be cached as {}",
                     rayon::current_num_threads(),
                     path.display()
                 );
             }
             Event::Rendering { done, sequences } => {
                 if *done == 1 {
-                    self.replace_bar(self.styled(
-                        *sequences as u64,
-                        "rendering the training frames [{bar:40}] {pos}/{len} sequences, eta {eta}",
-                    ));
+                    self.replace_bar(|| {
+                        self.styled(
+                            *sequences as u64,
+                            "rendering the training frames [{bar:40}] {pos}/{len} sequences, \
+                             eta {eta}",
+                        )
+                    });
                 }
                 let bar = self.bar();
                 bar.set_position(*done as u64);
@@ -151,24 +169,25 @@ impl StderrReport {
                     bar.finish_and_clear();
                 }
             }
-            Event::Level(TrainProgress::LevelStarted(l)) => {
+            Event::Level(TrainProgress::LevelStarted(l)) => self.replace_bar(|| {
+                let (trees, depth) = *self.shape.lock().unwrap_or_else(|e| e.into_inner());
                 let bar = self.styled(
                     l.evaluations,
-                    "{prefix} [{bar:40}] {percent:>3}% {human_pos}/{human_len} evals, {per_sec}, \
+                    "{prefix} [{bar:40}] {percent:>3}% {human_pos}/{human_len} evaluations, \
                      eta {eta}",
                 );
                 bar.set_prefix(format!(
-                    "training tree {} level {:>2} ({} nodes)",
+                    "training tree {}/{trees} level {:>2}/{depth} ({} nodes)",
                     l.tree + 1,
-                    l.level,
+                    l.level + 1,
                     l.scored_nodes
                 ));
-                self.replace_bar(bar);
-            }
+                bar
+            }),
             Event::Level(TrainProgress::Evaluated(n)) => self.bar().inc(*n),
             Event::Level(_) => {}
             Event::Trained { path, seconds } => {
-                self.replace_bar(ProgressBar::hidden());
+                self.replace_bar(ProgressBar::hidden);
                 eprintln!(
                     "handpose: trained in {}; cached as {}",
                     human_duration(*seconds),
