@@ -145,14 +145,24 @@ impl ForestCache {
         report: &(dyn Fn(&Event) + Sync),
     ) -> Result<Cached> {
         let paths = self.paths(recipe);
-        let dir = self.forests();
-        std::fs::create_dir_all(&dir).map_err(Error::io(&dir))?;
-        let lock = File::options()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&paths.lock)
-            .map_err(Error::io(&paths.lock))?;
+        let lock = match open_lock(&self.forests(), &paths.lock) {
+            Ok(lock) => lock,
+            // A cache we may not write (one prepared read-only for others) can still be read;
+            // only training needs the lock.
+            Err(e) => {
+                if training != Training::Always
+                    && let Ok(Some((forest, record))) = read_entry(&paths)
+                {
+                    return Ok(Cached {
+                        forest,
+                        path: paths.forest,
+                        record,
+                        trained: false,
+                    });
+                }
+                return Err(e);
+            }
+        };
         match lock.try_lock() {
             Ok(()) => {}
             Err(TryLockError::WouldBlock) => {
@@ -301,6 +311,16 @@ impl ForestCache {
         }
         Ok(())
     }
+}
+
+fn open_lock(dir: &Path, lock: &Path) -> Result<File> {
+    std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
+    File::options()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(lock)
+        .map_err(Error::io(lock))
 }
 
 /// A recipe's name as a file name's part: letters, digits, `-` and `_` kept, the rest `_`.

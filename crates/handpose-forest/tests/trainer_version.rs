@@ -19,7 +19,7 @@ fn frame(i: u32) -> TrainingImage {
         for x in 0..W {
             let (qx, qy) = (u32::from(x + i >= W / 2), u32::from(y + i / 2 >= H / 2));
             let class = (qy * 2 + qx) as u8;
-            let hole = (x * 7 + y * 3 + i) % 23 == 0;
+            let hole = (x * 7 + y * 3 + i).is_multiple_of(23);
             depth.push(if hole {
                 0
             } else {

@@ -21,8 +21,8 @@ use std::sync::Arc;
 /// gets the default forest ([`DefaultForest`]): from the user's cache folder
 /// (`$HANDPOSE_CACHE`, else `$XDG_CACHE_HOME/handpose` or `~/.cache/handpose`), where the
 /// first use on a machine puts it by **training it from the synthetic generator, which takes
-/// minutes** (the README gives the figure measured on two cores), blocking `build` meanwhile
-/// and telling stderr what it does and how long it took. Every later `build` loads it in well
+/// minutes** (3 min 29 s measured on a busy 2-core machine, see the README), blocking `build`
+/// meanwhile and telling stderr what it does and how long it took. Every later `build` loads it in well
 /// under a second. To never train inside `build`, give a forest, or
 /// `.default_forest(DefaultForest::new().training(Training::Never))`
 /// ([`handpose_cache::Training::Never`]): a missing forest is then a typed error
