@@ -4,23 +4,10 @@
 //! is not cached is an error, never a training.
 
 use handpose::cache::{CACHE_ENV, ForestCache, Recipe, Training};
-use handpose::forest::ForestParams;
-use handpose::synth::dataset::SynthParams;
 use std::process::{Command, Output};
 
 fn tiny() -> Recipe {
-    Recipe::new(
-        "tiny",
-        SynthParams::icvl(3, 2, 3),
-        ForestParams {
-            trees: 1,
-            max_depth: 6,
-            candidate_offsets: 20,
-            thresholds: 8,
-            pixels_per_image: 100,
-            ..ForestParams::ci()
-        },
-    )
+    Recipe::tiny()
 }
 
 fn forests(cache: &ForestCache, args: &[&str]) -> Output {

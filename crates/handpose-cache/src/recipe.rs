@@ -110,6 +110,26 @@ impl Recipe {
         }
     }
 
+    /// Six ICVL-like frames and one tree of depth 6, trained in well under a second: for
+    /// tests of the cache and of what uses it, never for tracking.
+    pub fn tiny() -> Recipe {
+        let mut synth = SynthParams::icvl(3, 2, 3);
+        synth.pose = icvl_like_poses();
+        Recipe::new(
+            "tiny",
+            synth,
+            ForestParams {
+                trees: 1,
+                max_depth: 6,
+                candidate_offsets: 20,
+                thresholds: 8,
+                pixels_per_image: 100,
+                ..ForestParams::ci()
+            }
+            .with_seed(2),
+        )
+    }
+
     /// A recipe named `name` from synthetic parameters and forest parameters.
     pub fn new(name: impl Into<String>, synth: SynthParams, forest: ForestParams) -> Recipe {
         Recipe {

@@ -4,32 +4,14 @@
 //! at once train once, and the small recipe's forest is pinned to `TRAINING_SET_VERSION`.
 
 use handpose_cache::recipe::Versions;
-use handpose_cache::synthetic::icvl_like_poses;
 use handpose_cache::{
     DefaultForest, Error, Event, ForestCache, Recipe, Status, TRAINING_SET_VERSION, Training,
 };
 use handpose_depth::seed::hash_bytes;
-use handpose_forest::ForestParams;
-use handpose_synth::dataset::SynthParams;
 use std::sync::Mutex;
 
-/// Six frames and one shallow tree: trains in well under a second.
 fn tiny() -> Recipe {
-    let mut synth = SynthParams::icvl(3, 2, 3);
-    synth.pose = icvl_like_poses();
-    Recipe::new(
-        "tiny",
-        synth,
-        ForestParams {
-            trees: 1,
-            max_depth: 6,
-            candidate_offsets: 20,
-            thresholds: 8,
-            pixels_per_image: 100,
-            ..ForestParams::ci()
-        }
-        .with_seed(2),
-    )
+    Recipe::tiny()
 }
 
 /// The names of the events a get reports (the trainer's levels left out).

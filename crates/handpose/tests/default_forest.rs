@@ -3,25 +3,13 @@
 //! training off a missing forest is a typed error, never a panic or a training.
 
 use handpose::cache::{DefaultForest, Error as CacheError, Event, ForestCache, Recipe, Training};
-use handpose::forest::ForestParams;
 use handpose::synth::dataset::{FrameMaker, SynthParams, plan_sequence};
 use handpose::{Error, Pipeline};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 fn tiny() -> Recipe {
-    Recipe::new(
-        "tiny",
-        SynthParams::icvl(3, 2, 3),
-        ForestParams {
-            trees: 1,
-            max_depth: 6,
-            candidate_offsets: 20,
-            thresholds: 8,
-            pixels_per_image: 100,
-            ..ForestParams::ci()
-        },
-    )
+    Recipe::tiny()
 }
 
 /// The default forest from `cache` by the small recipe, counting the trainings it starts.
