@@ -1,5 +1,6 @@
 //! Where the real data is, looked up at run time, for the tests and the xtask's defaults; and
-//! the bad-input tests' shared check ([`bad_input::report`]).
+//! the bad-input tests' shared check ([`bad_input::report`]); the no-allocation tests' counting
+//! allocator ([`alloc_count`]).
 //!
 //! The real data sets (ICVL, NYU, BigHand, the SR305 recordings, Intel's hand model, an `.oni`
 //! recording; `SOURCES.md` in the data folder lists them) are not in the repository. They are
@@ -28,6 +29,7 @@
 //! }
 //! ```
 
+pub mod alloc_count;
 pub mod bad_input;
 mod locate;
 mod require;
