@@ -19,7 +19,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// The version of the poses file's line format (docs/formats.md, "The poses file"), written in
 /// every line: raised whenever a field is removed, renamed or changes its meaning or unit, so that
@@ -75,13 +75,19 @@ pub struct Args {
     /// Millimetres per depth unit for `dir:` PNG folders and `v4l2:` (e.g. 0.125 for the SR305).
     #[arg(long)]
     pub depth_unit: Option<f64>,
+    /// A live camera (`openni2`, `v4l2:`) that delivers no frame for this many seconds ends
+    /// the run with an error instead of hanging.
+    #[arg(long, default_value_t = 5.0)]
+    pub frame_timeout: f64,
 }
 
-/// Opens a source named as on the command line.
+/// Opens a source named as on the command line; a live camera is read through a
+/// [`Watchdog`] of `timeout`.
 pub fn open_source(
     spec: &str,
     camera: Option<Camera>,
     unit: Option<f64>,
+    timeout: Duration,
 ) -> Result<Box<dyn DepthSource>> {
     let unit = match unit {
         Some(u) => Some(DepthUnit::new(u)?),
@@ -91,8 +97,8 @@ pub fn open_source(
     };
     let (kind, arg) = spec.split_once(':').unwrap_or((spec, ""));
     Ok(match kind {
-        "openni2" | "oni" => open_openni(kind, arg)?,
-        "v4l2" => open_v4l2(arg, camera, unit)?,
+        "openni2" | "oni" => open_openni(kind, arg, timeout)?,
+        "v4l2" => open_v4l2(arg, camera, unit, timeout)?,
         "dir" => {
             let dir = Path::new(arg);
             if Recording::is_recording(dir) {
@@ -114,17 +120,26 @@ pub fn open_source(
 }
 
 #[cfg(feature = "openni2")]
-fn open_openni(kind: &str, arg: &str) -> Result<Box<dyn DepthSource>> {
+fn open_openni(kind: &str, arg: &str, timeout: Duration) -> Result<Box<dyn DepthSource>> {
     use handpose::depth::source::openni::OpenNiCamera;
+    let name = format!("{kind}:{arg}");
+    let arg = arg.to_string();
     Ok(match kind {
-        "openni2" if arg.is_empty() => Box::new(OpenNiCamera::open_default()?),
-        "openni2" => Box::new(OpenNiCamera::open_uri(arg)?),
-        _ => Box::new(OpenNiCamera::open_file(arg)?),
+        "openni2" if arg.is_empty() => Box::new(handpose::depth::Watchdog::open(
+            name,
+            timeout,
+            OpenNiCamera::open_default,
+        )?),
+        "openni2" => Box::new(handpose::depth::Watchdog::open(name, timeout, move || {
+            OpenNiCamera::open_uri(&arg)
+        })?),
+        // A file: nothing live to wait for.
+        _ => Box::new(OpenNiCamera::open_file(&arg)?),
     })
 }
 
 #[cfg(not(feature = "openni2"))]
-fn open_openni(kind: &str, _arg: &str) -> Result<Box<dyn DepthSource>> {
+fn open_openni(kind: &str, _arg: &str, _: Duration) -> Result<Box<dyn DepthSource>> {
     bail!(
         "source {kind}: this xtask was built without OpenNI2; install libopenni2-dev and run \
          `cargo xtask-cam track ...` (the same command with the openni2 feature)"
@@ -136,18 +151,32 @@ fn open_v4l2(
     path: &str,
     camera: Option<Camera>,
     unit: Option<DepthUnit>,
+    timeout: Duration,
 ) -> Result<Box<dyn DepthSource>> {
     use handpose::depth::source::v4l2::V4l2Camera;
     let k = camera.map_or(Intrinsics::SR305, Camera::intrinsics);
-    let mut cam = V4l2Camera::open(path, k)?;
-    if let Some(u) = unit {
-        cam = cam.with_unit(u);
-    }
-    Ok(Box::new(cam))
+    let path = path.to_string();
+    let name = format!("v4l2:{path}");
+    Ok(Box::new(handpose::depth::Watchdog::open(
+        name,
+        timeout,
+        move || {
+            let cam = V4l2Camera::open(&path, k)?;
+            Ok(match unit {
+                Some(u) => cam.with_unit(u),
+                None => cam,
+            })
+        },
+    )?))
 }
 
 #[cfg(not(feature = "v4l2"))]
-fn open_v4l2(path: &str, _: Option<Camera>, _: Option<DepthUnit>) -> Result<Box<dyn DepthSource>> {
+fn open_v4l2(
+    path: &str,
+    _: Option<Camera>,
+    _: Option<DepthUnit>,
+    _: Duration,
+) -> Result<Box<dyn DepthSource>> {
     bail!("source v4l2:{path}: this xtask was built without the v4l2 feature")
 }
 
@@ -159,7 +188,14 @@ pub fn run(args: Args) -> Result<()> {
             args.method.name()
         );
     }
-    let source = open_source(&args.source, args.camera, args.depth_unit)?;
+    if !(args.frame_timeout.is_finite() && args.frame_timeout > 0.0) {
+        bail!(
+            "--frame-timeout {}: expected seconds > 0",
+            args.frame_timeout
+        );
+    }
+    let timeout = Duration::from_secs_f64(args.frame_timeout);
+    let source = open_source(&args.source, args.camera, args.depth_unit, timeout)?;
     let mut builder = Pipeline::builder().method(args.method.into());
     if let Some(f) = &args.forest {
         builder = builder.forest_file(f);

@@ -91,6 +91,22 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// A live source delivered nothing within its timeout
+    /// ([`Watchdog`](crate::source::Watchdog)): a camera unplugged, or a driver that hangs.
+    #[error(
+        "{device}: no {what} within {} s (after {frames} frames): the source stopped delivering",
+        timeout.as_secs_f64()
+    )]
+    Stalled {
+        /// Which source (as the command line names it).
+        device: String,
+        /// What was awaited: "opening" or "frame".
+        what: &'static str,
+        /// How long was waited.
+        timeout: std::time::Duration,
+        /// Frames the source had delivered before it stopped.
+        frames: u64,
+    },
 }
 
 impl Error {

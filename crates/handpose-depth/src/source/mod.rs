@@ -1,5 +1,5 @@
 //! Where frames come from: file replay, the benchmarks' sequences, our own recordings and (behind
-//! features) cameras.
+//! features) cameras; [`Watchdog`] puts a live one under a timeout.
 //!
 //! A [`DepthSource`] is an iterator of `Result<DepthFrame>` that knows its camera. Sequences with
 //! ground truth ([`IcvlSequence`], [`NyuSequence`], [`MsraSequence`]) yield [`LabelledFrame`]s;
@@ -13,6 +13,7 @@ mod recording;
 mod sequences;
 #[cfg(feature = "v4l2")]
 pub mod v4l2;
+mod watchdog;
 
 pub use files::{FrameFiles, FrameFormat};
 pub use oni_file::OniFile;
@@ -20,6 +21,7 @@ pub use recording::{
     Manifest, ManifestFrame, RECORDING_FORMAT, RECORDING_VERSION, Recorder, Recording,
 };
 pub use sequences::{ICVL_NO_READING, IcvlSequence, MsraSequence, NyuSequence};
+pub use watchdog::Watchdog;
 
 use crate::{DepthFrame, Error, Intrinsics, LabelImage, Result};
 use nalgebra::Point3;

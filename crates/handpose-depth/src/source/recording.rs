@@ -5,12 +5,24 @@
 //!                      "intrinsics": {fx, fy, cx, cy, y_axis},
 //!                      "frames": [{"file": "frames/000000.png", "index": 0, "timestamp_us": 0}, ...]}
 //! DIR/frames/000000.png ...
+//! DIR/frames.jsonl    while recording: one line a frame, {"file", "index", "timestamp_us"}
 //! ```
+//!
+//! A process can die at any instruction (SIGKILL, a power cut aside), so the recorder never
+//! relies on running at the end: `manifest.json` is written when the recording starts (no
+//! frames yet) and again after its first frame (the size), and each frame's line is appended to
+//! `frames.jsonl` after its PNG is complete. [`Recorder::finish`] writes the full manifest and
+//! removes the journal; a folder that still has one was not finished, and [`Recording::open`]
+//! replays the frames the journal lists. A line the kill cut short (no line end) is the frame
+//! that was being written and is left out; a whole line that does not parse is an error naming
+//! the journal's line. Frames written before a kill are in the page cache, which outlives the
+//! process, so no `fsync` is needed for that case.
 
 use super::{DepthSource, SizeCheck};
 use crate::io;
 use crate::{DepthFrame, Error, Intrinsics, Result};
 use serde::{Deserialize, Serialize};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The `format` field of every manifest.
@@ -18,6 +30,7 @@ pub const RECORDING_FORMAT: &str = "handpose-recording";
 /// The manifest version this crate writes and reads.
 pub const RECORDING_VERSION: u32 = 1;
 const MANIFEST: &str = "manifest.json";
+const JOURNAL: &str = "frames.jsonl";
 
 /// A recording's `manifest.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -47,14 +60,16 @@ pub struct ManifestFrame {
     pub timestamp_us: u64,
 }
 
-/// Writes frames into a recording folder. The manifest is written by [`Recorder::finish`]
-/// (and, as a fallback, when the recorder is dropped), so an interrupted capture keeps the
-/// frames written so far.
+/// Writes frames into a recording folder. Every frame is in the folder's journal as soon as
+/// [`Recorder::write`] returns, so a capture killed at any point keeps the frames written so far
+/// (see the [module docs](self)); [`Recorder::finish`] (or, as a fallback, dropping the
+/// recorder) writes the whole manifest.
 #[derive(Debug)]
 pub struct Recorder {
     dir: PathBuf,
     manifest: Manifest,
     size: SizeCheck,
+    journal: std::fs::File,
     finished: bool,
 }
 
@@ -70,7 +85,10 @@ impl Recorder {
         }
         let frames = dir.join("frames");
         std::fs::create_dir_all(&frames).map_err(|e| Error::io(&frames, e))?;
-        Ok(Recorder {
+        let journal_path = dir.join(JOURNAL);
+        let journal =
+            std::fs::File::create(&journal_path).map_err(|e| Error::io(&journal_path, e))?;
+        let rec = Recorder {
             dir,
             manifest: Manifest {
                 format: RECORDING_FORMAT.into(),
@@ -81,8 +99,12 @@ impl Recorder {
                 frames: Vec::new(),
             },
             size: SizeCheck::default(),
+            journal,
             finished: false,
-        })
+        };
+        // The camera is known now; a kill before the first frame leaves an empty recording.
+        rec.write_manifest()?;
+        Ok(rec)
     }
 
     /// Appends a frame; errors if its size or intrinsics differ from the recording's.
@@ -107,13 +129,27 @@ impl Recorder {
             ));
         }
         io::write_depth_png(&path, frame)?;
-        self.manifest.width = frame.width();
-        self.manifest.height = frame.height();
-        self.manifest.frames.push(ManifestFrame {
+        let entry = ManifestFrame {
             file,
             index: frame.index,
             timestamp_us: frame.timestamp_us,
-        });
+        };
+        // The PNG is whole before its line exists; one `write` of a whole line, so a kill
+        // leaves whole lines and at most one cut-short last line.
+        let mut line = serde_json::to_string(&entry)
+            .map_err(|e| Error::format(&path, format!("cannot encode the journal line: {e}")))?;
+        line.push('\n');
+        if self.manifest.frames.is_empty() {
+            // Before the first line: a journal's frames always have the manifest's size.
+            self.manifest.width = frame.width();
+            self.manifest.height = frame.height();
+            self.write_manifest_header()?;
+        }
+        let journal = self.dir.join(JOURNAL);
+        self.journal
+            .write_all(line.as_bytes())
+            .map_err(|e| Error::io(&journal, e))?;
+        self.manifest.frames.push(entry);
         Ok(())
     }
 
@@ -127,9 +163,11 @@ impl Recorder {
         self.manifest.frames.is_empty()
     }
 
-    /// Writes the manifest; returns the recording's folder.
+    /// Writes the manifest and removes the journal; returns the recording's folder.
     pub fn finish(mut self) -> Result<PathBuf> {
         self.write_manifest()?;
+        let journal = self.dir.join(JOURNAL);
+        std::fs::remove_file(&journal).map_err(|e| Error::io(&journal, e))?;
         self.finished = true;
         Ok(self.dir.clone())
     }
@@ -150,10 +188,23 @@ impl Recorder {
         outcome.map(|()| n)
     }
 
+    /// The manifest with the size but no frame list (the journal has that): written once, so
+    /// that a recording's cost per frame does not grow with its length.
+    fn write_manifest_header(&self) -> Result<()> {
+        self.write_manifest_of(&Manifest {
+            frames: Vec::new(),
+            ..self.manifest.clone()
+        })
+    }
+
     fn write_manifest(&self) -> Result<()> {
+        self.write_manifest_of(&self.manifest)
+    }
+
+    fn write_manifest_of(&self, manifest: &Manifest) -> Result<()> {
         let path = self.dir.join(MANIFEST);
         let tmp = self.dir.join("manifest.json.tmp");
-        let text = serde_json::to_string_pretty(&self.manifest)
+        let text = serde_json::to_string_pretty(manifest)
             .map_err(|e| Error::format(&path, format!("cannot encode the manifest: {e}")))?;
         // Write then rename, so that a reader never sees half a manifest.
         std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
@@ -164,8 +215,11 @@ impl Recorder {
 impl Drop for Recorder {
     fn drop(&mut self) {
         if !self.finished {
-            // Best effort: an error here has nowhere to go, and the frames are on disk.
-            let _ = self.write_manifest();
+            // Best effort: an error here has nowhere to go, and the journal already lists the
+            // frames; with the manifest whole, the journal is no longer needed.
+            if self.write_manifest().is_ok() {
+                let _ = std::fs::remove_file(self.dir.join(JOURNAL));
+            }
         }
     }
 }
@@ -186,7 +240,8 @@ impl Recording {
         dir.join(MANIFEST).is_file() && !dir.join("Depth").is_dir()
     }
 
-    /// Reads `dir/manifest.json`.
+    /// Reads `dir/manifest.json`, and the frames of `dir/frames.jsonl` if the recording was not
+    /// finished (its recorder was killed).
     pub fn open(dir: impl AsRef<Path>) -> Result<Self> {
         let dir = dir.as_ref().to_path_buf();
         let path = dir.join(MANIFEST);
@@ -206,6 +261,10 @@ impl Recording {
             .intrinsics
             .check()
             .map_err(|e| Error::format(&path, format!("field \"intrinsics\": {e}")))?;
+        let mut manifest = manifest;
+        if let Some(frames) = read_journal(&dir.join(JOURNAL))? {
+            manifest.frames = frames;
+        }
         Ok(Recording {
             dir,
             manifest,
@@ -240,6 +299,48 @@ impl Recording {
         )?;
         Ok(frame.with_time(m.index, m.timestamp_us))
     }
+}
+
+/// The frames an unfinished recording's journal lists (`None` without a journal): its whole
+/// lines, in order.
+fn read_journal(path: &Path) -> Result<Option<Vec<ManifestFrame>>> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(Error::io(path, e)),
+    };
+    // What follows the last line end is the line the kill cut short.
+    let whole = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let text = std::str::from_utf8(&bytes[..whole]).map_err(|e| {
+        Error::format(
+            path,
+            format!(
+                "byte {}: not UTF-8 text: a journal holds JSON lines",
+                e.valid_up_to()
+            ),
+        )
+    })?;
+    text.lines()
+        .enumerate()
+        .map(|(i, line)| {
+            let frame: ManifestFrame = serde_json::from_str(line).map_err(|e| {
+                Error::parse(path, i + 1, format!("not a recording journal line: {e}"))
+            })?;
+            let expected = format!("frames/{i:06}.png");
+            if frame.file != expected {
+                return Err(Error::parse(
+                    path,
+                    i + 1,
+                    format!(
+                        "names {:?}: expected {expected:?} (frames in order)",
+                        frame.file
+                    ),
+                ));
+            }
+            Ok(frame)
+        })
+        .collect::<Result<Vec<_>>>()
+        .map(Some)
 }
 
 impl Iterator for Recording {
@@ -365,6 +466,56 @@ mod tests {
             rec.write(&DepthFrame::empty(4, 4, Intrinsics::ICVL))
                 .unwrap();
         }
+        assert_eq!(Recording::open(dir.path()).unwrap().len(), 1);
+    }
+
+    #[test]
+    fn a_recorder_that_never_finishes_leaves_every_written_frame() {
+        let dir = tmp();
+        let frames: Vec<DepthFrame> = (0..3u16)
+            .map(|i| {
+                DepthFrame::new(4, 3, vec![100 + i; 12], Intrinsics::ICVL)
+                    .unwrap()
+                    .with_time(u64::from(i) + 7, u64::from(i) * 33_333)
+            })
+            .collect();
+        {
+            let rec = Recorder::create(dir.path(), Intrinsics::ICVL).unwrap();
+            // Killed before the first frame: a recording of none.
+            std::mem::forget(rec);
+        }
+        assert_eq!(Recording::open(dir.path()).unwrap().len(), 0);
+        let dir = tmp();
+        let mut rec = Recorder::create(dir.path(), Intrinsics::ICVL).unwrap();
+        for f in &frames {
+            rec.write(f).unwrap();
+        }
+        // No `finish`, no `Drop`: what a SIGKILL leaves. The kill also cut the next frame's
+        // line short.
+        std::mem::forget(rec);
+        let journal = dir.path().join(JOURNAL);
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&journal)
+            .unwrap();
+        f.write_all(br#"{"file": "frames/0000"#).unwrap();
+        let back: Vec<DepthFrame> = Recording::open(dir.path())
+            .unwrap()
+            .map(Result::unwrap)
+            .collect();
+        assert_eq!(back, frames);
+
+        // A whole line that is not a frame is an error naming the journal's line.
+        f.write_all(b"\n").unwrap();
+        let e = Recording::open(dir.path()).unwrap_err();
+        assert!(matches!(e, Error::Parse { line: 4, .. }), "{e}");
+
+        // A finished recording has no journal left.
+        let dir = tmp();
+        let mut rec = Recorder::create(dir.path(), Intrinsics::ICVL).unwrap();
+        rec.write(&frames[0]).unwrap();
+        rec.finish().unwrap();
+        assert!(!dir.path().join(JOURNAL).exists());
         assert_eq!(Recording::open(dir.path()).unwrap().len(), 1);
     }
 
