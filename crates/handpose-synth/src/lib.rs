@@ -10,6 +10,8 @@
 //! - [`sampler`]: poses over the joint limits with couplings, and smooth 30 fps sequences.
 //! - [`dataset`]: planned sequences (hand shape, background, poses) and
 //!   [`write_dataset`](dataset::write_dataset) in the ICVL layout.
+//! - [`faults`]: sequences with a fault (the hand leaves, a second hand, a sudden turn, dropped
+//!   frames, depth holes) and their fault-free twins, for testing the tracker.
 //! - [`nearest`]: labelling real ICVL / NYU frames by the nearest bone centre.
 //! - [`vis`]: colour maps and contact sheets.
 //!
@@ -18,6 +20,7 @@
 
 pub mod dataset;
 mod error;
+pub mod faults;
 pub mod hand;
 pub mod nearest;
 pub mod plane;
