@@ -82,7 +82,7 @@ pub struct Args {
 }
 
 /// Opens a source named as on the command line; a live camera is read through a
-/// [`Watchdog`] of `timeout`.
+/// [`Watchdog`](handpose::depth::Watchdog) of `timeout`.
 pub fn open_source(
     spec: &str,
     camera: Option<Camera>,

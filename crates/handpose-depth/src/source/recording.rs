@@ -60,10 +60,11 @@ pub struct ManifestFrame {
     pub timestamp_us: u64,
 }
 
-/// Writes frames into a recording folder. Every frame is in the folder's journal as soon as
-/// [`Recorder::write`] returns, so a capture killed at any point keeps the frames written so far
-/// (see the [module docs](self)); [`Recorder::finish`] (or, as a fallback, dropping the
-/// recorder) writes the whole manifest.
+/// Writes frames into a recording folder. Every frame is in the folder's journal
+/// (`frames.jsonl`) as soon as [`Recorder::write`] returns, so a capture killed at any point,
+/// SIGKILL included, keeps the frames written so far and [`Recording::open`] replays them;
+/// [`Recorder::finish`] (or, as a fallback, dropping the recorder) writes the whole manifest
+/// and removes the journal.
 #[derive(Debug)]
 pub struct Recorder {
     dir: PathBuf,

@@ -11,7 +11,9 @@ use crate::{DepthFrame, Error, Intrinsics, Result};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, sync_channel};
 use std::time::Duration;
 
-/// A [`DepthSource`] read through a timeout (see the [module docs](self)).
+/// A [`DepthSource`] read through a timeout: opened and read on a thread of its own, each
+/// frame awaited at most the timeout, after which the stream ends with [`Error::Stalled`]. A
+/// driver call that never returns cannot be interrupted, so that thread is then left blocked.
 #[derive(Debug)]
 pub struct Watchdog {
     name: String,
