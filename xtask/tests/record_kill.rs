@@ -4,7 +4,6 @@
 
 use handpose::depth::io::write_depth_png;
 use handpose::depth::{DepthFrame, Recording};
-use handpose::forest::{Forest, ForestParams, TrainingSet};
 use handpose::synth::dataset::{FrameMaker, SceneParams, SynthParams, plan_sequence};
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
@@ -16,7 +15,7 @@ const FRAMES: usize = 600;
 /// Frames rendered (and repeated) to make them.
 const RENDERED: usize = 40;
 
-/// Writes the source folder of PNG frames and a small forest; returns the frames.
+/// Writes the source folder of PNG frames and a forest; returns the frames.
 fn source_and_forest(dir: &Path) -> Vec<DepthFrame> {
     let mut p = SynthParams::icvl(5, 1, RENDERED);
     p.scene = SceneParams::empty();
@@ -24,21 +23,8 @@ fn source_and_forest(dir: &Path) -> Vec<DepthFrame> {
     let plan = plan_sequence(&config, 0).unwrap();
     let mut maker = FrameMaker::new(&config, &plan.model).unwrap();
     let rendered: Vec<_> = (0..RENDERED).map(|f| maker.make(&plan, 0, f)).collect();
-    let params = ForestParams {
-        trees: 1,
-        max_depth: 8,
-        candidate_offsets: 20,
-        thresholds: 4,
-        pixels_per_image: 50,
-        ..ForestParams::ci()
-    }
-    .check()
-    .unwrap();
-    let mut set = TrainingSet::new(&params);
-    for f in rendered.iter().step_by(4) {
-        set.push(&f.depth, &f.labels).unwrap();
-    }
-    let (forest, _) = Forest::train_set(&set, &|_| {}).unwrap();
+    // Its labels do not matter: the run is killed, not scored.
+    let forest = handpose_experiment::tiny_forest().unwrap();
     forest.save(dir.join("tiny.forest")).unwrap();
     let src = dir.join("src");
     std::fs::create_dir_all(&src).unwrap();

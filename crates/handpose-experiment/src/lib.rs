@@ -32,7 +32,7 @@ pub use perturb::{Convergence, PerturbSpec};
 pub use run::{MethodRun, RunStats, TestFrame, TrackerSetup, run_method};
 pub use spec::{ExperimentSpec, icvl_like_poses};
 pub use synthetic::{
-    synthetic_sequence, synthetic_sequences, synthetic_training_set, synthetic_truth,
+    synthetic_sequence, synthetic_sequences, synthetic_training_set, synthetic_truth, tiny_forest,
     train_synthetic_forest,
 };
 

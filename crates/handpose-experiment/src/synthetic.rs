@@ -29,6 +29,25 @@ pub fn train_synthetic_forest(
     Ok(forest)
 }
 
+/// A forest of one shallow tree trained on two frames in a moment: for runs whose labels come
+/// from the frames (oracle runs, where a `TrackerSetup` needs a forest all the same) or whose
+/// labels do not matter (a run timed or killed, not scored).
+pub fn tiny_forest() -> Result<Forest> {
+    let tiny = handpose_forest::ForestParams {
+        trees: 1,
+        max_depth: 4,
+        candidate_offsets: 8,
+        thresholds: 4,
+        pixels_per_image: 20,
+        ..handpose_forest::ForestParams::ci()
+    };
+    train_synthetic_forest(
+        &tiny.check()?,
+        &handpose_synth::dataset::SynthParams::icvl(5, 1, 2).check()?,
+        &|_| {},
+    )
+}
+
 /// The name a synthetic dataset gives frame `frame` of sequence `sequence` in its joint files.
 pub fn synthetic_frame_name(sequence: usize, frame: usize) -> String {
     format!("synth_{sequence:03}/image_{frame:04}.png")

@@ -4,29 +4,14 @@
 use handpose_depth::Dataset;
 use handpose_experiment::{
     PerturbSpec, TrackerSetup, run_method, synthetic_sequence, synthetic_truth,
-    train_synthetic_forest,
 };
-use handpose_forest::ForestParams;
 use handpose_synth::dataset::SynthParams;
 use handpose_track::Method;
 
 #[test]
 fn perturbed_starts_are_replayed_exactly_and_counted() {
     // The forest is never asked (oracle labels); the setup needs one all the same.
-    let tiny = ForestParams {
-        trees: 1,
-        max_depth: 4,
-        candidate_offsets: 8,
-        thresholds: 4,
-        pixels_per_image: 20,
-        ..ForestParams::ci()
-    };
-    let forest = train_synthetic_forest(
-        &tiny.check().unwrap(),
-        &SynthParams::icvl(5, 1, 2).check().unwrap(),
-        &|_| {},
-    )
-    .unwrap();
+    let forest = handpose_experiment::tiny_forest().unwrap();
     let config = SynthParams::icvl(4242, 1, 36).check().unwrap();
     let sequences = vec![synthetic_sequence(&config, 0).unwrap()];
     let k = config.params().intrinsics;
