@@ -6,6 +6,7 @@ mod bench;
 mod cli;
 mod demo;
 mod eval;
+mod faults;
 mod forests;
 mod inspect;
 mod label;
@@ -52,6 +53,8 @@ enum Command {
     Score(score::Args),
     /// Run the tracker over a labelled sequence, score it, and write a report.
     Eval(eval::Args),
+    /// The tracker under faults: frames to re-acquire and the error after recovery.
+    Faults(faults::Args),
     /// Write a synthetic labelled dataset in the ICVL layout.
     Synth(synth::Args),
     /// Write a contact sheet of rendered depth and label images.
@@ -72,6 +75,7 @@ fn main() -> std::process::ExitCode {
         Command::Label(a) => label::run(a),
         Command::Score(a) => score::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Faults(a) => faults::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Sheet(a) => sheet::run(a),
     };

@@ -7,6 +7,7 @@
 //! - [`run`]: the run-and-score loop ([`run_method`]) and its accounting ([`RunStats`]).
 //! - [`fit_figures`]: the fit alone: errors on seen and hidden bones, time quantiles.
 //! - [`perturb`]: frames to converge from a perturbed start.
+//! - [`faults`]: the tracker on sequences with a fault, against their fault-free twins.
 //! - [`confusion`]: per-pixel accuracy of forest labels, per bone and between parts.
 //! - [`published`]: the published ICVL results and where ICVL's test sequences sit in them.
 //! - [`open_palm`]: whether a hand held open is fitted open (issue 12's real SR305 check).
@@ -14,6 +15,7 @@
 
 pub mod confusion;
 mod error;
+pub mod faults;
 pub mod fit_figures;
 pub mod icvl_layout;
 pub mod masking;

@@ -158,7 +158,11 @@ impl Convergence {
 
 /// Mean distance (mm) of a hand's joints from the truth, as the scoring measures it: the
 /// `(u, v, d)` joints back-projected with `intrinsics`.
-fn frame_error(hand: &TrackedHand, truth: &[Point3<f32>], intrinsics: &Intrinsics) -> f64 {
+pub(crate) fn frame_error(
+    hand: &TrackedHand,
+    truth: &[Point3<f32>],
+    intrinsics: &Intrinsics,
+) -> f64 {
     let n = truth.len().min(hand.joints_uvd.len()).max(1);
     hand.joints_uvd
         .iter()
