@@ -10,6 +10,7 @@ mod faults;
 mod forests;
 mod inspect;
 mod label;
+mod longrun;
 mod nnlabel;
 mod open_palm;
 mod score;
@@ -55,6 +56,8 @@ enum Command {
     Eval(eval::Args),
     /// The tracker under faults: frames to re-acquire and the error after recovery.
     Faults(faults::Args),
+    /// The tracker on a long looped sequence with its resident memory sampled.
+    Longrun(longrun::Args),
     /// Write a synthetic labelled dataset in the ICVL layout.
     Synth(synth::Args),
     /// Write a contact sheet of rendered depth and label images.
@@ -76,6 +79,7 @@ fn main() -> std::process::ExitCode {
         Command::Score(a) => score::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Faults(a) => faults::run(a),
+        Command::Longrun(a) => longrun::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Sheet(a) => sheet::run(a),
     };
