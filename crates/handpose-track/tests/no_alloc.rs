@@ -46,11 +46,13 @@ fn sequence_and_forest(frames: usize) -> (Vec<DepthFrame>, Forest) {
 /// shape in `handpose_fit::refine::placement::Placement::place`, which `Refiner::initialise`
 /// runs for `Refiner::track`'s recovery).
 ///
-/// The combined and model-only fits are not held to this: their rigid-body fit allocates some
-/// 5 000 to 7 000 times a frame (measured on this sequence), nearly all inside parry3d 0.31's
-/// GJK / EPA (`closest_points` pushes onto fresh `Vec`s) under `HandWorld::project`
-/// (`crates/handpose-fit/src/world.rs`, `shapes[i].project_point`), which the point binding
-/// (`fit/bind.rs`) calls for every point and body; a few more in rapier's `PhysicsPipeline::step`.
+/// The combined and model-only fits are not held to this: their rigid-body fit allocates
+/// thousands of times a frame (measured on this sequence, warm, recovery on: a median of 18 000
+/// a frame combined, 4 800 to 34 600 from the 10th to the 90th percentile; 3 700 model-only,
+/// 2 500 to 12 000), nearly all inside parry3d 0.31's GJK / EPA (`closest_points` pushes onto
+/// fresh `Vec`s) under `HandWorld::project` (`crates/handpose-fit/src/world.rs`,
+/// `shapes[i].project_point`), which the point binding (`fit/bind.rs`) calls for every point
+/// and body; a few more in rapier's `PhysicsPipeline::step`.
 fn hot_loop_params() -> TrackerParams {
     let mut p = TrackerParams::default().with_method(Method::Refined);
     p.refine.recover_rms_mm = 1e4;
