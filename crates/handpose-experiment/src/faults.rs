@@ -11,7 +11,7 @@ use handpose_synth::dataset::SynthParams;
 use handpose_synth::dataset::ValidSynthParams;
 use handpose_synth::faults::Fault;
 use handpose_synth::faults::{FaultSpec, FaultySequence};
-use handpose_track::{Method, Status};
+use handpose_track::{Method, Status, TrackerParams};
 
 /// What one faulty sequence did to the tracker.
 #[derive(Clone, Debug, PartialEq)]
@@ -51,11 +51,24 @@ fn xyz(
     uvd.iter().map(|p| k.uvd_to_xyz(p)).collect()
 }
 
-/// The first faulty frame of [`standard_faults`]: after the refined fit's size search (two
-/// rounds of 20 frames) and ten frames of settled tracking.
-pub const FAULT_AT: usize = 50;
+/// The first faulty frame of [`standard_faults`]: the faults meet a settled tracker, after the
+/// refined fit's searches of a new hand (its size, two rounds of 20 frames, then its digits'
+/// lengths, two rounds of 10; [`searches_frames`]) and ten frames more.
+pub const FAULT_AT: usize = 70;
 /// Frames of each faulty sequence of [`standard_faults`]: 30 after the fault.
-pub const FAULT_FRAMES: usize = 80;
+pub const FAULT_FRAMES: usize = 100;
+
+/// Frames the refined fit of `params` spends searching a new hand's size and digit lengths
+/// before it tracks with one model.
+pub fn searches_frames(params: &TrackerParams) -> usize {
+    let size_rounds = if params.size_fine_step > 0.0 { 2 } else { 1 };
+    let size = if params.estimate_scale {
+        size_rounds * params.size_search_frames
+    } else {
+        0
+    };
+    size + params.digit_search_frames * params.digit_steps.len()
+}
 
 /// The faults issue 16 names, each at [`FAULT_AT`] in a sequence of [`FAULT_FRAMES`]: the hand
 /// out of view for 10 frames (a third of a second); a second hand 150 mm nearer and 120 mm to
@@ -155,4 +168,31 @@ pub fn run_fault(
         errors_mm: errors,
         statuses,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_faults_meet_a_tracker_done_searching() {
+        let searching = searches_frames(&TrackerParams::default());
+        assert!(FAULT_AT >= searching + 10, "{FAULT_AT} < {searching} + 10");
+    }
+
+    #[test]
+    fn searches_count_each_round() {
+        let mut p = TrackerParams {
+            size_search_frames: 20,
+            size_fine_step: 0.04,
+            digit_search_frames: 10,
+            digit_steps: vec![0.06, 0.03],
+            ..TrackerParams::default()
+        };
+        assert_eq!(searches_frames(&p), 2 * 20 + 2 * 10);
+        p.size_fine_step = 0.0;
+        assert_eq!(searches_frames(&p), 20 + 2 * 10);
+        p.estimate_scale = false;
+        assert_eq!(searches_frames(&p), 2 * 10);
+    }
 }

@@ -40,8 +40,9 @@ fn outcome(pick: fn(&Fault) -> bool) -> FaultOutcome {
     o
 }
 
-/// After recovery, as good as the twin that never met the fault (measured within 0.2 mm of it
-/// on this sequence, within 0.4 mm on average over the doc's 10), with a margin.
+/// After recovery, as good as the twin that never met the fault (measured on this sequence:
+/// from 0.24 mm better to the same; on average over the doc's 10, from 0.92 to 0.01 mm
+/// better), with a margin.
 fn as_good_as_the_twin(o: &FaultOutcome) {
     assert!(
         o.error_after_mm <= 1.2 * o.twin_after_mm + 1.0,
@@ -61,7 +62,8 @@ fn no_hand_while_the_hand_is_away_and_back_within_5_frames_of_its_return() {
     assert_eq!(o.absent_but_found, 0, "{:?}", o.statuses);
     let away = &o.statuses[at..at + frames];
     assert!(away.iter().all(|&s| s == Status::NoHand), "{away:?}");
-    // Measured: 1 (the return frame itself) in each of the doc's 10 sequences.
+    // The bound. Measured: 1 (the return frame itself) here; over the doc's 10
+    // sequences a median of 1, but one takes 17.
     let back = o.frames_to_reacquire;
     assert!(back.is_some_and(|b| b <= 5), "{back:?}");
     as_good_as_the_twin(&o);
@@ -70,8 +72,7 @@ fn no_hand_while_the_hand_is_away_and_back_within_5_frames_of_its_return() {
 #[test]
 fn back_within_5_frames_of_a_sudden_turn() {
     let o = outcome(|f| matches!(f, Fault::Turn { .. }));
-    // Measured: 1 frame here; the doc's 10 sequences have a median of 1 and one of 25, so this
-    // sequence is one the fit follows at once.
+    // Measured: 1 frame here and in each of the doc's 10 sequences.
     let back = o.frames_to_reacquire;
     assert!(back.is_some_and(|b| b <= 5), "{back:?}");
     as_good_as_the_twin(&o);
@@ -80,24 +81,22 @@ fn back_within_5_frames_of_a_sudden_turn() {
 #[test]
 fn back_within_5_frames_of_dropped_frames() {
     let o = outcome(|f| matches!(f, Fault::Dropped { .. }));
-    // Measured: 2 frames here, at most 2 over the doc's 10 sequences.
+    // Measured: 1 frame here, at most 5 over the doc's 10 sequences.
     let back = o.frames_to_reacquire;
     assert!(back.is_some_and(|b| b <= 5), "{back:?}");
     as_good_as_the_twin(&o);
 }
 
 #[test]
-fn back_within_12_frames_of_the_end_of_depth_holes() {
+fn back_within_6_frames_of_the_end_of_depth_holes() {
     let o = outcome(|f| matches!(f, Fault::Holes { .. }));
-    // Ten frames with holes over half the hand: the track is poor through them (46 mm mean
-    // error over the doc's 10 sequences, "no hand" on 18 of their 100 frames), not held here.
+    // Ten frames with holes over half the hand: the track is poor through them (56 mm mean
+    // error over the doc's 10 sequences, "no hand" on 14 of their 100 frames), not held here.
     assert_eq!(o.during, 10);
-    // Counted from the first frame without holes; measured: 1 here, at most 2 over the doc's
-    // 10, before the digit search; with it 9 here (its rounds run over frames 40-60, through
-    // the holes, so the lengths differ from the twin's for a while: 1.75 mm after against the
-    // twin's 2.00). Bound: 12.
+    // Counted from the first frame without holes; measured: 3 here; over the doc's 10 a median
+    // of 1, at most 17.
     let back = o.frames_to_reacquire;
-    assert!(back.is_some_and(|b| b <= 12), "{back:?}");
+    assert!(back.is_some_and(|b| b <= 6), "{back:?}");
     as_good_as_the_twin(&o);
 }
 
