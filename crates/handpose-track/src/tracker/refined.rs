@@ -92,6 +92,9 @@ impl Tracker {
             };
             (r, status)
         } else {
+            // A hand found again: a digit search under way tracked the hand that was lost,
+            // and would speak for the tracker from there; it starts again from the new start.
+            self.digit_search = None;
             let Some(r) = self.refiner.initialise(&obs) else {
                 return self.no_hand(None, Duration::ZERO);
             };
