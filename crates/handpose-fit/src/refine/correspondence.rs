@@ -26,7 +26,15 @@ pub fn correspond(
 ) -> Option<(usize, Match)> {
     let mut m = planes.closest(label, &poses[label], x, &x.coords)?;
     let mut b = label;
+    // A bone whose bounding sphere, or box, lies `bound` or farther cannot be nearer than
+    // `bound`: most competitors are ruled out so, before their planes are measured.
+    let beyond = |c: usize, bound: f32| {
+        let (centre, radius) = &spheres[c];
+        let reach = bound + radius;
+        (x - centre).norm_squared() >= reach * reach || planes.lower_bound(c, &poses[c], x) >= bound
+    };
     if let Some(alt) = alternative
+        && !beyond(alt, m.distance.abs())
         && let Some(m2) = planes.closest_within(alt, &poses[alt], x, &x.coords, m.distance.abs())
         && m2.distance.abs() < m.distance.abs()
     {
@@ -37,15 +45,11 @@ pub fn correspond(
         return Some((b, m));
     };
     let mut best = m.distance.abs() - margin;
-    for (c, (pose, (centre, radius))) in poses.iter().zip(spheres).enumerate() {
-        if c == label || c == b || best <= 0.0 {
+    for (c, pose) in poses.iter().enumerate() {
+        if c == label || c == b || best <= 0.0 || beyond(c, best) {
             continue;
         }
-        let reach = best + radius;
-        if (x - centre).norm_squared() >= reach * reach || planes.lower_bound(c, pose, x) >= best {
-            continue;
-        }
-        if let Some(m2) = planes.closest_within(c, &poses[c], x, &x.coords, best)
+        if let Some(m2) = planes.closest_within(c, pose, x, &x.coords, best)
             && m2.distance.abs() < best
         {
             best = m2.distance.abs();

@@ -38,7 +38,16 @@ struct BonePlanes {
     /// Faces whose points are not the model's to explain: the forearm's cut end, where the
     /// segmentation's sphere, not the arm, ends the cloud.
     ignored: Vec<bool>,
+    /// The hull's corners, components apart and padded to whole [`LANES`] with copies of the
+    /// first, for [`is_nearest`]'s test against every corner at once.
+    vx: Vec<f32>,
+    vy: Vec<f32>,
+    vz: Vec<f32>,
 }
+
+/// Corners tested at a time by [`is_nearest`]: the width of the vector registers every
+/// x86-64 has, so that the compiler's vector code needs no wider ones.
+const LANES: usize = 4;
 
 /// One edge of a face, from corner `a` along `d` to the next corner, with what the nearest
 /// point search needs of it precomputed.
@@ -132,7 +141,15 @@ impl HullPlanes {
                     .iter()
                     .map(|n| b == Bone::Forearm.index() && n.z < -0.9)
                     .collect();
+                let corner = |k: usize| {
+                    let mut v: Vec<f32> = shape.hull.iter().map(|p| p[k]).collect();
+                    v.resize(shape.hull.len().div_ceil(LANES) * LANES, v[0]);
+                    v
+                };
                 BonePlanes {
+                    vx: corner(0),
+                    vy: corner(1),
+                    vz: corner(2),
                     nx: normals.iter().map(|n| n.x).collect(),
                     ny: normals.iter().map(|n| n.y).collect(),
                     nz: normals.iter().map(|n| n.z).collect(),
@@ -305,7 +322,10 @@ impl HullPlanes {
         let n = &planes.normals[top];
         let (q, inside) = closest_on_polygon(&planes.polygons[top], &(local - n * s_top));
         let mut best = ((local - q).norm_squared(), q, top);
-        if !inside {
+        // The top face's nearest point is usually the hull's too (on an edge or corner the
+        // top face shares): one test against the corners says so, for a fraction of the
+        // cost of measuring every other face the point lies in front of.
+        if !inside && !is_nearest(planes, local, &q) {
             for (f, (n, &s)) in planes.normals.iter().zip(signed).enumerate() {
                 if s <= 0.0 || f == top || s * s >= best.0 || s * s >= bound2 {
                     continue;
@@ -353,6 +373,28 @@ impl HullPlanes {
     }
 }
 
+/// Whether `q`, a point of the hull of `planes`, is the hull's nearest to `x` (all bone
+/// frame): the hull is convex and spanned by its corners, so `q` is nearest exactly when no
+/// corner `v` lies ahead of it towards `x`, `(x − q)·(v − q) ≤ 0`. The tolerance admits only
+/// points within about a micrometre of the nearest.
+fn is_nearest(planes: &BonePlanes, x: &Point3<f32>, q: &Point3<f32>) -> bool {
+    let d = x - q;
+    let tolerance = 1e-3 * d.norm();
+    let mut ahead = [f32::NEG_INFINITY; LANES];
+    for ((vx, vy), vz) in planes
+        .vx
+        .chunks_exact(LANES)
+        .zip(planes.vy.chunks_exact(LANES))
+        .zip(planes.vz.chunks_exact(LANES))
+    {
+        for k in 0..LANES {
+            let along = d.x * (vx[k] - q.x) + d.y * (vy[k] - q.y) + d.z * (vz[k] - q.z);
+            ahead[k] = ahead[k].max(along);
+        }
+    }
+    ahead.into_iter().fold(f32::NEG_INFINITY, f32::max) <= tolerance
+}
+
 /// The point of the convex polygon with `edges` nearest to `y`, a point in its plane, and
 /// whether `y` itself lies inside. Outside, the nearest point lies on an edge whose line has
 /// `y` on its outer side, so only those edges are measured.
@@ -379,6 +421,73 @@ fn closest_on_polygon(edges: &[Edge], y: &Point3<f32>) -> (Point3<f32>, bool) {
 mod tests {
     use super::*;
     use handpose_model::HandModel;
+
+    /// The corner test's shortcut changes no match: around every bone, at random, the
+    /// outside points' nearest surface points are those of measuring every face the point
+    /// lies in front of (the search before the shortcut), to a micrometre.
+    #[test]
+    fn the_corner_test_keeps_the_exact_nearest_point() {
+        let model = HandModel::mean();
+        let planes = HullPlanes::new(&model);
+        let pose = Frame::identity();
+        // A fixed linear congruential sequence: the same points on every run.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut shortcut_taken = 0;
+        for (b, bone) in planes.bones.iter().enumerate() {
+            let (lo, hi) = planes.boxes[b];
+            for _ in 0..2000 {
+                let t = Vector3::new(uniform(), uniform(), uniform());
+                let local =
+                    Point3::from(lo + (hi - lo).component_mul(&(t * 1.6)) - (hi - lo) * 0.3);
+                let signed: Vec<f32> = bone
+                    .normals
+                    .iter()
+                    .zip(&bone.offsets)
+                    .map(|(n, d)| n.dot(&local.coords) - d)
+                    .collect();
+                if signed.iter().all(|&s| s <= 0.0) {
+                    continue;
+                }
+                let exhaustive = bone
+                    .normals
+                    .iter()
+                    .zip(&signed)
+                    .zip(&bone.polygons)
+                    .filter(|((_, s), _)| **s > 0.0)
+                    .map(|((n, &s), poly)| {
+                        let (q, _) = closest_on_polygon(poly, &(local - n * s));
+                        (local - q).norm()
+                    })
+                    .fold(f32::INFINITY, f32::min);
+                let Some(m) = planes.closest(b, &pose, &local, &Vector3::z()) else {
+                    continue;
+                };
+                assert!(
+                    (m.distance - exhaustive).abs() < 1e-3,
+                    "bone {b} at {local}: {} against {exhaustive}",
+                    m.distance
+                );
+                let top = signed.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                let f = signed.iter().position(|&s| s == top).unwrap();
+                let (q, inside) =
+                    closest_on_polygon(&bone.polygons[f], &(local - bone.normals[f] * top));
+                if !inside && is_nearest(bone, &local, &q) {
+                    shortcut_taken += 1;
+                }
+            }
+        }
+        // The test means something only if the shortcut was taken often.
+        assert!(
+            shortcut_taken > 1000,
+            "the shortcut was taken {shortcut_taken} times"
+        );
+    }
 
     /// Outside points match the exact closest point of the hull (checked against a dense
     /// search over the hull's surface triangles' vertices and edges is overkill: against
