@@ -8,6 +8,7 @@ mod demo;
 mod eval;
 mod faults;
 mod forests;
+mod fuzz;
 mod inspect;
 mod label;
 mod longrun;
@@ -40,6 +41,8 @@ enum Command {
     Nnlabel(nnlabel::Args),
     /// List the cached forests (what each was trained on); train, print or prune them.
     Forests(forests::Args),
+    /// Fuzz the parsers under AFL++: seeds, build, run, stats, cmin (docs/reliability.md).
+    Fuzz(fuzz::Args),
     /// Print a frame's size, valid pixels, depth range and intrinsics.
     Inspect(inspect::Args),
     /// Issue 12's real open-palm check: fitted digits inside the hand mask, and straight.
@@ -70,6 +73,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench(a) => bench::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Forests(a) => forests::run(a),
+        Command::Fuzz(a) => fuzz::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Nnlabel(a) => nnlabel::run(a),
         Command::OpenPalm(a) => open_palm::run(a),

@@ -19,5 +19,5 @@ pub use intrinsics::{Intrinsics, YAxis};
 pub use labels::JointFrame;
 pub use source::{
     DepthOnly, DepthSource, FrameFiles, FrameFormat, IcvlSequence, LabelledFrame, LabelledSource,
-    MsraSequence, NyuSequence, OniFile, Recorder, Recording, Watchdog,
+    MsraSequence, NyuSequence, OniDepthStream, OniFile, Recorder, Recording, Watchdog,
 };

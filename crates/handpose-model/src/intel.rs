@@ -57,9 +57,8 @@ fn read_text(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
 }
 
-fn parse(path: &Path) -> Result<IntelFile> {
-    let text = read_text(path)?;
-    serde_json::from_str(&text).map_err(|e| {
+fn parse(text: &str, path: &Path) -> Result<IntelFile> {
+    serde_json::from_str(text).map_err(|e| {
         Error::format(
             path,
             format!("line {}: not an Intel model_hand.json: {e}", e.line()),
@@ -77,7 +76,13 @@ impl HandModel {
     /// wrist sides are ±17.5 % of the palm hull's breadth from the wrist joint.
     pub fn from_intel_json(path: impl AsRef<Path>) -> Result<HandModel> {
         let path = path.as_ref();
-        let file = parse(path)?;
+        HandModel::from_intel_json_text(&read_text(path)?, path)
+    }
+
+    /// A model from the text of an Intel `model_hand.json`, as [`HandModel::from_intel_json`]
+    /// reads a file; `path` only names the source in errors.
+    pub fn from_intel_json_text(text: &str, path: &Path) -> Result<HandModel> {
+        let file = parse(text, path)?;
         let hulls: Vec<Vec<Point3<f32>>> = file
             .controlcages
             .iter()
@@ -187,7 +192,17 @@ fn from_com_frames(model: &HandModel, com: [Isometry3<f32>; 17]) -> [Isometry3<f
 /// `model`'s bone frames (`model` is the one loaded from the same file).
 pub fn intel_json_pose(path: impl AsRef<Path>, model: &HandModel) -> Result<[Isometry3<f32>; 17]> {
     let path = path.as_ref();
-    let file = parse(path)?;
+    intel_json_pose_from_text(&read_text(path)?, path, model)
+}
+
+/// The 17 bone poses of the text of an Intel `model_hand.json`, as [`intel_json_pose`] reads a
+/// file; `path` only names the source in errors.
+pub fn intel_json_pose_from_text(
+    text: &str,
+    path: &Path,
+    model: &HandModel,
+) -> Result<[Isometry3<f32>; 17]> {
+    let file = parse(text, path)?;
     if file.pose.len() != Bone::COUNT {
         return Err(Error::format(
             path,
@@ -216,7 +231,16 @@ pub fn read_intel_pose_file(
     model: &HandModel,
 ) -> Result<Vec<[Isometry3<f32>; 17]>> {
     let path = path.as_ref();
-    let text = read_text(path)?;
+    parse_intel_pose_text(&read_text(path)?, path, model)
+}
+
+/// Parses the text of an Intel `.pose` sequence, as [`read_intel_pose_file`] reads a file;
+/// `path` only names the source in errors.
+pub fn parse_intel_pose_text(
+    text: &str,
+    path: &Path,
+    model: &HandModel,
+) -> Result<Vec<[Isometry3<f32>; 17]>> {
     let mut frames = Vec::new();
     for (n, line) in text.lines().enumerate() {
         if line.trim().is_empty() {

@@ -29,7 +29,9 @@ pub use anthropometry::{HandDimensions, METACARPAL_LENGTHS, SEGMENT_LENGTHS};
 pub use bone::{Bone, Finger, Joint};
 pub use error::{Error, Result};
 pub use hull::{HullFace, MAX_HULL_VERTICES};
-pub use intel::{intel_json_pose, read_intel_pose_file};
+pub use intel::{
+    intel_json_pose, intel_json_pose_from_text, parse_intel_pose_text, read_intel_pose_file,
+};
 pub use io::ModelFile;
 pub use landmarks::{
     ICVL_LANDMARKS, ICVL_NAMES, Landmark, MSRA_LANDMARKS, MSRA_NAMES, NYU_LANDMARKS, NYU_NAMES,

@@ -7,6 +7,7 @@ use exr::prelude::{
     AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image, Layer, LayerAttributes,
     ReadChannels, ReadLayers, SmallVec, Text, WritableImage,
 };
+use std::io::Cursor;
 use std::path::Path;
 
 /// The header attribute (on the layer or the image) that states the unit of the depth channel:
@@ -73,12 +74,22 @@ fn read_exr(
     intrinsics: &Intrinsics,
     fallback: Option<DepthUnit>,
 ) -> Result<DepthFrame> {
-    if let Err(e) = std::fs::metadata(path) {
-        return Err(Error::io(path, e));
-    }
+    let bytes = super::png::read_file(path)?;
+    depth_exr_from_bytes(&bytes, path, intrinsics, fallback)
+}
+
+/// Decodes the bytes of an OpenEXR depth file, as [`read_depth_exr`] (`fallback` = `None`) or
+/// [`read_depth_exr_with`] read a file; `path` only names the source in errors.
+pub fn depth_exr_from_bytes(
+    bytes: &[u8],
+    path: &Path,
+    intrinsics: &Intrinsics,
+    fallback: Option<DepthUnit>,
+) -> Result<DepthFrame> {
     // The headers first: the image reader allocates every layer's samples from the header's
     // data window before it reads a pixel.
-    let meta = exr::meta::MetaData::read_from_file(path, true).map_err(|e| exr_error(path, e))?;
+    let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), true)
+        .map_err(|e| exr_error(path, e))?;
     for header in &meta.headers {
         let size = header.layer_size;
         check_frame_size(
@@ -95,7 +106,7 @@ fn read_exr(
         .first_valid_layer()
         .all_attributes()
         .pedantic()
-        .from_file(path)
+        .from_buffered(Cursor::new(bytes))
         .map_err(|e| exr_error(path, e))?;
     let layer = &image.layer_data;
     let stated = layer

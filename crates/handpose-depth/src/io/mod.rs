@@ -14,19 +14,22 @@ mod png;
 mod unit;
 
 pub use self::exr::{
-    EXR_UNIT_ATTRIBUTE, read_depth_exr, read_depth_exr_with, write_depth_exr, write_depth_exr_with,
+    EXR_UNIT_ATTRIBUTE, depth_exr_from_bytes, read_depth_exr, read_depth_exr_with, write_depth_exr,
+    write_depth_exr_with,
 };
 pub(crate) use self::limits::check_frame_size;
 pub use self::limits::{MAX_FRAME_PIXELS, MAX_FRAME_SIDE};
-pub use self::msra::{parse_msra_joints, read_msra_bin, read_msra_joints, write_msra_bin};
-pub use self::nyu::{read_nyu_png, write_nyu_png};
+pub use self::msra::{
+    msra_bin_from_bytes, parse_msra_joints, read_msra_bin, read_msra_joints, write_msra_bin,
+};
+pub use self::nyu::{nyu_png_from_bytes, read_nyu_png, write_nyu_png};
 pub use self::oni::{
-    ONI_NODE_DEPTH, OniFrameRecord, OniInfo, OniNode, decode_oni_depth, parse_oni_info,
-    read_oni_info,
+    ONI_NODE_DEPTH, OniFrameRecord, OniInfo, OniNode, decode_oni_depth, oni_info_from_reader,
+    parse_oni_info, read_oni_info,
 };
 pub use self::png::{
-    MAX_LABEL, read_depth_png, read_depth_png_with, read_label_png, write_depth_png,
-    write_label_png,
+    MAX_LABEL, depth_png_from_bytes, label_png_from_bytes, read_depth_png, read_depth_png_with,
+    read_label_png, write_depth_png, write_label_png,
 };
 pub use self::unit::DepthUnit;
 

@@ -15,6 +15,16 @@ const HEADER_BYTES: usize = 24;
 pub fn read_msra_bin(path: impl AsRef<Path>, intrinsics: &Intrinsics) -> Result<DepthFrame> {
     let path = path.as_ref();
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    msra_bin_from_bytes(&bytes, path, intrinsics)
+}
+
+/// Decodes the bytes of an MSRA 2015 `.bin`, as [`read_msra_bin`] reads a file; `path` only
+/// names the source in errors.
+pub fn msra_bin_from_bytes(
+    bytes: &[u8],
+    path: &Path,
+    intrinsics: &Intrinsics,
+) -> Result<DepthFrame> {
     if bytes.len() < HEADER_BYTES {
         return Err(Error::format(
             path,

@@ -1,6 +1,6 @@
 //! NYU's depth PNGs: 8-bit RGB with the millimetres packed into green (high byte) and blue.
 
-use super::png::{decode_png, open_png};
+use super::png::{decode_png, open_png, read_file};
 use crate::{DepthFrame, Error, Intrinsics, Result};
 use image::{ColorType, ImageDecoder};
 use std::path::Path;
@@ -12,7 +12,17 @@ use std::path::Path;
 /// decoded into nonsense depth.
 pub fn read_nyu_png(path: impl AsRef<Path>, intrinsics: &Intrinsics) -> Result<DepthFrame> {
     let path = path.as_ref();
-    let decoder = open_png(path)?;
+    nyu_png_from_bytes(&read_file(path)?, path, intrinsics)
+}
+
+/// Decodes the bytes of an NYU depth PNG, as [`read_nyu_png`] reads a file; `path` only names
+/// the source in errors.
+pub fn nyu_png_from_bytes(
+    bytes: &[u8],
+    path: &Path,
+    intrinsics: &Intrinsics,
+) -> Result<DepthFrame> {
+    let decoder = open_png(bytes, path)?;
     let (width, height) = decoder.dimensions();
     let color = decoder.color_type();
     if color != ColorType::Rgb8 {

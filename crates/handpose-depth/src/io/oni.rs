@@ -118,12 +118,23 @@ impl OniInfo {
 /// The file is streamed: only record headers and fields are read, frame payloads are skipped,
 /// so a recording of any length costs memory in proportion to its record count.
 pub fn read_oni_info(path: impl AsRef<Path>) -> Result<OniInfo> {
-    use std::io::{Read, Seek, SeekFrom};
     let path = path.as_ref();
     let io_err = |e| Error::io(path, e);
     let file = std::fs::File::open(path).map_err(io_err)?;
     let file_len = file.metadata().map_err(io_err)?.len();
-    let mut r = std::io::BufReader::new(file);
+    oni_info_from_reader(std::io::BufReader::new(file), file_len, path)
+}
+
+/// Reads the header and node records of an `.oni` recording of `file_len` bytes from `r`, as
+/// [`read_oni_info`] reads a file (streamed: frame payloads are skipped, not read); `path` only
+/// names the source in errors. Gives what [`parse_oni_info`] gives on the same bytes.
+pub fn oni_info_from_reader(
+    mut r: impl std::io::Read + std::io::Seek,
+    file_len: u64,
+    path: &Path,
+) -> Result<OniInfo> {
+    use std::io::SeekFrom;
+    let io_err = |e| Error::io(path, e);
     // The headers and fields of every record, with payload sizes zeroed, parsed below as if
     // they were the file; payload positions are kept aside for the frame records.
     let mut skeleton = Vec::new();

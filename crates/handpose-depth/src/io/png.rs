@@ -6,19 +6,23 @@ use crate::{DepthFrame, Error, Intrinsics, LabelImage, Result};
 use image::codecs::png::{CompressionType, FilterType, PngDecoder, PngEncoder};
 use image::{ColorType, ExtendedColorType, ImageDecoder, ImageEncoder, ImageError};
 use std::fs::File;
-use std::io::{BufReader, BufWriter, Write};
+use std::io::{BufWriter, Cursor, Write};
 use std::path::Path;
 
-/// A PNG decoder for `path`, reporting a missing file as [`Error::Io`] and anything the PNG
-/// decoder rejects (bad signature, truncation, CRC) as [`Error::Format`].
-pub(crate) fn open_png(path: &Path) -> Result<PngDecoder<BufReader<File>>> {
-    let file = File::open(path).map_err(|e| Error::io(path, e))?;
-    PngDecoder::new(BufReader::new(file)).map_err(|e| image_error(path, e))
+/// The bytes of the file at `path`, a missing or unreadable file as [`Error::Io`].
+pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| Error::io(path, e))
+}
+
+/// A PNG decoder over a file's bytes, reporting anything the PNG decoder rejects (bad
+/// signature, truncation, CRC) as [`Error::Format`] naming `path`.
+pub(crate) fn open_png<'a>(bytes: &'a [u8], path: &Path) -> Result<PngDecoder<Cursor<&'a [u8]>>> {
+    PngDecoder::new(Cursor::new(bytes)).map_err(|e| image_error(path, e))
 }
 
 /// Decodes the whole image into native-endian bytes, once its header's size is one a frame
 /// may have (a forged header must not make this allocate gigabytes).
-pub(crate) fn decode_png(path: &Path, decoder: PngDecoder<BufReader<File>>) -> Result<Vec<u8>> {
+pub(crate) fn decode_png(path: &Path, decoder: PngDecoder<Cursor<&[u8]>>) -> Result<Vec<u8>> {
     let (width, height) = decoder.dimensions();
     check_frame_size(path, "the PNG header", width.into(), height.into())?;
     let mut bytes = vec![0u8; decoder.total_bytes() as usize];
@@ -69,7 +73,18 @@ pub fn read_depth_png_with(
     unit: DepthUnit,
 ) -> Result<DepthFrame> {
     let path = path.as_ref();
-    let decoder = open_png(path)?;
+    depth_png_from_bytes(&read_file(path)?, path, intrinsics, unit)
+}
+
+/// Decodes the bytes of a 16-bit depth PNG whose values are in `unit`, as
+/// [`read_depth_png_with`] reads a file; `path` only names the source in errors.
+pub fn depth_png_from_bytes(
+    bytes: &[u8],
+    path: &Path,
+    intrinsics: &Intrinsics,
+    unit: DepthUnit,
+) -> Result<DepthFrame> {
+    let decoder = open_png(bytes, path)?;
     let (width, height) = decoder.dimensions();
     let color = decoder.color_type();
     if color != ColorType::L16 {
@@ -129,7 +144,13 @@ pub const MAX_LABEL: u8 = 17;
 /// the labels, or a file of another label set, rather than labels).
 pub fn read_label_png(path: impl AsRef<Path>) -> Result<LabelImage> {
     let path = path.as_ref();
-    let decoder = open_png(path)?;
+    label_png_from_bytes(&read_file(path)?, path)
+}
+
+/// Decodes the bytes of a label PNG, as [`read_label_png`] reads a file; `path` only names the
+/// source in errors.
+pub fn label_png_from_bytes(bytes: &[u8], path: &Path) -> Result<LabelImage> {
+    let decoder = open_png(bytes, path)?;
     let (width, height) = decoder.dimensions();
     let color = decoder.color_type();
     if color != ColorType::L8 {

@@ -16,9 +16,10 @@ pub mod v4l2;
 mod watchdog;
 
 pub use files::{FrameFiles, FrameFormat};
-pub use oni_file::OniFile;
+pub use oni_file::{OniDepthStream, OniFile};
 pub use recording::{
     Manifest, ManifestFrame, RECORDING_FORMAT, RECORDING_VERSION, Recorder, Recording,
+    parse_journal,
 };
 pub use sequences::{ICVL_NO_READING, IcvlSequence, MsraSequence, NyuSequence};
 pub use watchdog::Watchdog;

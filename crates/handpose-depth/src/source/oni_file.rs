@@ -2,7 +2,7 @@
 //! from its `16zT` / `16z` / raw frames.
 
 use super::DepthSource;
-use crate::io::{OniFrameRecord, OniNode, decode_oni_depth, read_oni_info};
+use crate::io::{OniFrameRecord, OniInfo, OniNode, decode_oni_depth, read_oni_info};
 use crate::{DepthFrame, Error, Intrinsics, Result, YAxis};
 use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
@@ -11,33 +11,25 @@ use std::path::{Path, PathBuf};
 /// OpenNI's pixel format code for depth in 100 µm units.
 const DEPTH_100_UM: u32 = 101;
 
-/// Replays the depth stream of an `.oni` recording without OpenNI.
-///
-/// `.oni` files carry no pinhole model, so the intrinsics are a Kinect 1's scaled to the
-/// resolution unless [`OniFile::with_intrinsics`] says otherwise. Frames keep the recorder's
-/// frame numbers and timestamps (µs).
-#[derive(Debug)]
-pub struct OniFile {
-    path: PathBuf,
-    file: File,
+/// The depth stream of a parsed `.oni` recording: what [`OniFile`] needs to decode its frames,
+/// whether their bytes come from a file or from memory.
+#[derive(Clone, Debug)]
+pub struct OniDepthStream {
     node: OniNode,
     records: Vec<OniFrameRecord>,
     width: u32,
     height: u32,
-    next: usize,
     intrinsics: Intrinsics,
-    buf: Vec<u8>,
 }
 
-impl OniFile {
-    /// Opens the recording's (first) depth stream; errors, naming the streams it has, if there
-    /// is none, and on a depth stream without a recorded size.
-    pub fn open(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref().to_path_buf();
-        let info = read_oni_info(&path)?;
+impl OniDepthStream {
+    /// The (first) depth stream of `info`; errors, naming the streams it has, if there is none,
+    /// and on a depth stream without a recorded size or of a size no reader accepts. `path`
+    /// only names the source in errors.
+    pub fn new(info: &OniInfo, path: &Path) -> Result<Self> {
         let Some(node) = info.depth_node().cloned() else {
             return Err(Error::format(
-                &path,
+                path,
                 format!(
                     "the recording has no depth stream; its streams: {}",
                     info.describe_nodes()
@@ -46,7 +38,7 @@ impl OniFile {
         };
         let Some((width, height)) = node.size else {
             return Err(Error::format(
-                &path,
+                path,
                 format!(
                     "depth stream {} records no image size (xnMapOutputMode)",
                     node.name
@@ -54,7 +46,7 @@ impl OniFile {
             ));
         };
         crate::io::check_frame_size(
-            &path,
+            path,
             &format!("depth stream {}'s xnMapOutputMode", node.name),
             width.into(),
             height.into(),
@@ -65,56 +57,31 @@ impl OniFile {
             .filter(|r| r.node_id == node.id)
             .copied()
             .collect();
-        let file = File::open(&path).map_err(|e| Error::io(&path, e))?;
-        Ok(OniFile {
-            path,
-            file,
+        Ok(OniDepthStream {
             node,
             records,
             width,
             height,
-            next: 0,
             intrinsics: Intrinsics {
                 y_axis: YAxis::Down,
                 ..Intrinsics::NYU.scaled(width as f32 / 640.0)
             },
-            buf: Vec::new(),
         })
     }
 
-    /// Uses these intrinsics.
-    pub fn with_intrinsics(mut self, intrinsics: Intrinsics) -> Self {
-        self.intrinsics = intrinsics;
-        self
+    /// The stream's frames, in file order.
+    pub fn records(&self) -> &[OniFrameRecord] {
+        &self.records
     }
 
-    /// Number of depth frames.
-    pub fn len(&self) -> usize {
-        self.records.len()
-    }
-
-    /// True if the depth stream has no frame.
-    pub fn is_empty(&self) -> bool {
-        self.records.is_empty()
-    }
-
-    /// The depth stream's size (width, height).
-    pub fn size(&self) -> (u32, u32) {
-        (self.width, self.height)
-    }
-
-    /// Loads frame `i` (0-based position in the file, not the recorder's frame number).
-    pub fn load(&mut self, i: usize) -> Result<DepthFrame> {
+    /// Decodes frame `i` from `payload`, the `records()[i].len` bytes at `records()[i].offset`
+    /// of the file; `path` only names the source in errors.
+    pub fn decode(&self, i: usize, payload: &[u8], path: &Path) -> Result<DepthFrame> {
         let r = self.records[i];
-        self.buf.resize(r.len, 0);
-        self.file
-            .seek(SeekFrom::Start(r.offset as u64))
-            .and_then(|_| self.file.read_exact(&mut self.buf))
-            .map_err(|e| Error::io(&self.path, e))?;
         let mut depth = vec![0u16; self.width as usize * self.height as usize];
-        decode_oni_depth(&self.node.codec, &self.buf, &mut depth).map_err(|m| {
+        decode_oni_depth(&self.node.codec, payload, &mut depth).map_err(|m| {
             Error::format(
-                &self.path,
+                path,
                 format!("frame {} (byte {}): {m}", r.frame_number, r.offset),
             )
         })?;
@@ -130,24 +97,88 @@ impl OniFile {
     }
 }
 
+/// Replays the depth stream of an `.oni` recording without OpenNI.
+///
+/// `.oni` files carry no pinhole model, so the intrinsics are a Kinect 1's scaled to the
+/// resolution unless [`OniFile::with_intrinsics`] says otherwise. Frames keep the recorder's
+/// frame numbers and timestamps (µs).
+#[derive(Debug)]
+pub struct OniFile {
+    path: PathBuf,
+    file: File,
+    stream: OniDepthStream,
+    next: usize,
+    buf: Vec<u8>,
+}
+
+impl OniFile {
+    /// Opens the recording's (first) depth stream; errors, naming the streams it has, if there
+    /// is none, and on a depth stream without a recorded size.
+    pub fn open(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref().to_path_buf();
+        let info = read_oni_info(&path)?;
+        let stream = OniDepthStream::new(&info, &path)?;
+        let file = File::open(&path).map_err(|e| Error::io(&path, e))?;
+        Ok(OniFile {
+            path,
+            file,
+            stream,
+            next: 0,
+            buf: Vec::new(),
+        })
+    }
+
+    /// Uses these intrinsics.
+    pub fn with_intrinsics(mut self, intrinsics: Intrinsics) -> Self {
+        self.stream.intrinsics = intrinsics;
+        self
+    }
+
+    /// Number of depth frames.
+    pub fn len(&self) -> usize {
+        self.stream.records.len()
+    }
+
+    /// True if the depth stream has no frame.
+    pub fn is_empty(&self) -> bool {
+        self.stream.records.is_empty()
+    }
+
+    /// The depth stream's size (width, height).
+    pub fn size(&self) -> (u32, u32) {
+        (self.stream.width, self.stream.height)
+    }
+
+    /// Loads frame `i` (0-based position in the file, not the recorder's frame number).
+    pub fn load(&mut self, i: usize) -> Result<DepthFrame> {
+        let r = self.stream.records[i];
+        self.buf.resize(r.len, 0);
+        self.file
+            .seek(SeekFrom::Start(r.offset as u64))
+            .and_then(|_| self.file.read_exact(&mut self.buf))
+            .map_err(|e| Error::io(&self.path, e))?;
+        self.stream.decode(i, &self.buf, &self.path)
+    }
+}
+
 impl Iterator for OniFile {
     type Item = Result<DepthFrame>;
     fn next(&mut self) -> Option<Self::Item> {
-        if self.next >= self.records.len() {
+        if self.next >= self.stream.records.len() {
             return None;
         }
         self.next += 1;
         Some(self.load(self.next - 1))
     }
     fn size_hint(&self) -> (usize, Option<usize>) {
-        let n = self.records.len() - self.next;
+        let n = self.stream.records.len() - self.next;
         (n, Some(n))
     }
 }
 
 impl DepthSource for OniFile {
     fn intrinsics(&self) -> Intrinsics {
-        self.intrinsics
+        self.stream.intrinsics
     }
 }
 

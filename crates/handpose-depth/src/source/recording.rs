@@ -247,22 +247,7 @@ impl Recording {
         let dir = dir.as_ref().to_path_buf();
         let path = dir.join(MANIFEST);
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        let manifest: Manifest = serde_json::from_str(&text)
-            .map_err(|e| Error::parse(&path, e.line(), format!("not a recording manifest: {e}")))?;
-        if manifest.format != RECORDING_FORMAT || manifest.version != RECORDING_VERSION {
-            return Err(Error::format(
-                &path,
-                format!(
-                    "format {:?} version {}: expected {RECORDING_FORMAT:?} version {RECORDING_VERSION}",
-                    manifest.format, manifest.version
-                ),
-            ));
-        }
-        manifest
-            .intrinsics
-            .check()
-            .map_err(|e| Error::format(&path, format!("field \"intrinsics\": {e}")))?;
-        let mut manifest = manifest;
+        let mut manifest = Manifest::from_json(&text, &path)?;
         if let Some(frames) = read_journal(&dir.join(JOURNAL))? {
             manifest.frames = frames;
         }
@@ -290,26 +275,50 @@ impl Recording {
 
     /// Loads frame `i`.
     pub fn load(&self, i: usize) -> Result<DepthFrame> {
-        let m = &self.manifest.frames[i];
-        let path = self.dir.join(&m.file);
-        let frame = io::read_depth_png(&path, &self.manifest.intrinsics)?;
-        SizeCheck(Some((self.manifest.width, self.manifest.height))).check(
-            &path,
-            frame.width(),
-            frame.height(),
-        )?;
+        let path = self.dir.join(&self.manifest.frames[i].file);
+        let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+        self.manifest.frame_from_png(i, &bytes, &path)
+    }
+}
+
+impl Manifest {
+    /// Parses and checks the text of a `manifest.json` (its format and version, its intrinsics);
+    /// `path` only names the source in errors.
+    pub fn from_json(text: &str, path: &Path) -> Result<Manifest> {
+        let manifest: Manifest = serde_json::from_str(text)
+            .map_err(|e| Error::parse(path, e.line(), format!("not a recording manifest: {e}")))?;
+        if manifest.format != RECORDING_FORMAT || manifest.version != RECORDING_VERSION {
+            return Err(Error::format(
+                path,
+                format!(
+                    "format {:?} version {}: expected {RECORDING_FORMAT:?} version {RECORDING_VERSION}",
+                    manifest.format, manifest.version
+                ),
+            ));
+        }
+        manifest
+            .intrinsics
+            .check()
+            .map_err(|e| Error::format(path, format!("field \"intrinsics\": {e}")))?;
+        Ok(manifest)
+    }
+
+    /// Decodes frame `i` of the recording from the bytes of its PNG (`frames[i].file`): a
+    /// 16-bit depth PNG of the manifest's size, given the manifest's intrinsics and the frame's
+    /// index and timestamp; `path` only names the source in errors.
+    pub fn frame_from_png(&self, i: usize, png: &[u8], path: &Path) -> Result<DepthFrame> {
+        let m = &self.frames[i];
+        let frame =
+            io::depth_png_from_bytes(png, path, &self.intrinsics, io::DepthUnit::MILLIMETRE)?;
+        SizeCheck(Some((self.width, self.height))).check(path, frame.width(), frame.height())?;
         Ok(frame.with_time(m.index, m.timestamp_us))
     }
 }
 
-/// The frames an unfinished recording's journal lists (`None` without a journal): its whole
-/// lines, in order.
-fn read_journal(path: &Path) -> Result<Option<Vec<ManifestFrame>>> {
-    let bytes = match std::fs::read(path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(Error::io(path, e)),
-    };
+/// Parses the bytes of an unfinished recording's journal (`frames.jsonl`): its whole lines, in
+/// order, each a frame named `frames/NNNNNN.png` by its position; what follows the last line
+/// end is the line a kill cut short and is left out. `path` only names the source in errors.
+pub fn parse_journal(bytes: &[u8], path: &Path) -> Result<Vec<ManifestFrame>> {
     // What follows the last line end is the line the kill cut short.
     let whole = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
     let text = std::str::from_utf8(&bytes[..whole]).map_err(|e| {
@@ -340,8 +349,18 @@ fn read_journal(path: &Path) -> Result<Option<Vec<ManifestFrame>>> {
             }
             Ok(frame)
         })
-        .collect::<Result<Vec<_>>>()
-        .map(Some)
+        .collect()
+}
+
+/// The frames an unfinished recording's journal lists (`None` without a journal): its whole
+/// lines, in order.
+fn read_journal(path: &Path) -> Result<Option<Vec<ManifestFrame>>> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(Error::io(path, e)),
+    };
+    parse_journal(&bytes, path).map(Some)
 }
 
 impl Iterator for Recording {

@@ -1,0 +1,6 @@
+//! AFL++ target `depth_png`: [`handpose_fuzz::depth_png`] on each input.
+fn main() {
+    afl::fuzz!(|data: &[u8]| {
+        handpose_fuzz::depth_png(data);
+    });
+}

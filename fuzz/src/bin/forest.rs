@@ -1,0 +1,6 @@
+//! AFL++ target `forest`: [`handpose_fuzz::forest`] on each input.
+fn main() {
+    afl::fuzz!(|data: &[u8]| {
+        handpose_fuzz::forest(data);
+    });
+}

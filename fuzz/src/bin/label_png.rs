@@ -1,0 +1,6 @@
+//! AFL++ target `label_png`: [`handpose_fuzz::label_png`] on each input.
+fn main() {
+    afl::fuzz!(|data: &[u8]| {
+        handpose_fuzz::label_png(data);
+    });
+}
