@@ -278,24 +278,19 @@ pub fn recording(data: &[u8]) -> bool {
     })
 }
 
-/// The `.oni` reader: the container read from memory and streamed (they must agree), then
-/// every depth frame (at most 16) decoded.
+/// The `.oni` reader: the container read from memory and streamed (they must agree, errors
+/// included), then every depth frame (at most 16) decoded.
 pub fn oni(data: &[u8]) -> bool {
-    let parsed = named(io::parse_oni_info(data, path()));
-    let streamed = named(io::oni_info_from_reader(
-        std::io::Cursor::new(data),
-        data.len() as u64,
-        path(),
-    ));
+    let parsed = io::parse_oni_info(data, path()).map_err(|e| e.to_string());
+    let streamed = io::oni_info_from_reader(std::io::Cursor::new(data), data.len() as u64, path())
+        .map_err(|e| e.to_string());
     assert_eq!(
-        parsed.is_some(),
-        streamed.is_some(),
-        "parsed {parsed:?}, streamed {streamed:?}"
+        parsed, streamed,
+        "parse_oni_info and oni_info_from_reader disagree"
     );
-    let Some(info) = streamed else {
+    let Some(info) = named(streamed) else {
         return false;
     };
-    assert_eq!(parsed.as_ref(), Some(&info));
     let Some(stream) = named(OniDepthStream::new(&info, path())) else {
         return false;
     };

@@ -127,7 +127,8 @@ pub fn read_oni_info(path: impl AsRef<Path>) -> Result<OniInfo> {
 
 /// Reads the header and node records of an `.oni` recording of `file_len` bytes from `r`, as
 /// [`read_oni_info`] reads a file (streamed: frame payloads are skipped, not read); `path` only
-/// names the source in errors. Gives what [`parse_oni_info`] gives on the same bytes.
+/// names the source in errors. Gives what [`parse_oni_info`] gives on the same bytes, errors
+/// included.
 pub fn oni_info_from_reader(
     mut r: impl std::io::Read + std::io::Seek,
     file_len: u64,
@@ -135,63 +136,26 @@ pub fn oni_info_from_reader(
 ) -> Result<OniInfo> {
     use std::io::SeekFrom;
     let io_err = |e| Error::io(path, e);
-    // The headers and fields of every record, with payload sizes zeroed, parsed below as if
-    // they were the file; payload positions are kept aside for the frame records.
-    let mut skeleton = Vec::new();
-    let mut payloads = Vec::new();
     let mut head = [0u8; 24];
     let n = read_up_to(&mut r, &mut head).map_err(io_err)?;
-    skeleton.extend_from_slice(&head[..n]);
+    let mut records = Records::new(&head[..n], path)?;
     let mut at = n as u64;
-    while n == 24 && at < file_len {
-        let truncated = |what: &str| {
-            Error::format(
-                path,
-                format!("truncated OpenNI recording: {what} at byte {at} runs past the end"),
-            )
-        };
+    while at < file_len {
         let mut h = [0u8; RECORD_HEADER];
-        if read_up_to(&mut r, &mut h).map_err(io_err)? < RECORD_HEADER {
-            return Err(truncated("a record header"));
-        }
-        if &h[..4] != b"NIR\0" {
-            return Err(Error::format(
-                path,
-                format!("corrupt OpenNI recording: no record (NIR) at byte {at}"),
-            ));
-        }
-        let kind = u32_at(&h, 4).unwrap_or_default();
-        let fields = u32_at(&h, 12).unwrap_or_default() as u64;
-        let payload = u32_at(&h, 16).unwrap_or_default() as u64;
-        if fields < RECORD_HEADER as u64 {
-            return Err(Error::format(
-                path,
-                format!("corrupt OpenNI recording: record at byte {at} has fields size {fields}"),
-            ));
-        }
-        if at + fields + payload > file_len {
-            return Err(truncated("a record"));
-        }
-        let mut f = vec![0u8; fields as usize - RECORD_HEADER];
-        r.read_exact(&mut f).map_err(io_err)?;
-        h[16..20].copy_from_slice(&0u32.to_le_bytes());
-        skeleton.extend_from_slice(&h);
-        skeleton.extend_from_slice(&f);
-        if kind == RECORD_NEW_DATA {
-            payloads.push((at + fields, payload));
-        }
-        r.seek(SeekFrom::Current(payload as i64)).map_err(io_err)?;
-        at += fields + payload;
-        if kind == RECORD_END {
+        let got = read_up_to(&mut r, &mut h).map_err(io_err)?;
+        let Some((kind, fields, payload)) =
+            records.header(&h[..got], at, file_len.saturating_sub(at))?
+        else {
             break;
-        }
+        };
+        let mut f = vec![0u8; fields - RECORD_HEADER];
+        r.read_exact(&mut f).map_err(io_err)?;
+        let id = u32_at(&h, 8).unwrap_or_default();
+        records.record(kind, id, &f, at as usize, payload)?;
+        r.seek(SeekFrom::Current(payload as i64)).map_err(io_err)?;
+        at += (fields + payload) as u64;
     }
-    let mut info = parse_oni_info(&skeleton, path)?;
-    for (frame, &(offset, len)) in info.frames.iter_mut().zip(&payloads) {
-        frame.offset = offset as usize;
-        frame.len = len as usize;
-    }
-    Ok(info)
+    Ok(records.info)
 }
 
 /// Reads until `buf` is full or the input ends; returns the count read.
@@ -215,60 +179,108 @@ fn u32_at(b: &[u8], at: usize) -> Option<u32> {
 
 /// Parses the bytes of an `.oni` file; `path` only names the source in errors.
 pub fn parse_oni_info(bytes: &[u8], path: &Path) -> Result<OniInfo> {
-    if bytes.len() < 24 || &bytes[..4] != b"NI10" {
-        return Err(Error::format(
-            path,
-            "not an OpenNI recording: expected the magic NI10 and a 24-byte header",
-        ));
-    }
-    let version = (
-        bytes[4],
-        bytes[5],
-        u16::from_le_bytes([bytes[6], bytes[7]]),
-        u32_at(bytes, 8).unwrap_or_default(),
-    );
-    let mut nodes: Vec<OniNode> = Vec::new();
-    let mut frames = Vec::new();
+    let mut records = Records::new(&bytes[..24.min(bytes.len())], path)?;
     let mut at = 24;
     while at < bytes.len() {
+        let h = &bytes[at..(at + RECORD_HEADER).min(bytes.len())];
+        let Some((kind, fields, payload)) =
+            records.header(h, at as u64, (bytes.len() - at) as u64)?
+        else {
+            break;
+        };
+        let id = u32_at(h, 8).unwrap_or_default();
+        records.record(
+            kind,
+            id,
+            &bytes[at + RECORD_HEADER..at + fields],
+            at,
+            payload,
+        )?;
+        at += fields + payload;
+    }
+    Ok(records.info)
+}
+
+/// The records of an `.oni` file read so far: what [`parse_oni_info`] (bytes in memory) and
+/// [`oni_info_from_reader`] (a stream that skips payloads) share, so that both read and refuse
+/// alike and name the same byte.
+struct Records<'p> {
+    path: &'p Path,
+    info: OniInfo,
+}
+
+impl<'p> Records<'p> {
+    /// Checks the 24-byte file header (`head` is what the file has of it).
+    fn new(head: &[u8], path: &'p Path) -> Result<Self> {
+        if head.len() < 24 || &head[..4] != b"NI10" {
+            return Err(Error::format(
+                path,
+                "not an OpenNI recording: expected the magic NI10 and a 24-byte header",
+            ));
+        }
+        let version = (
+            head[4],
+            head[5],
+            u16::from_le_bytes([head[6], head[7]]),
+            u32_at(head, 8).unwrap_or_default(),
+        );
+        Ok(Records {
+            path,
+            info: OniInfo {
+                version,
+                nodes: Vec::new(),
+                frames: Vec::new(),
+            },
+        })
+    }
+
+    /// Checks the record header `h` (what the file has of it) at byte `at`, `left` bytes before
+    /// the end: its type, fields size (header included) and payload size, or `None` at the end
+    /// record.
+    fn header(&self, h: &[u8], at: u64, left: u64) -> Result<Option<(u32, usize, usize)>> {
+        let path = self.path;
         let truncated = |what: &str| {
             Error::format(
                 path,
                 format!("truncated OpenNI recording: {what} at byte {at} runs past the end"),
             )
         };
-        if bytes.len() - at < RECORD_HEADER {
+        if h.len() < RECORD_HEADER {
             return Err(truncated("a record header"));
         }
-        if &bytes[at..at + 4] != b"NIR\0" {
+        if &h[..4] != b"NIR\0" {
             return Err(Error::format(
                 path,
                 format!("corrupt OpenNI recording: no record (NIR) at byte {at}"),
             ));
         }
-        let kind = u32_at(bytes, at + 4).unwrap_or_default();
-        let id = u32_at(bytes, at + 8).unwrap_or_default();
-        let fields = u32_at(bytes, at + 12).unwrap_or_default() as usize;
-        let payload = u32_at(bytes, at + 16).unwrap_or_default() as usize;
-        if fields < RECORD_HEADER {
+        let kind = u32_at(h, 4).unwrap_or_default();
+        let fields = u32_at(h, 12).unwrap_or_default();
+        let payload = u32_at(h, 16).unwrap_or_default();
+        if (fields as usize) < RECORD_HEADER {
             return Err(Error::format(
                 path,
                 format!("corrupt OpenNI recording: record at byte {at} has fields size {fields}"),
             ));
         }
-        let end = at
-            .checked_add(fields)
-            .and_then(|e| e.checked_add(payload))
-            .filter(|&e| e <= bytes.len())
-            .ok_or_else(|| truncated("a record"))?;
-        if kind == RECORD_END {
-            break;
+        if u64::from(fields) + u64::from(payload) > left {
+            return Err(truncated("a record"));
         }
+        if kind == RECORD_END {
+            return Ok(None);
+        }
+        Ok(Some((kind, fields as usize, payload as usize)))
+    }
+
+    /// Takes in the record of `kind` for node `id` at byte `at`: `f` its fields after the
+    /// header, `payload` the size of the payload that follows them.
+    fn record(&mut self, kind: u32, id: u32, f: &[u8], at: usize, payload: usize) -> Result<()> {
+        let path = self.path;
+        let nodes = &mut self.info.nodes;
         if matches!(
             kind,
             RECORD_NODE_ADDED | RECORD_NODE_ADDED_1_0_0_5 | RECORD_NODE_ADDED_1_0_0_4
         ) {
-            let f = &bytes[at + RECORD_HEADER..at + fields];
             let bad = || {
                 Error::format(
                     path,
@@ -301,7 +313,6 @@ pub fn parse_oni_info(bytes: &[u8], path: &Path) -> Result<OniInfo> {
                 pixel_format: None,
             });
         } else if matches!(kind, RECORD_INT_PROPERTY | RECORD_GENERAL_PROPERTY) {
-            let f = &bytes[at + RECORD_HEADER..at + fields];
             let name_len = u32_at(f, 0).unwrap_or(u32::MAX) as usize;
             let name = f.get(4..4 + name_len.min(f.len())).unwrap_or_default();
             let value = f.get(4 + name_len..).unwrap_or_default();
@@ -320,7 +331,6 @@ pub fn parse_oni_info(bytes: &[u8], path: &Path) -> Result<OniInfo> {
                 }
             }
         } else if kind == RECORD_NEW_DATA {
-            let f = &bytes[at + RECORD_HEADER..at + fields];
             let ts = f
                 .get(0..8)
                 .map(|b| u64::from_le_bytes(b.try_into().unwrap_or_default()));
@@ -330,21 +340,16 @@ pub fn parse_oni_info(bytes: &[u8], path: &Path) -> Result<OniInfo> {
                     format!("corrupt OpenNI recording: frame record at byte {at} is malformed"),
                 ));
             };
-            frames.push(OniFrameRecord {
+            self.info.frames.push(OniFrameRecord {
                 node_id: id,
                 timestamp_us,
                 frame_number,
-                offset: at + fields,
+                offset: at + RECORD_HEADER + f.len(),
                 len: payload,
             });
         }
-        at = end;
+        Ok(())
     }
-    Ok(OniInfo {
-        version,
-        nodes,
-        frames,
-    })
 }
 
 /// Decodes a `16z` stream (`table` = `None`) or the index stream of `16zT` into `out`;
