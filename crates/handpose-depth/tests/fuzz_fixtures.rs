@@ -2,8 +2,8 @@
 //! `fixtures/fuzz/<target>/` and read here through the readers' file entry points: each must be
 //! refused with the typed error and message given, and never panic. Needs no data.
 
-use handpose_depth::io::{self, DepthUnit};
-use handpose_depth::{Error, Intrinsics};
+use handpose_depth::io;
+use handpose_depth::Error;
 use std::path::PathBuf;
 
 fn fixture(target: &str, name: &str) -> PathBuf {
