@@ -184,21 +184,59 @@ pub fn run(args: Args) -> Result<()> {
             let corpus = root.join("fuzz/corpus").join(&target);
             let tmp = root.join(&out).join(format!("{target}.cmin"));
             let _ = std::fs::remove_dir_all(&tmp);
-            let mut c = Command::new("cargo");
-            c.args(["afl", "cmin", "-i"])
+            // afl-cmin.bash: `cargo afl cmin` runs AFL++ 4.40c's Python afl-cmin, which finds no
+            // coverage in these binaries ("0 unique tuples") and would empty the corpus.
+            let bin = afl_bin_dir()?;
+            let log = root.join(&out).join(format!("{target}.cmin.log"));
+            let mut c = Command::new(bin.join("afl-cmin.bash"));
+            c.arg("-i")
                 .arg(&queue)
                 .arg("-o")
                 .arg(&tmp)
                 .arg("--")
                 .arg(binary(&target))
-                .env("AFL_SKIP_BIN_CHECK", "1");
-            status(c, "cargo afl cmin")?;
+                .env("AFL_PATH", &bin)
+                .stdout(std::fs::File::create(&log)?);
+            status(c, "afl-cmin.bash")?;
+            let kept = std::fs::read_dir(&tmp)?.count();
+            if kept == 0 {
+                bail!(
+                    "afl-cmin kept no input of {} (see {})",
+                    queue.display(),
+                    log.display()
+                );
+            }
             std::fs::remove_dir_all(&corpus).ok();
             std::fs::rename(&tmp, &corpus)?;
-            println!("{target}: corpus minimised into {}", corpus.display());
+            println!("{target}: {kept} inputs kept in {}", corpus.display());
             Ok(())
         }
     }
+}
+
+/// Where `cargo afl` built AFL++'s tools: `~/.local/share/afl.rs/<rustc>/<afl.rs>/afl/bin`.
+fn afl_bin_dir() -> Result<PathBuf> {
+    let data = std::env::var_os("XDG_DATA_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/share")))
+        .context("neither XDG_DATA_HOME nor HOME is set")?;
+    let base = data.join("afl.rs");
+    for rustc in std::fs::read_dir(&base).into_iter().flatten().flatten() {
+        for afl in std::fs::read_dir(rustc.path())
+            .into_iter()
+            .flatten()
+            .flatten()
+        {
+            let bin = afl.path().join("afl/bin");
+            if bin.join("afl-cmin.bash").exists() {
+                return Ok(bin);
+            }
+        }
+    }
+    bail!(
+        "no AFL++ build under {} (install it with `cargo install cargo-afl`)",
+        base.display()
+    )
 }
 
 fn print_stats(out: &Path) -> Result<()> {

@@ -1,6 +1,6 @@
 //! AFL++ target `depth_png`: [`handpose_fuzz::depth_png`] on each input.
 fn main() {
-    afl::fuzz!(|data: &[u8]| {
+    afl::fuzz_nohook!(|data: &[u8]| {
         handpose_fuzz::depth_png(data);
     });
 }

@@ -1,6 +1,6 @@
 //! AFL++ target `forest`: [`handpose_fuzz::forest`] on each input.
 fn main() {
-    afl::fuzz!(|data: &[u8]| {
+    afl::fuzz_nohook!(|data: &[u8]| {
         handpose_fuzz::forest(data);
     });
 }

@@ -1,6 +1,6 @@
 //! AFL++ target `joints_msra`: [`handpose_fuzz::joints_msra`] on each input.
 fn main() {
-    afl::fuzz!(|data: &[u8]| {
+    afl::fuzz_nohook!(|data: &[u8]| {
         handpose_fuzz::joints_msra(data);
     });
 }

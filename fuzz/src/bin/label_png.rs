@@ -1,6 +1,6 @@
 //! AFL++ target `label_png`: [`handpose_fuzz::label_png`] on each input.
 fn main() {
-    afl::fuzz!(|data: &[u8]| {
+    afl::fuzz_nohook!(|data: &[u8]| {
         handpose_fuzz::label_png(data);
     });
 }

@@ -50,6 +50,30 @@ fn exr_error(path: &Path, e: exr::error::Error) -> Error {
     }
 }
 
+/// Runs the `exr` crate's decoder, its errors and its panics alike an error naming the file.
+///
+/// exr 1.74 does not refuse every corrupt file: on some (a block naming another resolution level
+/// than the one read, `fixtures/fuzz/exr/`) a debug assertion inside it fails (`line should have
+/// been filtered`), which panics in any build with debug assertions. Fuzzing found it; the
+/// panic is caught here and reported as the file's format error (the panic hook still prints
+/// it).
+fn guarded<T>(path: &Path, decode: impl FnOnce() -> exr::error::Result<T>) -> Result<T> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(decode)) {
+        Ok(r) => r.map_err(|e| exr_error(path, e)),
+        Err(panic) => {
+            let why = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "no message".into());
+            Err(Error::format(
+                path,
+                format!("not a readable OpenEXR depth file: the decoder failed on it ({why})"),
+            ))
+        }
+    }
+}
+
 /// Reads a single-channel OpenEXR depth image, honouring the unit its `depthUnit` attribute
 /// states; a file without one is an error (use [`read_depth_exr_with`] to supply the unit).
 ///
@@ -88,8 +112,9 @@ pub fn depth_exr_from_bytes(
 ) -> Result<DepthFrame> {
     // The headers first: the image reader allocates every layer's samples from the header's
     // data window before it reads a pixel.
-    let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), true)
-        .map_err(|e| exr_error(path, e))?;
+    let meta = guarded(path, || {
+        exr::meta::MetaData::read_from_buffered(Cursor::new(bytes), true)
+    })?;
     for header in &meta.headers {
         let size = header.layer_size;
         check_frame_size(
@@ -99,15 +124,16 @@ pub fn depth_exr_from_bytes(
             size.height() as u64,
         )?;
     }
-    let image = exr::prelude::read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .pedantic()
-        .from_buffered(Cursor::new(bytes))
-        .map_err(|e| exr_error(path, e))?;
+    let image = guarded(path, || {
+        exr::prelude::read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .pedantic()
+            .from_buffered(Cursor::new(bytes))
+    })?;
     let layer = &image.layer_data;
     let stated = layer
         .attributes
