@@ -1,7 +1,7 @@
 //! `cargo xtask fuzz`: the parsers' fuzz targets (`crates/handpose-fuzz`) under AFL++
 //! (`fuzz/`, built with `cargo afl`; install it once with `cargo install cargo-afl`).
 //!
-//! `seeds` writes the seed corpora into `fuzz/corpus/<target>/`; `build` builds the AFL++
+//! `seeds` writes the seed corpora into `fuzz/corpus/TARGET/`; `build` builds the AFL++
 //! binaries; `run` fuzzes targets one after another (each for `--seconds`, or until
 //! `--execs`), at `nice -n 15`, resuming where an earlier run into the same `--out` stopped;
 //! `stats` prints the table of `docs/reliability.md` from the fuzzers' `fuzzer_stats`; `cmin`
@@ -22,7 +22,7 @@ pub struct Args {
 /// What `fuzz` does.
 #[derive(clap::Subcommand)]
 pub enum Action {
-    /// Write each target's seeds into fuzz/corpus/<target>/ (generated, and cut from the data).
+    /// Write each target's seeds into fuzz/corpus/TARGET/ (generated, and cut from the data).
     Seeds {
         /// The data folder (default: HANDPOSE_DATA, else ../shared/data); missing is no error.
         #[arg(long)]
@@ -40,17 +40,17 @@ pub enum Action {
         /// Stop a target once it has done this many executions (AFL_EXIT_ON_TIME aside).
         #[arg(long)]
         execs: Option<u64>,
-        /// Where the fuzzers' output goes: <out>/<target>/default/{queue,crashes,fuzzer_stats}.
+        /// Where the fuzzers' output goes: OUT/TARGET/default/{queue,crashes,fuzzer_stats}.
         #[arg(long, default_value = "target/fuzz")]
         out: PathBuf,
     },
-    /// Print each target's executions, coverage and crashes from <out>/<target>/default/fuzzer_stats.
+    /// Print each target's executions, coverage and crashes from OUT/TARGET/default/fuzzer_stats.
     Stats {
         /// The fuzzers' output folder.
         #[arg(long, default_value = "target/fuzz")]
         out: PathBuf,
     },
-    /// Minimise a target's queue (afl-cmin) into fuzz/corpus/<target>/, replacing it.
+    /// Minimise a target's queue (afl-cmin) into fuzz/corpus/TARGET/, replacing it.
     Cmin {
         /// The target.
         target: String,
@@ -214,7 +214,7 @@ pub fn run(args: Args) -> Result<()> {
     }
 }
 
-/// Where `cargo afl` built AFL++'s tools: `~/.local/share/afl.rs/<rustc>/<afl.rs>/afl/bin`.
+/// Where `cargo afl` built AFL++'s tools: `~/.local/share/afl.rs/RUSTC/AFL_RS/afl/bin`.
 fn afl_bin_dir() -> Result<PathBuf> {
     let data = std::env::var_os("XDG_DATA_HOME")
         .map(PathBuf::from)
