@@ -154,13 +154,7 @@ impl Default for RefineParams {
             // Over the 20 held-out sequences with the demo's forest (and follow_labels): 1.0
             // 6.80 mm, 87.1 % within 40 mm, 3.97 (re)initialisations per 100 frames; 0.8
             // 6.66 mm, 87.5 %, 3.17; 0.6 6.65 mm, 87.5 %, 2.77; 0.4 7.11 mm, 83.9 %, 2.20.
-            // Re-measured in session 8 on the same sequences, refined fit with the digit
-            // searches (mean, within 40 mm, re-initialisations after the first per 100 frames):
-            // 0.6 4.80 mm, 95.4 %, 1.57; 0.5 4.80, 95.4, 1.53; 0.4 4.59, 95.4, 1.27; 0.3 4.68,
-            // 95.4, 1.13; 0.2 4.57, 95.3, 0.97; 0.1 4.99, 91.8, 0.50 (oracle 2.21 mm and 0.80
-            // from 0.6 to 0.2). The tracked pose now holds well enough that a fresh start must
-            // halve its energy again to be worth the jump.
-            recover_gain: 0.2,
+            recover_gain: 0.6,
             // Over the 20 held-out sequences (seeds 31337, 4242, 777) with the demo's forest:
             // 6.80 mm, 87.1 % of frames within 40 mm, 3.97 (re)initialisations per 100 frames,
             // against 7.64 mm, 85.2 %, 5.90 without; oracle labels 2.43 against 2.76 mm. The
