@@ -15,8 +15,9 @@ const MARGIN: i32 = 24;
 /// The transform works on cells of this many pixels square: a pull towards the silhouette
 /// needs its direction, not the last pixel, and a 2×2 cell costs a quarter.
 const CELL: i32 = 2;
-/// No nearest mask pixel yet (the transform's "infinity").
-const NONE: (i16, i16) = (i16::MIN, i16::MIN);
+/// No nearest mask pixel yet (the transform's "infinity"): coordinates so far off any frame
+/// that every mask pixel is nearer.
+const NONE: (i16, i16) = (-20_000, -20_000);
 
 /// The hand mask of one frame and, for every pixel in a box around it, the nearest mask pixel.
 #[derive(Clone, Debug, Default)]
@@ -25,7 +26,8 @@ pub struct Silhouette {
     height: i32,
     intrinsics: Option<Intrinsics>,
     depth: Vec<u16>,
-    /// The nearest mask pixel (column, row) of every `CELL`×`CELL` cell of `bounds`.
+    /// The nearest mask pixel (column, row) of every `CELL`×`CELL` cell of `bounds`, the
+    /// cells in rows of `grid.0 + 2` with a border of empty cells round them.
     nearest: Vec<(i16, i16)>,
     /// The box the transform covers: x0, y0, x1, y1 (inclusive).
     bounds: (i32, i32, i32, i32),
@@ -82,13 +84,17 @@ impl Silhouette {
         self.bounds = b;
         let (gw, gh) = ((b.2 - b.0) / CELL + 1, (b.3 - b.1) / CELL + 1);
         self.grid = (gw, gh);
+        // The cells with a border of empty ones round them, so that every cell has its eight
+        // neighbours and the passes below test none of them for the grid's edge.
+        let pw = (gw + 2) as usize;
+        let at = |cx: i32, cy: i32| (cy as usize + 1) * pw + cx as usize + 1;
         self.nearest.clear();
-        self.nearest.resize((gw * gh) as usize, NONE);
+        self.nearest.resize(pw * (gh + 2) as usize, NONE);
         // Each cell's site: one of its mask pixels, if any.
         for y in b.1..=b.3 {
             for x in b.0..=b.2 {
                 if self.depth[(y * w + x) as usize] > 0 {
-                    let c = (((y - b.1) / CELL) * gw + (x - b.0) / CELL) as usize;
+                    let c = at((x - b.0) / CELL, (y - b.1) / CELL);
                     if self.nearest[c] == NONE {
                         self.nearest[c] = (x as i16, y as i16);
                     }
@@ -97,28 +103,18 @@ impl Silhouette {
         }
         // Two raster passes over the cells propagating the nearest site from the
         // 8-neighbours (Danielsson's vector propagation), distances from each cell's centre.
-        let centre = |cx: i32, cy: i32| (b.0 + cx * CELL + CELL / 2, b.1 + cy * CELL + CELL / 2);
-        let dist2 = |(sx, sy): (i16, i16), (x, y): (i32, i32)| {
-            if sx == NONE.0 {
-                i32::MAX
-            } else {
-                let (dx, dy) = (sx as i32 - x, sy as i32 - y);
-                dx * dx + dy * dy
-            }
+        // No site is NONE's coordinates: far beyond the frame, it is never the nearer.
+        let dist2 = |(sx, sy): (i16, i16), x: i32, y: i32| {
+            let (dx, dy) = ((sx as i32 - x) as i64, (sy as i32 - y) as i64);
+            dx * dx + dy * dy
         };
         let nearest = &mut self.nearest;
-        let mut relax = |cx: i32, cy: i32, offsets: &[(i32, i32)]| {
-            let here = centre(cx, cy);
-            let i = (cy * gw + cx) as usize;
+        let relax = |nearest: &mut [(i16, i16)], i: usize, x: i32, y: i32, offsets: [usize; 4]| {
             let mut best = nearest[i];
-            let mut bd = dist2(best, here);
-            for &(dx, dy) in offsets {
-                let (nx, ny) = (cx + dx, cy + dy);
-                if nx < 0 || nx >= gw || ny < 0 || ny >= gh {
-                    continue;
-                }
-                let c = nearest[(ny * gw + nx) as usize];
-                let d = dist2(c, here);
+            let mut bd = dist2(best, x, y);
+            for o in offsets {
+                let c = nearest[o];
+                let d = dist2(c, x, y);
                 if d < bd {
                     best = c;
                     bd = d;
@@ -126,16 +122,19 @@ impl Silhouette {
             }
             nearest[i] = best;
         };
-        const FORWARD: [(i32, i32); 4] = [(-1, 0), (-1, -1), (0, -1), (1, -1)];
-        const BACKWARD: [(i32, i32); 4] = [(1, 0), (1, 1), (0, 1), (-1, 1)];
+        let centre = |cx: i32, cy: i32| (b.0 + cx * CELL + CELL / 2, b.1 + cy * CELL + CELL / 2);
         for cy in 0..gh {
             for cx in 0..gw {
-                relax(cx, cy, &FORWARD);
+                let i = at(cx, cy);
+                let (x, y) = centre(cx, cy);
+                relax(nearest, i, x, y, [i - 1, i - pw - 1, i - pw, i - pw + 1]);
             }
         }
         for cy in (0..gh).rev() {
             for cx in (0..gw).rev() {
-                relax(cx, cy, &BACKWARD);
+                let i = at(cx, cy);
+                let (x, y) = centre(cx, cy);
+                relax(nearest, i, x, y, [i + 1, i + pw + 1, i + pw, i + pw - 1]);
             }
         }
     }
@@ -172,7 +171,7 @@ impl Silhouette {
                 };
             }
         }
-        let cell = ((cv - b.1) / CELL) * self.grid.0 + (cu - b.0) / CELL;
+        let cell = ((cv - b.1) / CELL + 1) * (self.grid.0 + 2) + (cu - b.0) / CELL + 1;
         let (qx, qy) = self.nearest[cell as usize];
         if qx == NONE.0 {
             return SampleTerm::Fine;
