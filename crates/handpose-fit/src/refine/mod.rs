@@ -590,7 +590,9 @@ impl Refiner {
         let (mut sq, mut n) = (0.0f64, 0usize);
         let stride: [usize; Bone::COUNT] =
             std::array::from_fn(|b| self.counts[b].div_ceil(p.points_per_bone).max(1));
-        let mut seen = [0usize; Bone::COUNT];
+        // Points of each bone still to skip before the next one taken: every `stride`th is,
+        // the first included (a countdown, not a division a point).
+        let mut skip = [0usize; Bone::COUNT];
         // Everything happens in the space shrunk by the scale (see `PoseParams`).
         let scale = self.current.scale();
         let shrink = 1.0 / scale;
@@ -611,11 +613,12 @@ impl Refiner {
             if b >= Bone::COUNT || w <= 0.0 {
                 continue;
             }
-            let w = placement::probability_weight(w, p.probability_power);
-            seen[b] += 1;
-            if (seen[b] - 1) % stride[b] != 0 {
+            if skip[b] > 0 {
+                skip[b] -= 1;
                 continue;
             }
+            skip[b] = stride[b] - 1;
+            let w = placement::probability_weight(w, p.probability_power);
             let x = x * shrink;
             // The search for the nearest bone and its nearest surface point runs at the
             // steps `search` says; in between each point keeps its bone, foot and normal,

@@ -115,33 +115,35 @@ impl NormalEquations {
                 self.factor[i * n + j] = v;
             }
         }
+        // Row slices rather than indices, so that the inner loops carry no bounds checks;
+        // every sum runs in the same order as written, so the step is the same to the bit.
         let l = &mut self.factor;
         for j in 0..n {
-            let mut d = l[j * n + j];
-            for k in 0..j {
-                d -= l[j * n + k] * l[j * n + k];
-            }
+            let (above, rest) = l.split_at_mut((j + 1) * n);
+            let row_j = &mut above[j * n..];
+            let d = row_j[..j].iter().fold(row_j[j], |d, a| d - a * a);
             if !(d > 0.0 && d.is_finite()) {
                 return None;
             }
             let d = d.sqrt();
-            l[j * n + j] = d;
-            for i in j + 1..n {
-                let mut s = l[i * n + j];
-                for k in 0..j {
-                    s -= l[i * n + k] * l[j * n + k];
-                }
-                l[i * n + j] = s / d;
+            row_j[j] = d;
+            let row_j = &row_j[..j];
+            for row_i in rest.chunks_exact_mut(n) {
+                let s = row_i[..j]
+                    .iter()
+                    .zip(row_j)
+                    .fold(row_i[j], |s, (a, b)| s - a * b);
+                row_i[j] = s / d;
             }
         }
         // L y = −g, then Lᵀ δ = y.
         let x = &mut self.step;
-        for i in 0..n {
-            let mut s = -self.g[i];
-            for k in 0..i {
-                s -= l[i * n + k] * x[k];
-            }
-            x[i] = s / l[i * n + i];
+        for (i, row) in l.chunks_exact(n).enumerate() {
+            let s = row[..i]
+                .iter()
+                .zip(&x[..i])
+                .fold(-self.g[i], |s, (a, b)| s - a * b);
+            x[i] = s / row[i];
         }
         for i in (0..n).rev() {
             let mut s = x[i];
