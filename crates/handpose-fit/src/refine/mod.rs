@@ -9,6 +9,8 @@
 //!   weight is an option, measured worse);
 //! - **model → data**: samples on each bone kept inside the hand's silhouette and behind the
 //!   observed surface ([`silhouette`]);
+//! - **self-collision** (optional, off by default): neighbouring digits' bones kept out of
+//!   each other ([`collision`]);
 //! - **priors**: the previous frame's angles (hard for occluded bones), DIP–PIP coupling
 //!   ([`priors`]); joint limits by clamping every step;
 //!
@@ -17,6 +19,7 @@
 //! parameters is the output, so the joints never pull apart.
 
 pub mod bone_sums;
+pub mod collision;
 pub mod correspondence;
 pub mod digit_search;
 pub mod dofs;
@@ -105,6 +108,9 @@ pub struct Refiner {
     params: RefineParams,
     layout: DofLayout,
     planes: HullPlanes,
+    /// The digit bones' capsules and the pairs of them that may collide.
+    capsules: [Option<collision::Capsule>; Bone::COUNT],
+    pairs: Vec<(usize, usize)>,
     samples: Vec<Vec<Point3<f32>>>,
     kin: Kinematics,
     ne: NormalEquations,
@@ -150,6 +156,8 @@ impl Refiner {
         let pose = HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0));
         Ok(Refiner {
             planes: HullPlanes::new(&model),
+            capsules: collision::capsules(&model),
+            pairs: collision::pairs(),
             samples: silhouette::bone_samples(&model),
             kin: Kinematics::new(&layout),
             ne: NormalEquations::new(layout.len()),
@@ -190,6 +198,7 @@ impl Refiner {
             });
         }
         self.planes = HullPlanes::new(&model);
+        self.capsules = collision::capsules(&model);
         self.samples = silhouette::bone_samples(&model);
         self.placement = Placement::new(&model);
         self.held.clear();
@@ -738,6 +747,16 @@ impl Refiner {
                 let e = dist - self.centroid_slack;
                 self.ne.add(moving, r, e as f64, self.centroid_w as f64);
             }
+        }
+        if p.collision_weight > 0.0 {
+            collision::add_collisions(
+                &mut self.ne,
+                &self.kin,
+                &self.layout,
+                &self.capsules,
+                &self.pairs,
+                p.collision_weight,
+            );
         }
         priors::add_priors(
             &mut self.ne,

@@ -74,6 +74,9 @@ pub struct RefineParams {
     /// The correspondences are searched afresh every this many steps (and after a step
     /// is undone); in between each point keeps its bone.
     pub reassign_every: usize,
+    /// Weight of the self-collision term between neighbouring digits' bones
+    /// ([`super::collision`]); 0: off.
+    pub collision_weight: f32,
     /// Estimate the hand's size (a scale of the model) with the pose; otherwise it stays as
     /// set ([`Refiner::set_scale`](super::Refiner::set_scale)).
     pub estimate_scale: bool,
@@ -171,6 +174,14 @@ impl Default for RefineParams {
             // search's cost. (The figures move by a few mm with any change: a track that
             // loses a finger for 50 frames dominates a sequence's mean.)
             reassign_every: 2,
+            // Off: over the 20 held-out sequences with the demo's forest, 0 / 2 / 5 / 10 gave
+            // 4.80 / 4.72 / 4.85 / 4.62 mm, 95.4 / 93.8 / 93.4 / 94.8 % of frames within
+            // 40 mm, 1.57 / 1.50 / 1.43 / 1.67 re-initialisations per 100 frames; oracle
+            // labels 2.22 / 2.21 / 2.26 / 2.28 mm. On 4 of them the solves ending with
+            // neighbouring digits' capsules more than 3 mm into each other went from 17.9 to
+            // 13.7 (2), 13.7 (5) and 10.8 % (10); at 10 the SR305 open palm with the `ci`
+            // forest fell to 5 straight frames (its CI bound is 6).
+            collision_weight: 0.0,
             estimate_scale: false,
             scale_range: (0.75, 1.3),
             scale_prior_sd: 0.07,
@@ -202,6 +213,7 @@ impl RefineParams {
             ("refine.forearm_weight", self.forearm_weight),
             ("refine.silhouette_weight", self.silhouette_weight),
             ("refine.free_space_weight", self.free_space_weight),
+            ("refine.collision_weight", self.collision_weight),
             ("refine.centroid_weight", self.centroid_weight),
             (
                 "refine.centroid_tracking_weight",
