@@ -229,13 +229,7 @@ mod tests {
         // The deepest overlap of a thousand poses of the index and middle fingers drawn
         // within their joints' limits (a fixed sequence): the limits alone do not keep
         // neighbouring fingers apart.
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut uniform = move || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut uniform = super::super::fixed_uniform();
         let mut overlapped = (f32::NEG_INFINITY, None);
         for _ in 0..1000 {
             let mut pose = HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0));

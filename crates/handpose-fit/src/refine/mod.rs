@@ -790,5 +790,18 @@ impl Refiner {
     }
 }
 
+/// A fixed sequence of numbers in [0, 1) (a linear congruential generator): tests that draw
+/// points "at random" draw the same ones on every run.
+#[cfg(test)]
+fn fixed_uniform() -> impl FnMut() -> f32 {
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
 #[cfg(test)]
 mod tests;

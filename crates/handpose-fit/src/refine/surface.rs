@@ -431,13 +431,7 @@ mod tests {
         let planes = HullPlanes::new(&model);
         let pose = Frame::identity();
         // A fixed linear congruential sequence: the same points on every run.
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut uniform = move || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut uniform = super::super::fixed_uniform();
         let mut shortcut_taken = 0;
         for (b, bone) in planes.bones.iter().enumerate() {
             let (lo, hi) = planes.boxes[b];
