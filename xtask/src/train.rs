@@ -4,15 +4,19 @@
 
 use anyhow::{Context, Result, bail};
 use handpose::depth::{DepthFrame, LabelImage};
-use handpose::forest::{ClassBalance, Forest, ForestParams, TrainProgress, TrainingSet};
+use handpose::forest::{
+    Checkpoint, ClassBalance, Forest, ForestParams, LocalReduce, TrainProgress, TrainRun,
+    TrainStats, TrainingSet, ValidForestParams,
+};
 use handpose_experiment::confusion::{Confusion, PARTS, class_names};
 use handpose_experiment::icvl_layout::{find_sequences, hold_out, read_masked};
+use handpose_forest_timely::{Cluster, Config, Job, LevelStats, WorkerInfo, read_hosts};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
-use std::path::PathBuf;
-use std::sync::RwLock;
-use std::time::Instant;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, RwLock};
+use std::time::{Duration, Instant};
 
 /// Training presets.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -81,6 +85,180 @@ pub struct Args {
     /// Write the held-out figures as JSON here.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Train on timely-dataflow with this many worker threads in this process (with
+    /// `--processes`: per process). The forest is byte-identical to the single-machine one.
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// Processes of a timely cluster (one per line of `--hosts`); needs `--process`.
+    #[arg(long, requires_all = ["process", "hosts"])]
+    pub processes: Option<usize>,
+    /// This process's index in the cluster, 0-based; process 0 reports and writes the forest.
+    #[arg(long, requires = "processes")]
+    pub process: Option<usize>,
+    /// The cluster's hosts file: one `host:port` per process, in process order.
+    #[arg(long, requires = "processes")]
+    pub hosts: Option<PathBuf>,
+    /// Seconds a distributed round may wait for its peers before the run fails.
+    #[arg(long, default_value_t = 600.0)]
+    pub round_timeout: f64,
+    /// Seconds the cluster's processes have to connect.
+    #[arg(long, default_value_t = 60.0)]
+    pub connect_timeout: f64,
+    /// Write a checkpoint (`DIR/checkpoint.bin`) after every tree level.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// Continue from the checkpoint in `--checkpoint` (same data and options).
+    #[arg(long, requires = "checkpoint")]
+    pub resume: bool,
+    /// Stop after this level of a tree (0 = the root's), e.g. to resume later.
+    #[arg(long)]
+    pub stop_after_level: Option<usize>,
+    /// Train tree I only (0-based); `cargo xtask forest-join` joins such forests.
+    #[arg(long)]
+    pub tree: Option<usize>,
+}
+
+/// The training frames: reads those `keep` accepts, each pushed with its number among all.
+fn load_set(
+    params: &ValidForestParams,
+    files: &[(PathBuf, PathBuf)],
+    background: bool,
+    keep: &dyn Fn(usize) -> bool,
+) -> Result<TrainingSet> {
+    let mut set = TrainingSet::new(params);
+    let mine: Vec<usize> = (0..files.len()).filter(|&k| keep(k)).collect();
+    for batch in mine.chunks(512) {
+        let frames: Vec<(DepthFrame, LabelImage)> = batch
+            .par_iter()
+            .map(|&k| read_masked(&files[k].0, &files[k].1, background))
+            .collect::<Result<_, _>>()?;
+        for (&k, (d, l)) in batch.iter().zip(&frames) {
+            set.push_frame(k, d, l)?;
+        }
+    }
+    Ok(set)
+}
+
+/// What the run trains, resumes and checkpoints, from the arguments.
+struct RunPlan {
+    trees: Option<Vec<usize>>,
+    resume: Option<Checkpoint>,
+    checkpoint: Option<PathBuf>,
+    stop_after_level: Option<usize>,
+}
+
+impl RunPlan {
+    fn new(a: &Args) -> Result<Self> {
+        let checkpoint = a.checkpoint.as_ref().map(|d| d.join("checkpoint.bin"));
+        if let Some(d) = &a.checkpoint {
+            std::fs::create_dir_all(d).with_context(|| d.display().to_string())?;
+        }
+        let resume = match (&checkpoint, a.resume) {
+            (Some(c), true) => Some(Checkpoint::load(c)?),
+            _ => None,
+        };
+        Ok(RunPlan {
+            trees: a.tree.map(|t| vec![t]),
+            resume,
+            checkpoint,
+            stop_after_level: a.stop_after_level,
+        })
+    }
+
+    /// Writes the checkpoint (if `write`) and says whether to go on.
+    fn after_level(
+        path: Option<&Path>,
+        stop: Option<usize>,
+        c: &Checkpoint,
+        write: bool,
+    ) -> handpose::forest::Result<bool> {
+        if write && let Some(p) = path {
+            c.save(p)?;
+        }
+        let level = c.current.as_ref().map_or(0, |st| st.level);
+        Ok(stop.is_none_or(|l| level <= l))
+    }
+}
+
+/// Trains on timely-dataflow: in-process workers or one process of a cluster. Returns the
+/// forest on process 0, `None` elsewhere or when stopped.
+fn train_timely(
+    a: &Args,
+    params: &ValidForestParams,
+    files: Vec<(PathBuf, PathBuf)>,
+    description: String,
+    plan: RunPlan,
+) -> Result<Option<(Forest, TrainStats)>> {
+    let threads = a.workers.unwrap_or(1);
+    let cluster = match a.processes {
+        None => Cluster::Threads(threads),
+        Some(n) => {
+            let path = a.hosts.as_ref().context("--processes needs --hosts")?;
+            let hosts = read_hosts(path)?;
+            if hosts.len() != n {
+                bail!(
+                    "{}: {} hosts for --processes {n}",
+                    path.display(),
+                    hosts.len()
+                );
+            }
+            Cluster::Processes {
+                process: a.process.context("--processes needs --process")?,
+                hosts,
+                threads,
+            }
+        }
+    };
+    let mut config = Config::new(cluster);
+    config.round_timeout = Duration::from_secs_f64(a.round_timeout);
+    config.connect_timeout = Duration::from_secs_f64(a.connect_timeout);
+    let workers = config.workers();
+    let (p, background) = (params.clone(), a.background);
+    let files = Arc::new(files);
+    let load = Arc::new(move |w: WorkerInfo| {
+        let mut set = load_set(&p, &files, background, &|k| w.holds(k))
+            .map_err(|e| -> Box<dyn std::error::Error + Send + Sync> { format!("{e:#}").into() })?;
+        set.describe(description.clone());
+        Ok(set)
+    });
+    let t0 = Instant::now();
+    let on_level = Arc::new(move |l: &LevelStats| {
+        eprintln!(
+            "tree {} level {:>2}: {} nodes, {:.2} G evals, {:.2} s, {:.2} MiB exchanged ({:.1} s in all)",
+            l.tree,
+            l.level,
+            l.nodes,
+            l.evaluations as f64 / 1e9,
+            l.seconds,
+            l.bytes as f64 / (1 << 20) as f64,
+            t0.elapsed().as_secs_f64()
+        );
+    });
+    let RunPlan {
+        trees,
+        resume,
+        checkpoint,
+        stop_after_level,
+    } = plan;
+    let after_level = Arc::new(move |c: &Checkpoint, leader: bool| {
+        RunPlan::after_level(checkpoint.as_deref(), stop_after_level, c, leader)
+    });
+    println!("training on {workers} timely workers");
+    let out = handpose_forest_timely::train(
+        &config,
+        load,
+        Job {
+            trees,
+            resume,
+            after_level: Some(after_level),
+            on_level: Some(on_level),
+        },
+    )?;
+    if !out.leader {
+        println!("process done; process 0 writes the forest");
+        return Ok(None);
+    }
+    Ok(out.trained)
 }
 
 /// Draws the forest's training progress on stderr: a bar per tree level on a terminal, one line
@@ -205,20 +383,9 @@ pub fn run(a: Args) -> Result<()> {
             .join(", ")
     );
 
-    let t0 = Instant::now();
-    let mut set = TrainingSet::new(&params);
-    for batch in train_files.chunks(512) {
-        let frames: Vec<(DepthFrame, LabelImage)> = batch
-            .par_iter()
-            .map(|(d, l)| read_masked(d, l, a.background))
-            .collect::<Result<_, _>>()?;
-        for (d, l) in &frames {
-            set.push(d, l)?;
-        }
-    }
-    set.describe(format!(
+    let description = format!(
         "{} frames of {} ({} sequences held out), seed {}",
-        set.frames(),
+        train_files.len(),
         a.data
             .iter()
             .map(|p| p.display().to_string())
@@ -226,20 +393,44 @@ pub fn run(a: Args) -> Result<()> {
             .join(" "),
         held,
         a.seed
-    ));
-    println!(
-        "read {} frames ({} images with rotated copies, {:.1} MiB stored) in {:.1} s",
-        set.frames(),
-        set.images(),
-        set.bytes() as f64 / (1 << 20) as f64,
-        t0.elapsed().as_secs_f64()
     );
-
-    let t1 = Instant::now();
-    let bars = LevelBars::default();
-    let (mut forest, stats) = Forest::train_set(&set, &|e| bars.report(e))?;
-    let secs = t1.elapsed().as_secs_f64();
-    drop(set);
+    let files: Vec<(PathBuf, PathBuf)> = train_files.iter().map(|&f| f.clone()).collect();
+    let plan = RunPlan::new(&a)?;
+    let (trained, secs) = if a.workers.is_some() || a.processes.is_some() {
+        let t1 = Instant::now();
+        let trained = train_timely(&a, &params, files, description, plan)?;
+        (trained, t1.elapsed().as_secs_f64())
+    } else {
+        let t0 = Instant::now();
+        let mut set = load_set(&params, &files, a.background, &|_| true)?;
+        set.describe(description);
+        println!(
+            "read {} frames ({} images with rotated copies, {:.1} MiB stored) in {:.1} s",
+            set.frames(),
+            set.images(),
+            set.bytes() as f64 / (1 << 20) as f64,
+            t0.elapsed().as_secs_f64()
+        );
+        let t1 = Instant::now();
+        let bars = LevelBars::default();
+        let mut hook = |c: &Checkpoint| {
+            RunPlan::after_level(plan.checkpoint.as_deref(), plan.stop_after_level, c, true)
+        };
+        let checkpoints = plan.checkpoint.is_some() || plan.stop_after_level.is_some();
+        let run = TrainRun {
+            trees: plan.trees.clone(),
+            resume: plan.resume.clone(),
+            after_level: if checkpoints { Some(&mut hook) } else { None },
+        };
+        let trained = Forest::train_with(&set, &mut LocalReduce, run, &|e| bars.report(e))?;
+        (trained, t1.elapsed().as_secs_f64())
+    };
+    let Some((mut forest, stats)) = trained else {
+        if let Some(l) = a.stop_after_level {
+            println!("stopped after level {l}");
+        }
+        return Ok(());
+    };
     if forest.num_classes() <= class_names(usize::MAX).len() {
         forest.header.class_names = class_names(forest.num_classes());
     }

@@ -39,6 +39,9 @@ pub(crate) struct StoredImage {
 pub struct TrainingSet {
     params: ValidForestParams,
     pub(crate) images: Vec<StoredImage>,
+    /// Each stored image's number in the whole training set (a worker of a distributed run
+    /// holds some frames only): per-image random choices are seeded by it.
+    pub(crate) global: Vec<u32>,
     pub(crate) depth: Vec<u16>,
     pub(crate) labels: Vec<u8>,
     frames: usize,
@@ -54,6 +57,7 @@ impl TrainingSet {
         TrainingSet {
             params: params.clone(),
             images: Vec::new(),
+            global: Vec::new(),
             depth: vec![0],
             labels: Vec::new(),
             frames: 0,
@@ -97,9 +101,20 @@ impl TrainingSet {
         self.depth.len() * 2 + self.labels.len() + self.images.len() * size_of::<StoredImage>()
     }
 
-    /// Adds a frame (and `params.rotations` rotated copies of it).
+    /// Adds a frame (and `params.rotations` rotated copies of it) as the next frame.
     pub fn push(&mut self, depth: &DepthFrame, labels: &LabelImage) -> Result<()> {
-        let image = self.frames;
+        self.push_frame(self.frames, depth, labels)
+    }
+
+    /// Adds frame number `image` of the whole training set (and its rotated copies): its
+    /// rotations and sampled pixels are drawn from that number, so a worker holding some
+    /// frames of a set draws for them exactly what a single machine holding all draws.
+    pub fn push_frame(
+        &mut self,
+        image: usize,
+        depth: &DepthFrame,
+        labels: &LabelImage,
+    ) -> Result<()> {
         if depth.width() != labels.width() || depth.height() != labels.height() {
             return Err(Error::SizeMismatch {
                 image,
@@ -139,6 +154,11 @@ impl TrainingSet {
             sampled[i] = if keep && d > 0 { l } else { LabelImage::NONE };
         }
         let (width, height) = (depth.width() as usize, depth.height() as usize);
+        let copies = 1 + self.params.rotations;
+        let first = u32::try_from(image * copies).map_err(|_| {
+            Error::NoSamples(format!("training image {image}: more than 2^32 images"))
+        })?;
+        self.global.extend((0..copies as u32).map(|r| first + r));
         self.store(depth.depth(), &sampled, width, height);
         if self.params.rotations > 0 {
             let mut rng = Pcg64Mcg::seed_from_u64(mix(&[self.params.seed, 0x707a7e, image as u64]));

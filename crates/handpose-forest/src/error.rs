@@ -115,6 +115,14 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A checkpoint file that does not decode or does not hold together.
+    #[error("{path}: corrupt checkpoint: {message}")]
+    CorruptCheckpoint {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// Encoding the forest failed.
     #[error("encoding the forest: {0}")]
     Encode(String),
@@ -156,6 +164,10 @@ pub enum Error {
     /// Training was given no pixel it could sample.
     #[error("no training samples: {0}")]
     NoSamples(String),
+    /// A level's reduction failed: a distributed run lost a peer or disagreed, or a
+    /// checkpoint does not fit the run.
+    #[error("training run: {0}")]
+    Reduce(String),
 }
 
 /// The crate's result type.

@@ -20,6 +20,7 @@
 //! assert_eq!(params.num_classes(), 17);
 //! ```
 
+mod checkpoint;
 mod data;
 mod error;
 mod feature;
@@ -36,7 +37,10 @@ pub use feature::{BACKGROUND_MM, Offsets};
 pub use forest::{DataDescription, Forest, Header, argmax};
 pub use model_file::{FORMAT_VERSION, MAGIC};
 pub use params::{ClassBalance, ForestParams, MAX_DEPTH, MAX_THRESHOLDS, ValidForestParams};
-pub use train::{LevelDone, TrainLevel, TrainProgress, TrainStats};
+pub use train::{
+    Checkpoint, DoneTree, LevelDone, LevelReduce, LevelView, LocalReduce, NodeDecision,
+    NodeHistogram, TrainLevel, TrainProgress, TrainRun, TrainStats, TreeState,
+};
 pub use tree::{Node, Tree};
 
 /// The trainer's version. Raised whenever the same training set and parameters give a

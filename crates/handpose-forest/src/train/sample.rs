@@ -23,7 +23,12 @@ pub(crate) fn sample_pixels(set: &TrainingSet, tree: usize) -> Vec<Sample> {
     let per_image: Vec<Vec<Sample>> = (0..set.images.len())
         .into_par_iter()
         .map(|i| {
-            let mut rng = Pcg64Mcg::seed_from_u64(mix(&[p.seed, 0x5a3b1e, tree as u64, i as u64]));
+            let mut rng = Pcg64Mcg::seed_from_u64(mix(&[
+                p.seed,
+                0x5a3b1e,
+                tree as u64,
+                set.global[i] as u64,
+            ]));
             let s = set.images[i];
             let n = s.w as usize * s.h as usize;
             let labels = &set.labels[s.start..s.start + n];

@@ -1,7 +1,6 @@
 //! Scoring a node's splits: the weighted Shannon entropy of the two children, updated bin by
 //! bin as a sweep moves the threshold up, and the per-tree constants it needs.
 
-use super::sample::Sample;
 use crate::params::{ClassBalance, ValidForestParams};
 
 /// Entries of the `n ln n` table.
@@ -19,21 +18,17 @@ pub(super) struct Ctx {
 }
 
 impl Ctx {
-    /// The constants of a tree trained on `samples`: with [`ClassBalance::Weighting`] each
-    /// class present weighs the inverse of its frequency, otherwise every class weighs 1.
-    pub fn new(p: &ValidForestParams, samples: &[Sample]) -> Self {
+    /// The constants of a tree whose samples have label counts `counts` (over all workers):
+    /// with [`ClassBalance::Weighting`] each class present weighs the inverse of its
+    /// frequency, otherwise every class weighs 1.
+    pub fn new(p: &ValidForestParams, counts: &[u64]) -> Self {
         let classes = p.num_classes();
-        let mut counts = vec![0u64; classes];
-        for s in samples {
-            counts[s.label as usize] += 1;
-        }
+        let total: u64 = counts.iter().sum();
         let present = counts.iter().filter(|&&c| c > 0).count().max(1);
         let w: Vec<f64> = counts
             .iter()
             .map(|&c| match p.balance {
-                ClassBalance::Weighting if c > 0 => {
-                    samples.len() as f64 / (present as f64 * c as f64)
-                }
+                ClassBalance::Weighting if c > 0 => total as f64 / (present as f64 * c as f64),
                 _ => 1.0,
             })
             .collect();
