@@ -7,6 +7,7 @@ mod cli;
 mod demo;
 mod eval;
 mod faults;
+mod forest_join;
 mod forests;
 mod fuzz;
 mod inspect;
@@ -41,6 +42,8 @@ enum Command {
     Nnlabel(nnlabel::Args),
     /// List the cached forests (what each was trained on); train, print or prune them.
     Forests(forests::Args),
+    /// Join forests of single trees (`train --tree I`) into one forest.
+    ForestJoin(forest_join::Args),
     /// Fuzz the parsers under AFL++: seeds, build, run, stats, cmin (docs/reliability.md).
     Fuzz(fuzz::Args),
     /// Print a frame's size, valid pixels, depth range and intrinsics.
@@ -73,6 +76,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench(a) => bench::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Forests(a) => forests::run(a),
+        Command::ForestJoin(a) => forest_join::run(a),
         Command::Fuzz(a) => fuzz::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Nnlabel(a) => nnlabel::run(a),

@@ -180,15 +180,12 @@ impl RunPlan {
     }
 }
 
-/// Trains on timely-dataflow: in-process workers or one process of a cluster. Returns the
-/// forest on process 0, `None` elsewhere or when stopped.
-fn train_timely(
-    a: &Args,
-    params: &ValidForestParams,
-    files: Vec<(PathBuf, PathBuf)>,
-    description: String,
-    plan: RunPlan,
-) -> Result<Option<(Forest, TrainStats)>> {
+/// The timely workers the arguments ask for, if any; a bad hosts file fails here, before any
+/// data is read.
+fn cluster_config(a: &Args) -> Result<Option<Config>> {
+    if a.workers.is_none() && a.processes.is_none() {
+        return Ok(None);
+    }
     let threads = a.workers.unwrap_or(1);
     let cluster = match a.processes {
         None => Cluster::Threads(threads),
@@ -212,6 +209,19 @@ fn train_timely(
     let mut config = Config::new(cluster);
     config.round_timeout = Duration::from_secs_f64(a.round_timeout);
     config.connect_timeout = Duration::from_secs_f64(a.connect_timeout);
+    Ok(Some(config))
+}
+
+/// Trains on timely-dataflow: in-process workers or one process of a cluster. Returns the
+/// forest on process 0, `None` elsewhere or when stopped.
+fn train_timely(
+    a: &Args,
+    config: Config,
+    params: &ValidForestParams,
+    files: Vec<(PathBuf, PathBuf)>,
+    description: String,
+    plan: RunPlan,
+) -> Result<Option<(Forest, TrainStats)>> {
     let workers = config.workers();
     let (p, background) = (params.clone(), a.background);
     let files = Arc::new(files);
@@ -223,6 +233,9 @@ fn train_timely(
     });
     let t0 = Instant::now();
     let on_level = Arc::new(move |l: &LevelStats| {
+        if l.nodes == 0 {
+            return;
+        }
         eprintln!(
             "tree {} level {:>2}: {} nodes, {:.2} G evals, {:.2} s, {:.2} MiB exchanged ({:.1} s in all)",
             l.tree,
@@ -346,6 +359,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     params.include_background = a.background;
     let params = params.check()?;
+    let cluster = cluster_config(&a)?;
 
     let mut seqs = Vec::new();
     for d in &a.data {
@@ -396,9 +410,9 @@ pub fn run(a: Args) -> Result<()> {
     );
     let files: Vec<(PathBuf, PathBuf)> = train_files.iter().map(|&f| f.clone()).collect();
     let plan = RunPlan::new(&a)?;
-    let (trained, secs) = if a.workers.is_some() || a.processes.is_some() {
+    let (trained, secs) = if let Some(config) = cluster {
         let t1 = Instant::now();
-        let trained = train_timely(&a, &params, files, description, plan)?;
+        let trained = train_timely(&a, config, &params, files, description, plan)?;
         (trained, t1.elapsed().as_secs_f64())
     } else {
         let t0 = Instant::now();

@@ -185,15 +185,16 @@ pub fn train(config: &Config, load: Arc<Load>, job: Job) -> Result<Outcome> {
             let _ = tx.send(Event::Done(index, r));
         });
         match guards {
-            // Dropping the guards would join the worker threads, which may be waiting on a
-            // lost peer: the process ends them when it exits.
-            Ok(g) => std::mem::forget(g),
+            // Joins the workers, then the network threads, which first tell the peers that
+            // this process is done: a process that exited without would look lost to them.
+            // After an error this thread is left waiting (the workers may be stuck on a lost
+            // peer) and ends with the process.
+            Ok(g) => drop(g.join()),
             Err(e) => {
                 let _ = start_tx.send(Event::Done(usize::MAX, Err(Error::Start(e))));
             }
         }
     });
-    drop(starter);
     let local = match &config.cluster {
         Cluster::Threads(w) => *w,
         Cluster::Processes { threads, .. } => *threads,
@@ -235,6 +236,9 @@ pub fn train(config: &Config, load: Arc<Load>, job: Job) -> Result<Outcome> {
             }
         }
     }
+    starter
+        .join()
+        .map_err(|_| Error::Start("the timely workers panicked".into()))?;
     Ok(Outcome {
         trained: result.flatten(),
         leader,
