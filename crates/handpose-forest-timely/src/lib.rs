@@ -1,13 +1,13 @@
 //! The forest trainer of `handpose-forest` across workers and processes, on timely-dataflow.
 //!
 //! Every worker holds a share of the training frames (frame `f` on worker `f mod W`, pushed
-//! with its global number, see [`TrainingSet::push_frame`]) and runs
+//! with its global number, see [`TrainingSet::push_frame`](handpose_forest::TrainingSet::push_frame)) and runs
 //! [`Forest::train_with`] with a [`TimelyReduce`]. One tree level is one or more epochs:
 //! - each worker counts its samples' labels per open node, and the counts are summed on every
 //!   worker (a broadcast);
 //! - each worker computes the histograms of its samples for the level's splittable nodes; an
 //!   `exchange` on the node id sends them to the node's owner, which sums them and picks the
-//!   split with the trainer's own sweep ([`LevelView::decide`]);
+//!   split with the trainer's own sweep ([`LevelView::decide`](handpose_forest::LevelView::decide));
 //! - the decisions are `broadcast` to every worker, which routes its samples and goes on.
 //!
 //! The counts are integers, so the sums, the decisions and the forest are byte-identical to
@@ -24,7 +24,7 @@ mod reduce;
 
 pub use error::{Error, Result};
 pub use hosts::read_hosts;
-pub use reduce::{LevelStats, TimelyReduce};
+pub use reduce::{LevelStats, OnLevel, TimelyReduce};
 
 use handpose_forest::{Checkpoint, Forest, TrainProgress, TrainRun, TrainStats, TrainingSet};
 use reduce::Channels;
@@ -127,7 +127,7 @@ pub struct Job {
     /// The checkpoint hook.
     pub after_level: Option<Arc<AfterLevel>>,
     /// Per-level reports, on worker 0 only.
-    pub on_level: Option<Arc<dyn Fn(&LevelStats) + Send + Sync>>,
+    pub on_level: Option<Arc<OnLevel>>,
 }
 
 /// Trains a forest on the workers of `config`, each loading its share with `load`. Returns
@@ -168,7 +168,7 @@ pub fn train(config: &Config, load: Arc<Load>, job: Job) -> Result<Outcome> {
     };
     enum Event {
         Connected,
-        Done(usize, Result<Option<(Forest, TrainStats)>>),
+        Done(usize, Box<Result<Option<(Forest, TrainStats)>>>),
     }
     let (tx, rx) = mpsc::channel::<Event>();
     let tx = Mutex::new(tx);
@@ -182,7 +182,7 @@ pub fn train(config: &Config, load: Arc<Load>, job: Job) -> Result<Outcome> {
             let _ = tx.send(Event::Connected);
             let index = worker.index();
             let r = run_worker(worker, &*load, &job, round_timeout);
-            let _ = tx.send(Event::Done(index, r));
+            let _ = tx.send(Event::Done(index, Box::new(r)));
         });
         match guards {
             // Joins the workers, then the network threads, which first tell the peers that
@@ -191,7 +191,7 @@ pub fn train(config: &Config, load: Arc<Load>, job: Job) -> Result<Outcome> {
             // peer) and ends with the process.
             Ok(g) => drop(g.join()),
             Err(e) => {
-                let _ = start_tx.send(Event::Done(usize::MAX, Err(Error::Start(e))));
+                let _ = start_tx.send(Event::Done(usize::MAX, Box::new(Err(Error::Start(e)))));
             }
         }
     });
@@ -226,8 +226,8 @@ pub fn train(config: &Config, load: Arc<Load>, job: Job) -> Result<Outcome> {
         };
         match event {
             Event::Connected => connected = true,
-            Event::Done(_, Err(e)) => return Err(e),
-            Event::Done(i, Ok(r)) => {
+            Event::Done(i, r) => {
+                let r = (*r)?;
                 done += 1;
                 // Worker 0 of this process (the lowest index) keeps its copy.
                 if result.is_none() || i % local == 0 {

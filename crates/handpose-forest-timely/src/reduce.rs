@@ -30,6 +30,9 @@ pub struct LevelStats {
     pub bytes: u64,
 }
 
+/// A per-level report callback.
+pub type OnLevel = dyn Fn(&LevelStats) + Send + Sync;
+
 /// The first "timely communication error" a network thread panicked with in this process.
 static LOST_PEER: OnceLock<String> = OnceLock::new();
 
@@ -137,7 +140,7 @@ pub struct TimelyReduce<'w> {
     failure: Option<Error>,
     /// Bytes this worker has sent since the last level's report.
     sent: u64,
-    pub(crate) on_level: Option<Arc<dyn Fn(&LevelStats) + Send + Sync>>,
+    pub(crate) on_level: Option<Arc<OnLevel>>,
 }
 
 impl<'w> TimelyReduce<'w> {

@@ -37,6 +37,9 @@ pub struct TreeState {
     pub evaluations: u64,
 }
 
+/// Called with a tree's state after each level; `Ok(false)` stops the training there.
+pub(super) type LevelHook<'a> = &'a mut dyn FnMut(&TreeState) -> Result<bool>;
+
 /// Trains tree `tree` on `samples` (which it reorders), reporting to `progress` and handing
 /// the state after every level to `after_level`; starts from `resume` if given. Returns the
 /// tree, the feature evaluations its training took and its samples over all workers.
@@ -47,7 +50,7 @@ pub(super) fn train_tree(
     reducer: &mut dyn LevelReduce,
     progress: &(dyn Fn(TrainProgress) + Sync),
     resume: Option<TreeState>,
-    mut after_level: Option<&mut dyn FnMut(&TreeState) -> Result<bool>>,
+    mut after_level: Option<LevelHook<'_>>,
 ) -> Result<Option<(Tree, u64, u64)>> {
     let p = set.params();
     let classes = p.num_classes();

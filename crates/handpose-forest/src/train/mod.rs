@@ -179,9 +179,7 @@ impl Forest {
                     })
                 }
             });
-            let hook = hook
-                .as_mut()
-                .map(|h| h as &mut dyn FnMut(&TreeState) -> Result<bool>);
+            let hook = hook.as_mut().map(|h| h as grow::LevelHook<'_>);
             let Some((tree, evaluations, n)) =
                 train_tree(set, t, samples, reducer, progress, resume, hook)?
             else {
