@@ -226,12 +226,24 @@ impl<'w> TimelyReduce<'w> {
         let start = Instant::now();
         let n = view.splittable();
         let mut out: Vec<Option<Option<NodeDecision>>> = vec![None; n];
-        // Batches of nodes whose dense counts fit the histogram budget on every worker.
-        let per_node = view.cells_per_node() * 4;
-        let batch = (view.histogram_budget_bytes() / per_node.max(1)).max(1);
+        // Batches of nodes whose histograms fit the budget, the same on every worker (the
+        // estimate is from global counts): one round of histograms and one of decisions each.
+        let budget = view.histogram_budget_bytes();
+        let mut batches: Vec<Vec<usize>> = Vec::new();
+        let mut used = usize::MAX;
+        for j in 0..n {
+            let b = view.histogram_bytes(j);
+            if used.saturating_add(b) > budget {
+                batches.push(Vec::new());
+                used = 0;
+            }
+            used += b;
+            if let Some(last) = batches.last_mut() {
+                last.push(j);
+            }
+        }
         let index: HashMap<u32, usize> = (0..n).map(|j| (view.node(j), j)).collect();
-        let all: Vec<usize> = (0..n).collect();
-        for js in all.chunks(batch) {
+        for js in &batches {
             for h in view.local_histograms(js) {
                 if !h.cells.is_empty() {
                     self.sent += h.payload_bytes() as u64;

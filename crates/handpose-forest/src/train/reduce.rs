@@ -144,62 +144,116 @@ impl LevelView<'_> {
         self.candidates() * self.level.ctx.bins() * self.level.ctx.classes
     }
 
-    /// The histograms of this worker's samples of splittable nodes `js`, in that order. Work
-    /// is spread over the threads by (node, block of samples); each node's dense counts are
-    /// kept only until they are made sparse.
+    /// Bytes that computing node `j`'s histogram may hold at once on a worker, from its
+    /// samples over all workers (so every worker batches nodes alike): dense counts for a
+    /// big node, its samples' bins and the sparse cells for a small one.
+    pub fn histogram_bytes(&self, j: usize) -> usize {
+        let n = self.samples(j) as usize;
+        (self.cells_per_node() * 4).min(n.saturating_mul(self.candidates()) * 9)
+    }
+
+    /// The histograms of this worker's samples of splittable nodes `js`, in that order.
+    /// Nodes with many local samples are counted densely, work spread over the threads by
+    /// (node, block of samples), then made sparse; the others by sorting each candidate's
+    /// (bin, label) keys, as the single-machine trainer scores its small nodes.
     pub fn local_histograms(&self, js: &[usize]) -> Vec<NodeHistogram> {
         const BLOCK: usize = 512;
         let lv = &self.level;
         let cells = self.cells_per_node();
-        let hists: Vec<Mutex<Vec<u32>>> = js.iter().map(|_| Mutex::new(Vec::new())).collect();
+        let (classes, bins) = (lv.ctx.classes, lv.ctx.bins());
+        let dense_min = bins * classes / 8;
+        let local = |j: usize| lv.samples_of(j).len();
+        let mut out: Vec<NodeHistogram> = js
+            .iter()
+            .map(|&j| NodeHistogram {
+                node: self.node(j),
+                cells: Vec::new(),
+            })
+            .collect();
+        let (big, small): (Vec<usize>, Vec<usize>) =
+            (0..js.len()).partition(|&k| local(js[k]) >= dense_min);
+
+        let small_cells: Vec<Vec<(u32, u32)>> = small
+            .par_iter()
+            .map(|&k| {
+                let j = js[k];
+                let (samples, cands) = (lv.samples_of(j), &lv.candidates[j]);
+                let nc = cands.len();
+                let mut row_bins = vec![0u8; samples.len() * nc];
+                compute_bins(lv.set, samples, cands, lv.ctx, &mut row_bins);
+                let mut keys: Vec<u32> = Vec::with_capacity(samples.len());
+                let mut cells_out = Vec::new();
+                for c in 0..nc {
+                    keys.clear();
+                    keys.extend(
+                        samples
+                            .iter()
+                            .zip(row_bins.chunks_exact(nc))
+                            .map(|(s, row)| ((row[c] as u32) << 8) | s.label as u32),
+                    );
+                    keys.sort_unstable();
+                    let base = (c * bins * classes) as u32;
+                    for run in keys.chunk_by(|a, b| a == b) {
+                        let k = run[0];
+                        let at = base + (k >> 8) * classes as u32 + (k & 0xff);
+                        cells_out.push((at, run.len() as u32));
+                    }
+                }
+                (self.progress)(TrainProgress::Evaluated((samples.len() * nc) as u64));
+                cells_out
+            })
+            .collect();
+        for (&k, c) in small.iter().zip(small_cells) {
+            out[k].cells = c;
+        }
+
+        let hists: Vec<Mutex<Vec<u32>>> = big.iter().map(|_| Mutex::new(Vec::new())).collect();
         let mut items = Vec::new();
-        for (k, &j) in js.iter().enumerate() {
-            let o = lv.open(j);
+        for (h, &k) in big.iter().enumerate() {
+            let o = lv.open(js[k]);
             let mut b = o.start;
             while b < o.end {
-                items.push((k, b, (b + BLOCK).min(o.end)));
+                items.push((h, k, b, (b + BLOCK).min(o.end)));
                 b += BLOCK;
             }
         }
-        let (classes, bins) = (lv.ctx.classes, lv.ctx.bins());
         items
             .par_iter()
-            .for_each_init(Vec::new, |scratch: &mut Vec<u8>, &(k, b, e)| {
+            .for_each_init(Vec::new, |scratch: &mut Vec<u8>, &(h, k, b, e)| {
                 let cands = &lv.candidates[js[k]];
                 let block = &lv.samples[b..e];
                 let nc = cands.len();
                 scratch.clear();
                 scratch.resize(block.len() * nc, 0);
                 compute_bins(lv.set, block, cands, lv.ctx, scratch);
-                let mut h = hists[k].lock().unwrap_or_else(|e| e.into_inner());
-                if h.is_empty() {
-                    h.resize(cells, 0);
+                let mut hist = hists[h].lock().unwrap_or_else(|e| e.into_inner());
+                if hist.is_empty() {
+                    hist.resize(cells, 0);
                 }
                 for (s, row) in block.iter().zip(scratch.chunks_exact(nc)) {
                     let l = s.label as usize;
                     for (c, &bin) in row.iter().enumerate() {
-                        h[(c * bins + bin as usize) * classes + l] += 1;
+                        hist[(c * bins + bin as usize) * classes + l] += 1;
                     }
                 }
-                drop(h);
+                drop(hist);
                 (self.progress)(TrainProgress::Evaluated((block.len() * nc) as u64));
             });
-        hists
+        let big_cells: Vec<Vec<(u32, u32)>> = hists
             .into_par_iter()
-            .zip(js.par_iter())
-            .map(|(h, &j)| {
+            .map(|h| {
                 let h = h.into_inner().unwrap_or_else(|e| e.into_inner());
-                NodeHistogram {
-                    node: self.node(j),
-                    cells: h
-                        .iter()
-                        .enumerate()
-                        .filter(|&(_, &n)| n > 0)
-                        .map(|(i, &n)| (i as u32, n))
-                        .collect(),
-                }
+                h.iter()
+                    .enumerate()
+                    .filter(|&(_, &n)| n > 0)
+                    .map(|(i, &n)| (i as u32, n))
+                    .collect()
             })
-            .collect()
+            .collect();
+        for (&k, c) in big.iter().zip(big_cells) {
+            out[k].cells = c;
+        }
+        out
     }
 
     /// The best split of splittable node `j` given the sum of all workers' histograms of it:
