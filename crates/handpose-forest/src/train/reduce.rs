@@ -144,18 +144,21 @@ impl LevelView<'_> {
         self.candidates() * self.level.ctx.bins() * self.level.ctx.classes
     }
 
-    /// Bytes that computing node `j`'s histogram may hold at once on a worker, from its
-    /// samples over all workers (so every worker batches nodes alike): dense counts for a
-    /// big node, its samples' bins and the sparse cells for a small one.
+    /// A bound on the bytes of node `j`'s sparse histogram (what is held and sent), from its
+    /// samples over all workers so that every worker batches nodes alike: a sample adds at
+    /// most one cell per candidate.
     pub fn histogram_bytes(&self, j: usize) -> usize {
         let n = self.samples(j) as usize;
-        (self.cells_per_node() * 4).min(n.saturating_mul(self.candidates()) * 9)
+        self.cells_per_node()
+            .min(n.saturating_mul(self.candidates()))
+            .saturating_mul(8)
     }
 
     /// The histograms of this worker's samples of splittable nodes `js`, in that order.
-    /// Nodes with many local samples are counted densely, work spread over the threads by
-    /// (node, block of samples), then made sparse; the others by sorting each candidate's
-    /// (bin, label) keys, as the single-machine trainer scores its small nodes.
+    /// Nodes with many local samples are counted densely, one node at a time with its
+    /// blocks of samples over the threads, then made sparse; the others, in parallel, by
+    /// sorting each candidate's (bin, label) keys, as the single-machine trainer scores its
+    /// small nodes.
     pub fn local_histograms(&self, js: &[usize]) -> Vec<NodeHistogram> {
         const BLOCK: usize = 512;
         let lv = &self.level;
@@ -207,51 +210,48 @@ impl LevelView<'_> {
             out[k].cells = c;
         }
 
-        let hists: Vec<Mutex<Vec<u32>>> = big.iter().map(|_| Mutex::new(Vec::new())).collect();
-        let mut items = Vec::new();
-        for (h, &k) in big.iter().enumerate() {
-            let o = lv.open(js[k]);
-            let mut b = o.start;
-            while b < o.end {
-                items.push((h, k, b, (b + BLOCK).min(o.end)));
-                b += BLOCK;
+        // One big node at a time, its blocks over the threads: a single dense histogram is
+        // alive whatever the number of nodes (13.7 MB for the paper's preset).
+        let threads = rayon::current_num_threads().max(1);
+        let hist = Mutex::new(Vec::<u32>::new());
+        for &k in &big {
+            let j = js[k];
+            let o = lv.open(j);
+            let cands = &lv.candidates[j];
+            let nc = cands.len();
+            // Blocks small enough that every thread gets some, large enough to amortise
+            // the lock.
+            let block = (o.end - o.start).div_ceil(4 * threads).clamp(32, BLOCK);
+            {
+                let mut h = hist.lock().unwrap_or_else(|e| e.into_inner());
+                h.clear();
+                h.resize(cells, 0);
             }
-        }
-        items
-            .par_iter()
-            .for_each_init(Vec::new, |scratch: &mut Vec<u8>, &(h, k, b, e)| {
-                let cands = &lv.candidates[js[k]];
-                let block = &lv.samples[b..e];
-                let nc = cands.len();
-                scratch.clear();
-                scratch.resize(block.len() * nc, 0);
-                compute_bins(lv.set, block, cands, lv.ctx, scratch);
-                let mut hist = hists[h].lock().unwrap_or_else(|e| e.into_inner());
-                if hist.is_empty() {
-                    hist.resize(cells, 0);
-                }
-                for (s, row) in block.iter().zip(scratch.chunks_exact(nc)) {
-                    let l = s.label as usize;
-                    for (c, &bin) in row.iter().enumerate() {
-                        hist[(c * bins + bin as usize) * classes + l] += 1;
+            let starts: Vec<usize> = (o.start..o.end).step_by(block).collect();
+            starts
+                .par_iter()
+                .for_each_init(Vec::new, |scratch: &mut Vec<u8>, &b| {
+                    let samples = &lv.samples[b..(b + block).min(o.end)];
+                    scratch.clear();
+                    scratch.resize(samples.len() * nc, 0);
+                    compute_bins(lv.set, samples, cands, lv.ctx, scratch);
+                    let mut h = hist.lock().unwrap_or_else(|e| e.into_inner());
+                    for (s, row) in samples.iter().zip(scratch.chunks_exact(nc)) {
+                        let l = s.label as usize;
+                        for (c, &bin) in row.iter().enumerate() {
+                            h[(c * bins + bin as usize) * classes + l] += 1;
+                        }
                     }
-                }
-                drop(hist);
-                (self.progress)(TrainProgress::Evaluated((block.len() * nc) as u64));
-            });
-        let big_cells: Vec<Vec<(u32, u32)>> = hists
-            .into_par_iter()
-            .map(|h| {
-                let h = h.into_inner().unwrap_or_else(|e| e.into_inner());
-                h.iter()
-                    .enumerate()
-                    .filter(|&(_, &n)| n > 0)
-                    .map(|(i, &n)| (i as u32, n))
-                    .collect()
-            })
-            .collect();
-        for (&k, c) in big.iter().zip(big_cells) {
-            out[k].cells = c;
+                    drop(h);
+                    (self.progress)(TrainProgress::Evaluated((samples.len() * nc) as u64));
+                });
+            let h = hist.lock().unwrap_or_else(|e| e.into_inner());
+            out[k].cells = h
+                .iter()
+                .enumerate()
+                .filter(|&(_, &n)| n > 0)
+                .map(|(i, &n)| (i as u32, n))
+                .collect();
         }
         out
     }
