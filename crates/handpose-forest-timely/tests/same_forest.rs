@@ -95,3 +95,26 @@ fn a_run_stopped_by_its_hook_returns_no_forest() {
     let out = train(&Config::new(Cluster::Threads(2)), load(params()), job).unwrap();
     assert!(out.trained.is_none());
 }
+
+#[test]
+fn a_peer_that_never_connects_is_a_connect_error_after_the_timeout() {
+    // Process 1 of 2 alone: process 0 never comes up at this port.
+    let port = 23000 + (std::process::id() % 1000) as u16 * 2;
+    let mut config = Config::new(Cluster::Processes {
+        process: 1,
+        hosts: vec![
+            format!("127.0.0.1:{port}"),
+            format!("127.0.0.1:{}", port + 1),
+        ],
+        threads: 1,
+    });
+    config.connect_timeout = std::time::Duration::from_secs(2);
+    let start = std::time::Instant::now();
+    let e = train(&config, load(params()), Job::default()).unwrap_err();
+    assert!(
+        matches!(e, handpose_forest_timely::Error::Connect { .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains(&format!("127.0.0.1:{port}")), "{e}");
+    assert!(start.elapsed() < std::time::Duration::from_secs(10));
+}
