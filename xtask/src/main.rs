@@ -16,6 +16,7 @@ mod longrun;
 mod nnlabel;
 mod open_palm;
 mod score;
+mod shard;
 mod sheet;
 mod synth;
 mod track;
@@ -66,6 +67,8 @@ enum Command {
     Longrun(longrun::Args),
     /// Write a synthetic labelled dataset in the ICVL layout.
     Synth(synth::Args),
+    /// Write the training frames as Parquet shards with a manifest (`train --manifest`).
+    Shard(shard::Args),
     /// Write a contact sheet of rendered depth and label images.
     Sheet(sheet::Args),
 }
@@ -90,6 +93,7 @@ fn main() -> std::process::ExitCode {
         Command::Longrun(a) => longrun::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Sheet(a) => sheet::run(a),
+        Command::Shard(a) => shard::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

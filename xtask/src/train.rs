@@ -11,6 +11,7 @@ use handpose::forest::{
 use handpose_experiment::confusion::{Confusion, PARTS, class_names};
 use handpose_experiment::icvl_layout::{find_sequences, hold_out, read_masked};
 use handpose_forest_timely::{Cluster, Config, Job, LevelStats, WorkerInfo, read_hosts};
+use handpose_shards::Manifest;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -44,8 +45,12 @@ pub enum Balance {
 #[derive(clap::Args)]
 pub struct Args {
     /// Dataset folders (each with `Depth/<seq>/` and `Labels/<seq>/`).
-    #[arg(long, num_args = 1.., required = true)]
+    #[arg(long, num_args = 1.., required_unless_present = "manifest")]
     pub data: Vec<PathBuf>,
+    /// Train on the Parquet shards of this manifest (`cargo xtask shard`) instead of
+    /// `--data`: the frames, seed and background setting are the shards'; nothing is held out.
+    #[arg(long, conflicts_with_all = ["data", "holdout", "max_frames", "background"])]
+    pub manifest: Option<PathBuf>,
     /// Parameter preset.
     #[arg(long, value_enum, default_value = "default")]
     pub preset: Preset,
@@ -118,22 +123,48 @@ pub struct Args {
     pub tree: Option<usize>,
 }
 
+/// Where the training frames come from.
+enum Source {
+    /// Frame files in training order.
+    Folders(Vec<(PathBuf, PathBuf)>),
+    /// Parquet shards: the manifest's path and content.
+    Shards(PathBuf, Manifest),
+}
+
+impl Source {
+    fn frames(&self) -> usize {
+        match self {
+            Source::Folders(f) => f.len(),
+            Source::Shards(_, m) => m.frames as usize,
+        }
+    }
+}
+
 /// The training frames: reads those `keep` accepts, each pushed with its number among all.
 fn load_set(
     params: &ValidForestParams,
-    files: &[(PathBuf, PathBuf)],
+    source: &Source,
     background: bool,
     keep: &dyn Fn(usize) -> bool,
 ) -> Result<TrainingSet> {
     let mut set = TrainingSet::new(params);
-    let mine: Vec<usize> = (0..files.len()).filter(|&k| keep(k)).collect();
-    for batch in mine.chunks(512) {
-        let frames: Vec<(DepthFrame, LabelImage)> = batch
-            .par_iter()
-            .map(|&k| read_masked(&files[k].0, &files[k].1, background))
-            .collect::<Result<_, _>>()?;
-        for (&k, (d, l)) in batch.iter().zip(&frames) {
-            set.push_frame(k, d, l)?;
+    match source {
+        Source::Folders(files) => {
+            let mine: Vec<usize> = (0..files.len()).filter(|&k| keep(k)).collect();
+            for batch in mine.chunks(512) {
+                let frames: Vec<(DepthFrame, LabelImage)> = batch
+                    .par_iter()
+                    .map(|&k| read_masked(&files[k].0, &files[k].1, background))
+                    .collect::<Result<_, _>>()?;
+                for (&k, (d, l)) in batch.iter().zip(&frames) {
+                    set.push_frame(k, d, l)?;
+                }
+            }
+        }
+        Source::Shards(path, m) => {
+            for row in m.read(path, &|id| keep(id as usize))? {
+                set.push_frame(row.id as usize, &row.depth, &row.labels)?;
+            }
         }
     }
     Ok(set)
@@ -215,18 +246,18 @@ fn cluster_config(a: &Args) -> Result<Option<Config>> {
 /// Trains on timely-dataflow: in-process workers or one process of a cluster. Returns the
 /// forest on process 0, `None` elsewhere or when stopped.
 fn train_timely(
-    a: &Args,
     config: Config,
     params: &ValidForestParams,
-    files: Vec<(PathBuf, PathBuf)>,
+    source: Source,
     description: String,
     plan: RunPlan,
 ) -> Result<Option<(Forest, TrainStats)>> {
     let workers = config.workers();
-    let (p, background) = (params.clone(), a.background);
-    let files = Arc::new(files);
+    let p = params.clone();
+    let background = p.params().include_background;
+    let source = Arc::new(source);
     let load = Arc::new(move |w: WorkerInfo| {
-        let mut set = load_set(&p, &files, background, &|k| w.holds(k))
+        let mut set = load_set(&p, &source, background, &|k| w.holds(k))
             .map_err(|e| -> Box<dyn std::error::Error + Send + Sync> { format!("{e:#}").into() })?;
         set.describe(description.clone());
         Ok(set)
@@ -327,6 +358,84 @@ impl LevelBars {
     }
 }
 
+/// The frames a run trains and holds out.
+pub struct Selection {
+    /// Training frames (depth, labels), in training order.
+    pub train: Vec<(PathBuf, PathBuf)>,
+    /// Each training frame's sequence.
+    pub train_sequences: Vec<String>,
+    /// Held-out frames.
+    pub test: Vec<(PathBuf, PathBuf)>,
+    /// The description the forest records.
+    pub description: String,
+}
+
+/// Finds the sequences under `data`, holds out whole ones (seeded shuffle), keeps at most
+/// `max_frames` training frames spread evenly, and prints what it chose.
+pub fn select(
+    data: &[PathBuf],
+    holdout: f64,
+    seed: u64,
+    max_frames: Option<usize>,
+) -> Result<Selection> {
+    let mut seqs = Vec::new();
+    for d in data {
+        seqs.extend(find_sequences(d)?);
+    }
+    if seqs.is_empty() {
+        bail!("no sequences under {data:?}");
+    }
+    // Hold out whole sequences, chosen by a seeded shuffle.
+    let (test_idx, train_idx) = hold_out(seqs.len(), holdout, seed);
+    let held = test_idx.len();
+    let mut train_files: Vec<(&(PathBuf, PathBuf), &str)> = train_idx
+        .iter()
+        .flat_map(|&i| {
+            let s = &seqs[i];
+            s.frames.iter().map(move |f| (f, s.name.as_str()))
+        })
+        .collect();
+    if let Some(m) = max_frames
+        && m < train_files.len()
+    {
+        let step = train_files.len() as f64 / m as f64;
+        train_files = (0..m)
+            .map(|k| train_files[(k as f64 * step) as usize])
+            .collect();
+    }
+    let test_files: Vec<&(PathBuf, PathBuf)> =
+        test_idx.iter().flat_map(|&i| &seqs[i].frames).collect();
+    println!(
+        "{} sequences: {} for training ({} frames), {} held out ({} frames): {}",
+        seqs.len(),
+        train_idx.len(),
+        train_files.len(),
+        held,
+        test_files.len(),
+        test_idx
+            .iter()
+            .map(|&i| seqs[i].name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let description = format!(
+        "{} frames of {} ({} sequences held out), seed {}",
+        train_files.len(),
+        data.iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(" "),
+        held,
+        seed
+    );
+    Ok(Selection {
+        train: train_files.iter().map(|(f, _)| (*f).clone()).collect(),
+        train_sequences: train_files.iter().map(|(_, n)| n.to_string()).collect(),
+        test: test_files.into_iter().cloned().collect(),
+        description,
+    })
+}
+
 /// Runs `train`.
 pub fn run(a: Args) -> Result<()> {
     let mut params = match a.preset {
@@ -358,65 +467,52 @@ pub fn run(a: Args) -> Result<()> {
         params.radius = r;
     }
     params.include_background = a.background;
+    let manifest = match &a.manifest {
+        Some(p) => Some((p.clone(), Manifest::load(p)?)),
+        None => None,
+    };
+    if let Some((_, m)) = &manifest {
+        params.seed = m.seed;
+        params.include_background = m.background;
+    }
     let params = params.check()?;
     let cluster = cluster_config(&a)?;
 
-    let mut seqs = Vec::new();
-    for d in &a.data {
-        seqs.extend(find_sequences(d)?);
-    }
-    if seqs.is_empty() {
-        bail!("no sequences under {:?}", a.data);
-    }
-    // Hold out whole sequences, chosen by a seeded shuffle.
-    let (test_idx, train_idx) = hold_out(seqs.len(), a.holdout, a.seed);
-    let held = test_idx.len();
-    let mut train_files: Vec<&(PathBuf, PathBuf)> =
-        train_idx.iter().flat_map(|&i| &seqs[i].frames).collect();
-    if let Some(m) = a.max_frames
-        && m < train_files.len()
-    {
-        let step = train_files.len() as f64 / m as f64;
-        train_files = (0..m)
-            .map(|k| train_files[(k as f64 * step) as usize])
-            .collect();
-    }
-    let test_files: Vec<&(PathBuf, PathBuf)> =
-        test_idx.iter().flat_map(|&i| &seqs[i].frames).collect();
-    println!(
-        "{} sequences: {} for training ({} frames), {} held out ({} frames): {}",
-        seqs.len(),
-        train_idx.len(),
-        train_files.len(),
-        held,
-        test_files.len(),
-        test_idx
-            .iter()
-            .map(|&i| seqs[i].name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    let (source, test_files, description) = match &manifest {
+        Some((path, m)) => {
+            println!(
+                "{}: {} frames in {} shards, seed {}",
+                path.display(),
+                m.frames,
+                m.shards.len(),
+                m.seed
+            );
+            (
+                Source::Shards(path.clone(), m.clone()),
+                Vec::new(),
+                m.description.clone(),
+            )
+        }
+        None => {
+            let sel = select(&a.data, a.holdout, a.seed, a.max_frames)?;
+            (Source::Folders(sel.train), sel.test, sel.description)
+        }
+    };
+    let train_frames = source.frames();
 
-    let description = format!(
-        "{} frames of {} ({} sequences held out), seed {}",
-        train_files.len(),
-        a.data
-            .iter()
-            .map(|p| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(" "),
-        held,
-        a.seed
-    );
-    let files: Vec<(PathBuf, PathBuf)> = train_files.iter().map(|&f| f.clone()).collect();
     let plan = RunPlan::new(&a)?;
     let (trained, secs) = if let Some(config) = cluster {
         let t1 = Instant::now();
-        let trained = train_timely(&a, config, &params, files, description, plan)?;
+        let trained = train_timely(config, &params, source, description, plan)?;
         (trained, t1.elapsed().as_secs_f64())
     } else {
         let t0 = Instant::now();
-        let mut set = load_set(&params, &files, a.background, &|_| true)?;
+        let mut set = load_set(
+            &params,
+            &source,
+            params.params().include_background,
+            &|_| true,
+        )?;
         set.describe(description);
         println!(
             "read {} frames ({} images with rotated copies, {:.1} MiB stored) in {:.1} s",
@@ -543,7 +639,7 @@ pub fn run(a: Args) -> Result<()> {
         let report = serde_json::json!({
             "preset": format!("{:?}", a.preset),
             "params": forest.header.params,
-            "train_frames": train_files.len(),
+            "train_frames": train_frames,
             "test_frames": test_files.len(),
             "train_seconds": secs,
             "threads": threads,

@@ -288,3 +288,56 @@ fn a_bad_hosts_file_is_an_error_naming_its_line() {
     assert!(!o.status.success());
     assert!(err.contains("hosts.txt:2:"), "{err}");
 }
+
+#[test]
+fn shards_written_then_read_train_the_forest_of_the_folders() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = dataset(tmp.path());
+    // The folders with one sequence of three held out, as `shard` holds it out.
+    let mut args = train_args(&data, &tmp.path().join("folders.forest"));
+    args[8] = "0.34".into();
+    assert!(run(&args, &[], "from folders").success());
+
+    let shards = tmp.path().join("shards");
+    let status = xtask()
+        .args(["shard", "--shards", "2", "--holdout", "0.34", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(&shards)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let manifest = std::fs::read_to_string(shards.join("manifest.json")).unwrap();
+    assert!(manifest.contains("\"frames\": 40"), "{manifest}");
+    assert!(manifest.contains("sha256"), "{manifest}");
+
+    let want = std::fs::read(tmp.path().join("folders.forest")).unwrap();
+    for workers in [None, Some("2")] {
+        let out = tmp.path().join(format!("shards-{workers:?}.forest"));
+        let mut c = xtask();
+        c.args([
+            "train",
+            "--preset",
+            "ci",
+            "--trees",
+            "2",
+            "--max-depth",
+            "8",
+            "--manifest",
+        ])
+        .arg(shards.join("manifest.json"))
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+        if let Some(w) = workers {
+            c.args(["--workers", w]);
+        }
+        assert!(wait(c.spawn().unwrap(), "from shards").success());
+        assert!(
+            std::fs::read(&out).unwrap() == want,
+            "from shards with workers {workers:?} differs"
+        );
+    }
+}
