@@ -7,6 +7,7 @@ mod cli;
 mod demo;
 mod eval;
 mod faults;
+mod forest_join;
 mod forests;
 mod fuzz;
 mod inspect;
@@ -15,6 +16,7 @@ mod longrun;
 mod nnlabel;
 mod open_palm;
 mod score;
+mod shard;
 mod sheet;
 mod synth;
 mod track;
@@ -41,6 +43,8 @@ enum Command {
     Nnlabel(nnlabel::Args),
     /// List the cached forests (what each was trained on); train, print or prune them.
     Forests(forests::Args),
+    /// Join forests of single trees (`train --tree I`) into one forest.
+    ForestJoin(forest_join::Args),
     /// Fuzz the parsers under AFL++: seeds, build, run, stats, cmin (docs/reliability.md).
     Fuzz(fuzz::Args),
     /// Print a frame's size, valid pixels, depth range and intrinsics.
@@ -63,6 +67,8 @@ enum Command {
     Longrun(longrun::Args),
     /// Write a synthetic labelled dataset in the ICVL layout.
     Synth(synth::Args),
+    /// Write the training frames as Parquet shards with a manifest (`train --manifest`).
+    Shard(shard::Args),
     /// Write a contact sheet of rendered depth and label images.
     Sheet(sheet::Args),
 }
@@ -73,6 +79,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench(a) => bench::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Forests(a) => forests::run(a),
+        Command::ForestJoin(a) => forest_join::run(a),
         Command::Fuzz(a) => fuzz::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Nnlabel(a) => nnlabel::run(a),
@@ -86,6 +93,7 @@ fn main() -> std::process::ExitCode {
         Command::Longrun(a) => longrun::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Sheet(a) => sheet::run(a),
+        Command::Shard(a) => shard::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -4,15 +4,20 @@
 
 use anyhow::{Context, Result, bail};
 use handpose::depth::{DepthFrame, LabelImage};
-use handpose::forest::{ClassBalance, Forest, ForestParams, TrainProgress, TrainingSet};
+use handpose::forest::{
+    Checkpoint, ClassBalance, Forest, ForestParams, LocalReduce, TrainProgress, TrainRun,
+    TrainStats, TrainingSet, ValidForestParams,
+};
 use handpose_experiment::confusion::{Confusion, PARTS, class_names};
 use handpose_experiment::icvl_layout::{find_sequences, hold_out, read_masked};
+use handpose_forest_timely::{Cluster, Config, Job, LevelStats, WorkerInfo, read_hosts};
+use handpose_shards::Manifest;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
-use std::path::PathBuf;
-use std::sync::RwLock;
-use std::time::Instant;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, RwLock};
+use std::time::{Duration, Instant};
 
 /// Training presets.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -40,8 +45,12 @@ pub enum Balance {
 #[derive(clap::Args)]
 pub struct Args {
     /// Dataset folders (each with `Depth/<seq>/` and `Labels/<seq>/`).
-    #[arg(long, num_args = 1.., required = true)]
+    #[arg(long, num_args = 1.., required_unless_present = "manifest")]
     pub data: Vec<PathBuf>,
+    /// Train on the Parquet shards of this manifest (`cargo xtask shard`) instead of
+    /// `--data`: the frames, seed and background setting are the shards'; nothing is held out.
+    #[arg(long, conflicts_with_all = ["data", "holdout", "max_frames", "background"])]
+    pub manifest: Option<PathBuf>,
     /// Parameter preset.
     #[arg(long, value_enum, default_value = "default")]
     pub preset: Preset,
@@ -81,6 +90,219 @@ pub struct Args {
     /// Write the held-out figures as JSON here.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Train on timely-dataflow with this many worker threads in this process (with
+    /// `--processes`: per process). The forest is byte-identical to the single-machine one.
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// Processes of a timely cluster (one per line of `--hosts`); needs `--process`.
+    #[arg(long, requires_all = ["process", "hosts"])]
+    pub processes: Option<usize>,
+    /// This process's index in the cluster, 0-based; process 0 reports and writes the forest.
+    #[arg(long, requires = "processes")]
+    pub process: Option<usize>,
+    /// The cluster's hosts file: one `host:port` per process, in process order.
+    #[arg(long, requires = "processes")]
+    pub hosts: Option<PathBuf>,
+    /// Seconds a distributed round may wait for its peers before the run fails.
+    #[arg(long, default_value_t = 600.0)]
+    pub round_timeout: f64,
+    /// Seconds the cluster's processes have to connect.
+    #[arg(long, default_value_t = 60.0)]
+    pub connect_timeout: f64,
+    /// Write a checkpoint (`DIR/checkpoint.bin`) after every tree level.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// Continue from the checkpoint in `--checkpoint` (same data and options).
+    #[arg(long, requires = "checkpoint")]
+    pub resume: bool,
+    /// Stop after this level of a tree (0 = the root's), e.g. to resume later.
+    #[arg(long)]
+    pub stop_after_level: Option<usize>,
+    /// Train tree I only (0-based); `cargo xtask forest-join` joins such forests.
+    #[arg(long)]
+    pub tree: Option<usize>,
+}
+
+/// Where the training frames come from.
+enum Source {
+    /// Frame files in training order.
+    Folders(Vec<(PathBuf, PathBuf)>),
+    /// Parquet shards: the manifest's path and content.
+    Shards(PathBuf, Manifest),
+}
+
+impl Source {
+    fn frames(&self) -> usize {
+        match self {
+            Source::Folders(f) => f.len(),
+            Source::Shards(_, m) => m.frames as usize,
+        }
+    }
+}
+
+/// The training frames: reads those `keep` accepts, each pushed with its number among all.
+fn load_set(
+    params: &ValidForestParams,
+    source: &Source,
+    background: bool,
+    keep: &dyn Fn(usize) -> bool,
+) -> Result<TrainingSet> {
+    let mut set = TrainingSet::new(params);
+    match source {
+        Source::Folders(files) => {
+            let mine: Vec<usize> = (0..files.len()).filter(|&k| keep(k)).collect();
+            for batch in mine.chunks(512) {
+                let frames: Vec<(DepthFrame, LabelImage)> = batch
+                    .par_iter()
+                    .map(|&k| read_masked(&files[k].0, &files[k].1, background))
+                    .collect::<Result<_, _>>()?;
+                for (&k, (d, l)) in batch.iter().zip(&frames) {
+                    set.push_frame(k, d, l)?;
+                }
+            }
+        }
+        Source::Shards(path, m) => {
+            for row in m.read(path, &|id| keep(id as usize))? {
+                set.push_frame(row.id as usize, &row.depth, &row.labels)?;
+            }
+        }
+    }
+    Ok(set)
+}
+
+/// What the run trains, resumes and checkpoints, from the arguments.
+struct RunPlan {
+    trees: Option<Vec<usize>>,
+    resume: Option<Checkpoint>,
+    checkpoint: Option<PathBuf>,
+    stop_after_level: Option<usize>,
+}
+
+impl RunPlan {
+    fn new(a: &Args) -> Result<Self> {
+        let checkpoint = a.checkpoint.as_ref().map(|d| d.join("checkpoint.bin"));
+        if let Some(d) = &a.checkpoint {
+            std::fs::create_dir_all(d).with_context(|| d.display().to_string())?;
+        }
+        let resume = match (&checkpoint, a.resume) {
+            (Some(c), true) => Some(Checkpoint::load(c)?),
+            _ => None,
+        };
+        Ok(RunPlan {
+            trees: a.tree.map(|t| vec![t]),
+            resume,
+            checkpoint,
+            stop_after_level: a.stop_after_level,
+        })
+    }
+
+    /// Writes the checkpoint (if `write`) and says whether to go on.
+    fn after_level(
+        path: Option<&Path>,
+        stop: Option<usize>,
+        c: &Checkpoint,
+        write: bool,
+    ) -> handpose::forest::Result<bool> {
+        if write && let Some(p) = path {
+            c.save(p)?;
+        }
+        let level = c.current.as_ref().map_or(0, |st| st.level);
+        Ok(stop.is_none_or(|l| level <= l))
+    }
+}
+
+/// The timely workers the arguments ask for, if any; a bad hosts file fails here, before any
+/// data is read.
+fn cluster_config(a: &Args) -> Result<Option<Config>> {
+    if a.workers.is_none() && a.processes.is_none() {
+        return Ok(None);
+    }
+    let threads = a.workers.unwrap_or(1);
+    let cluster = match a.processes {
+        None => Cluster::Threads(threads),
+        Some(n) => {
+            let path = a.hosts.as_ref().context("--processes needs --hosts")?;
+            let hosts = read_hosts(path)?;
+            if hosts.len() != n {
+                bail!(
+                    "{}: {} hosts for --processes {n}",
+                    path.display(),
+                    hosts.len()
+                );
+            }
+            Cluster::Processes {
+                process: a.process.context("--processes needs --process")?,
+                hosts,
+                threads,
+            }
+        }
+    };
+    let mut config = Config::new(cluster);
+    config.round_timeout = Duration::from_secs_f64(a.round_timeout);
+    config.connect_timeout = Duration::from_secs_f64(a.connect_timeout);
+    Ok(Some(config))
+}
+
+/// Trains on timely-dataflow: in-process workers or one process of a cluster. Returns the
+/// forest on process 0, `None` elsewhere or when stopped.
+fn train_timely(
+    config: Config,
+    params: &ValidForestParams,
+    source: Source,
+    description: String,
+    plan: RunPlan,
+) -> Result<Option<(Forest, TrainStats)>> {
+    let workers = config.workers();
+    let p = params.clone();
+    let background = p.params().include_background;
+    let source = Arc::new(source);
+    let load = Arc::new(move |w: WorkerInfo| {
+        let mut set = load_set(&p, &source, background, &|k| w.holds(k))
+            .map_err(|e| -> Box<dyn std::error::Error + Send + Sync> { format!("{e:#}").into() })?;
+        set.describe(description.clone());
+        Ok(set)
+    });
+    let t0 = Instant::now();
+    let on_level = Arc::new(move |l: &LevelStats| {
+        if l.nodes == 0 {
+            return;
+        }
+        eprintln!(
+            "tree {} level {:>2}: {} nodes, {:.2} G evals, {:.2} s, {:.2} MiB exchanged ({:.1} s in all)",
+            l.tree,
+            l.level,
+            l.nodes,
+            l.evaluations as f64 / 1e9,
+            l.seconds,
+            l.bytes as f64 / (1 << 20) as f64,
+            t0.elapsed().as_secs_f64()
+        );
+    });
+    let RunPlan {
+        trees,
+        resume,
+        checkpoint,
+        stop_after_level,
+    } = plan;
+    let after_level = Arc::new(move |c: &Checkpoint, leader: bool| {
+        RunPlan::after_level(checkpoint.as_deref(), stop_after_level, c, leader)
+    });
+    println!("training on {workers} timely workers");
+    let out = handpose_forest_timely::train(
+        &config,
+        load,
+        Job {
+            trees,
+            resume,
+            after_level: Some(after_level),
+            on_level: Some(on_level),
+        },
+    )?;
+    if !out.leader {
+        println!("process done; process 0 writes the forest");
+        return Ok(None);
+    }
+    Ok(out.trained)
 }
 
 /// Draws the forest's training progress on stderr: a bar per tree level on a terminal, one line
@@ -136,6 +358,84 @@ impl LevelBars {
     }
 }
 
+/// The frames a run trains and holds out.
+pub struct Selection {
+    /// Training frames (depth, labels), in training order.
+    pub train: Vec<(PathBuf, PathBuf)>,
+    /// Each training frame's sequence.
+    pub train_sequences: Vec<String>,
+    /// Held-out frames.
+    pub test: Vec<(PathBuf, PathBuf)>,
+    /// The description the forest records.
+    pub description: String,
+}
+
+/// Finds the sequences under `data`, holds out whole ones (seeded shuffle), keeps at most
+/// `max_frames` training frames spread evenly, and prints what it chose.
+pub fn select(
+    data: &[PathBuf],
+    holdout: f64,
+    seed: u64,
+    max_frames: Option<usize>,
+) -> Result<Selection> {
+    let mut seqs = Vec::new();
+    for d in data {
+        seqs.extend(find_sequences(d)?);
+    }
+    if seqs.is_empty() {
+        bail!("no sequences under {data:?}");
+    }
+    // Hold out whole sequences, chosen by a seeded shuffle.
+    let (test_idx, train_idx) = hold_out(seqs.len(), holdout, seed);
+    let held = test_idx.len();
+    let mut train_files: Vec<(&(PathBuf, PathBuf), &str)> = train_idx
+        .iter()
+        .flat_map(|&i| {
+            let s = &seqs[i];
+            s.frames.iter().map(move |f| (f, s.name.as_str()))
+        })
+        .collect();
+    if let Some(m) = max_frames
+        && m < train_files.len()
+    {
+        let step = train_files.len() as f64 / m as f64;
+        train_files = (0..m)
+            .map(|k| train_files[(k as f64 * step) as usize])
+            .collect();
+    }
+    let test_files: Vec<&(PathBuf, PathBuf)> =
+        test_idx.iter().flat_map(|&i| &seqs[i].frames).collect();
+    println!(
+        "{} sequences: {} for training ({} frames), {} held out ({} frames): {}",
+        seqs.len(),
+        train_idx.len(),
+        train_files.len(),
+        held,
+        test_files.len(),
+        test_idx
+            .iter()
+            .map(|&i| seqs[i].name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let description = format!(
+        "{} frames of {} ({} sequences held out), seed {}",
+        train_files.len(),
+        data.iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(" "),
+        held,
+        seed
+    );
+    Ok(Selection {
+        train: train_files.iter().map(|(f, _)| (*f).clone()).collect(),
+        train_sequences: train_files.iter().map(|(_, n)| n.to_string()).collect(),
+        test: test_files.into_iter().cloned().collect(),
+        description,
+    })
+}
+
 /// Runs `train`.
 pub fn run(a: Args) -> Result<()> {
     let mut params = match a.preset {
@@ -167,79 +467,80 @@ pub fn run(a: Args) -> Result<()> {
         params.radius = r;
     }
     params.include_background = a.background;
+    let manifest = match &a.manifest {
+        Some(p) => Some((p.clone(), Manifest::load(p)?)),
+        None => None,
+    };
+    if let Some((_, m)) = &manifest {
+        params.seed = m.seed;
+        params.include_background = m.background;
+    }
     let params = params.check()?;
+    let cluster = cluster_config(&a)?;
 
-    let mut seqs = Vec::new();
-    for d in &a.data {
-        seqs.extend(find_sequences(d)?);
-    }
-    if seqs.is_empty() {
-        bail!("no sequences under {:?}", a.data);
-    }
-    // Hold out whole sequences, chosen by a seeded shuffle.
-    let (test_idx, train_idx) = hold_out(seqs.len(), a.holdout, a.seed);
-    let held = test_idx.len();
-    let mut train_files: Vec<&(PathBuf, PathBuf)> =
-        train_idx.iter().flat_map(|&i| &seqs[i].frames).collect();
-    if let Some(m) = a.max_frames
-        && m < train_files.len()
-    {
-        let step = train_files.len() as f64 / m as f64;
-        train_files = (0..m)
-            .map(|k| train_files[(k as f64 * step) as usize])
-            .collect();
-    }
-    let test_files: Vec<&(PathBuf, PathBuf)> =
-        test_idx.iter().flat_map(|&i| &seqs[i].frames).collect();
-    println!(
-        "{} sequences: {} for training ({} frames), {} held out ({} frames): {}",
-        seqs.len(),
-        train_idx.len(),
-        train_files.len(),
-        held,
-        test_files.len(),
-        test_idx
-            .iter()
-            .map(|&i| seqs[i].name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-
-    let t0 = Instant::now();
-    let mut set = TrainingSet::new(&params);
-    for batch in train_files.chunks(512) {
-        let frames: Vec<(DepthFrame, LabelImage)> = batch
-            .par_iter()
-            .map(|(d, l)| read_masked(d, l, a.background))
-            .collect::<Result<_, _>>()?;
-        for (d, l) in &frames {
-            set.push(d, l)?;
+    let (source, test_files, description) = match &manifest {
+        Some((path, m)) => {
+            println!(
+                "{}: {} frames in {} shards, seed {}",
+                path.display(),
+                m.frames,
+                m.shards.len(),
+                m.seed
+            );
+            (
+                Source::Shards(path.clone(), m.clone()),
+                Vec::new(),
+                m.description.clone(),
+            )
         }
-    }
-    set.describe(format!(
-        "{} frames of {} ({} sequences held out), seed {}",
-        set.frames(),
-        a.data
-            .iter()
-            .map(|p| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(" "),
-        held,
-        a.seed
-    ));
-    println!(
-        "read {} frames ({} images with rotated copies, {:.1} MiB stored) in {:.1} s",
-        set.frames(),
-        set.images(),
-        set.bytes() as f64 / (1 << 20) as f64,
-        t0.elapsed().as_secs_f64()
-    );
+        None => {
+            let sel = select(&a.data, a.holdout, a.seed, a.max_frames)?;
+            (Source::Folders(sel.train), sel.test, sel.description)
+        }
+    };
+    let train_frames = source.frames();
 
-    let t1 = Instant::now();
-    let bars = LevelBars::default();
-    let (mut forest, stats) = Forest::train_set(&set, &|e| bars.report(e))?;
-    let secs = t1.elapsed().as_secs_f64();
-    drop(set);
+    let plan = RunPlan::new(&a)?;
+    let (trained, secs) = if let Some(config) = cluster {
+        let t1 = Instant::now();
+        let trained = train_timely(config, &params, source, description, plan)?;
+        (trained, t1.elapsed().as_secs_f64())
+    } else {
+        let t0 = Instant::now();
+        let mut set = load_set(
+            &params,
+            &source,
+            params.params().include_background,
+            &|_| true,
+        )?;
+        set.describe(description);
+        println!(
+            "read {} frames ({} images with rotated copies, {:.1} MiB stored) in {:.1} s",
+            set.frames(),
+            set.images(),
+            set.bytes() as f64 / (1 << 20) as f64,
+            t0.elapsed().as_secs_f64()
+        );
+        let t1 = Instant::now();
+        let bars = LevelBars::default();
+        let mut hook = |c: &Checkpoint| {
+            RunPlan::after_level(plan.checkpoint.as_deref(), plan.stop_after_level, c, true)
+        };
+        let checkpoints = plan.checkpoint.is_some() || plan.stop_after_level.is_some();
+        let run = TrainRun {
+            trees: plan.trees.clone(),
+            resume: plan.resume.clone(),
+            after_level: if checkpoints { Some(&mut hook) } else { None },
+        };
+        let trained = Forest::train_with(&set, &mut LocalReduce, run, &|e| bars.report(e))?;
+        (trained, t1.elapsed().as_secs_f64())
+    };
+    let Some((mut forest, stats)) = trained else {
+        if let Some(l) = a.stop_after_level {
+            println!("stopped after level {l}");
+        }
+        return Ok(());
+    };
     if forest.num_classes() <= class_names(usize::MAX).len() {
         forest.header.class_names = class_names(forest.num_classes());
     }
@@ -338,7 +639,7 @@ pub fn run(a: Args) -> Result<()> {
         let report = serde_json::json!({
             "preset": format!("{:?}", a.preset),
             "params": forest.header.params,
-            "train_frames": train_files.len(),
+            "train_frames": train_frames,
             "test_frames": test_files.len(),
             "train_seconds": secs,
             "threads": threads,
