@@ -17,6 +17,13 @@ fn xtask() -> Command {
     Command::new(env!("CARGO_BIN_EXE_xtask"))
 }
 
+/// Runs `cmd`, which must fail, and returns what it wrote to stderr.
+fn failure(cmd: &mut Command) -> String {
+    let o = cmd.output().unwrap();
+    assert!(!o.status.success(), "{cmd:?} succeeded");
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
 /// A small synthetic dataset in the ICVL layout.
 fn dataset(dir: &Path) -> PathBuf {
     let out = dir.join("data");
@@ -32,16 +39,20 @@ fn dataset(dir: &Path) -> PathBuf {
     out
 }
 
-/// `train` on the ci preset with fewer, shallower trees, nothing held out.
+/// `train` on the ci preset with fewer, shallower trees.
+const SMALL_TRAIN: [&str; 7] = [
+    "train",
+    "--preset",
+    "ci",
+    "--trees",
+    "2",
+    "--max-depth",
+    "8",
+];
+
+/// [`SMALL_TRAIN`] on `data` into `out`, nothing held out (the holdout's value is item 8).
 fn train_args(data: &Path, out: &Path) -> Vec<String> {
-    [
-        "train",
-        "--preset",
-        "ci",
-        "--trees",
-        "2",
-        "--max-depth",
-        "8",
+    let rest = [
         "--holdout",
         "0",
         "--round-timeout",
@@ -49,15 +60,17 @@ fn train_args(data: &Path, out: &Path) -> Vec<String> {
         "--connect-timeout",
         "30",
         "--data",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .chain([
-        data.display().to_string(),
-        "--out".into(),
-        out.display().to_string(),
-    ])
-    .collect()
+    ];
+    SMALL_TRAIN
+        .iter()
+        .chain(&rest)
+        .map(|s| s.to_string())
+        .chain([
+            data.display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+        ])
+        .collect()
 }
 
 /// Waits for `child` until the deadline, then kills it by its id and fails.
@@ -238,13 +251,11 @@ fn a_run_stopped_after_level_3_and_resumed_equals_an_uninterrupted_run() {
     // A damaged checkpoint is an error naming the file, not a panic.
     let ckpt = tmp.path().join("ckpt-None");
     std::fs::write(ckpt.join("checkpoint.bin"), b"HPCHKPT\0garbage").unwrap();
-    let o = xtask()
-        .args(train_args(&data, &tmp.path().join("x.forest")))
-        .args(["--checkpoint", ckpt.to_str().unwrap(), "--resume"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success());
+    let err = failure(
+        xtask()
+            .args(train_args(&data, &tmp.path().join("x.forest")))
+            .args(["--checkpoint", ckpt.to_str().unwrap(), "--resume"]),
+    );
     assert!(err.contains("checkpoint.bin: corrupt checkpoint"), "{err}");
 }
 
@@ -278,14 +289,12 @@ fn a_bad_hosts_file_is_an_error_naming_its_line() {
     let tmp = tempfile::tempdir().unwrap();
     let hosts = tmp.path().join("hosts.txt");
     std::fs::write(&hosts, "127.0.0.1:2101\nnot-a-host-line\n").unwrap();
-    let o = xtask()
-        .args(train_args(tmp.path(), &tmp.path().join("x.forest")))
-        .args(["--processes", "2", "--process", "0", "--hosts"])
-        .arg(&hosts)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success());
+    let err = failure(
+        xtask()
+            .args(train_args(tmp.path(), &tmp.path().join("x.forest")))
+            .args(["--processes", "2", "--process", "0", "--hosts"])
+            .arg(&hosts),
+    );
     assert!(err.contains("hosts.txt:2:"), "{err}");
 }
 
@@ -316,21 +325,13 @@ fn shards_written_then_read_train_the_forest_of_the_folders() {
     for workers in [None, Some("2")] {
         let out = tmp.path().join(format!("shards-{workers:?}.forest"));
         let mut c = xtask();
-        c.args([
-            "train",
-            "--preset",
-            "ci",
-            "--trees",
-            "2",
-            "--max-depth",
-            "8",
-            "--manifest",
-        ])
-        .arg(shards.join("manifest.json"))
-        .arg("--out")
-        .arg(&out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null());
+        c.args(SMALL_TRAIN)
+            .arg("--manifest")
+            .arg(shards.join("manifest.json"))
+            .arg("--out")
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null());
         if let Some(w) = workers {
             c.args(["--workers", w]);
         }
