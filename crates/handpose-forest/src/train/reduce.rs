@@ -12,6 +12,7 @@ use super::bins::compute_bins;
 use super::candidate::{Split, consider};
 use super::level::Level;
 use super::progress::TrainProgress;
+use super::sorted::sorted_keys;
 use super::sweep::Sweep;
 use crate::error::Result;
 use rayon::prelude::*;
@@ -187,14 +188,7 @@ impl LevelView<'_> {
                 let mut keys: Vec<u32> = Vec::with_capacity(samples.len());
                 let mut cells_out = Vec::new();
                 for c in 0..nc {
-                    keys.clear();
-                    keys.extend(
-                        samples
-                            .iter()
-                            .zip(row_bins.chunks_exact(nc))
-                            .map(|(s, row)| ((row[c] as u32) << 8) | s.label as u32),
-                    );
-                    keys.sort_unstable();
+                    sorted_keys(&mut keys, samples, &row_bins, nc, c);
                     let base = (c * bins * classes) as u32;
                     for run in keys.chunk_by(|a, b| a == b) {
                         let k = run[0];

@@ -4,7 +4,28 @@
 use super::bins::compute_bins;
 use super::candidate::{Split, consider};
 use super::level::Level;
+use super::sample::Sample;
 use super::sweep::Sweep;
+
+/// Candidate `c`'s `(bin << 8) | label` key of every sample, sorted, into `keys`; `bins` holds
+/// each sample's bins of the node's `nc` candidates, a row per sample. The one encoding both the
+/// local scorer and the distributed histograms read, so that both count the same cells.
+pub(super) fn sorted_keys(
+    keys: &mut Vec<u32>,
+    samples: &[Sample],
+    bins: &[u8],
+    nc: usize,
+    c: usize,
+) {
+    keys.clear();
+    keys.extend(
+        samples
+            .iter()
+            .zip(bins.chunks_exact(nc))
+            .map(|(s, row)| ((row[c] as u32) << 8) | s.label as u32),
+    );
+    keys.sort_unstable();
+}
 
 /// The best split of splittable node `j` of `level`.
 pub(super) fn score_sorted(level: &Level, j: usize) -> Option<Split> {
@@ -16,14 +37,7 @@ pub(super) fn score_sorted(level: &Level, j: usize) -> Option<Split> {
     let mut keys: Vec<u32> = Vec::with_capacity(samples.len());
     let mut best: Option<Split> = None;
     for (ci, c) in candidates.iter().enumerate() {
-        keys.clear();
-        keys.extend(
-            samples
-                .iter()
-                .zip(bins.chunks_exact(nc))
-                .map(|(s, row)| ((row[ci] as u32) << 8) | s.label as u32),
-        );
-        keys.sort_unstable();
+        sorted_keys(&mut keys, samples, &bins, nc, ci);
         sweep.reset();
         let mut i = 0;
         while i < keys.len() {
