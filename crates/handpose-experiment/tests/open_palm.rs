@@ -29,6 +29,9 @@ use handpose_track::Method;
 /// combined 80.6 %, 6.7°, 4 of 8 (the rigid-body loop of 2026-12-15, not re-measured then).
 /// Re-measured 2026-12-18 (session 6) after each digit tries its own flexions at every fresh
 /// start (`RefineParams::digit_starts`): refined 89.8 %, 3.1°, 6 of 8; combined unchanged.
+/// Re-measured 2026-12-23 (session 10) after a fresh start tried while tracking gives each
+/// starting shape 10 steps (`RefineParams::recover_trial_iterations`): refined 89.3 %, 4.9°,
+/// 7 of 8 (the goal's count; 15 steps gave 6 of 8, so the bound stays 6); combined unchanged.
 const BOUNDS: [(Method, f64, f32, usize); 2] = [
     (Method::Refined, 0.85, 8.1, 6),
     (Method::Combined, 0.76, 11.7, 4),

@@ -307,6 +307,11 @@ impl Refiner {
     /// one with the lowest energy is kept, and then (with `digit_starts`) each digit may
     /// swap its flexion for a better one. `None` when no bone has labels.
     pub fn initialise(&mut self, obs: &Observation<'_>) -> Option<RefineReport> {
+        self.start(obs, self.params.init_trial_iterations)
+    }
+
+    /// [`Refiner::initialise`] with each starting shape taking `trial` steps.
+    fn start(&mut self, obs: &Observation<'_>, trial: usize) -> Option<RefineReport> {
         self.targets = self.placement.label_centroids(
             obs.points,
             obs.labels,
@@ -317,7 +322,7 @@ impl Refiner {
         let scale = self.current.scale();
         let shrunk = self.targets.map(|t| t.map(|(c, w)| (c / scale, w)));
         let total = self.params.init_iterations;
-        let trial = self.params.init_trial_iterations.min(total);
+        let trial = trial.min(total);
         for t in 0..self.placement.templates() {
             let start = self.placement.place(&shrunk, t)?;
             self.current = PoseParams::from_pose(&self.model, &start, 1.0);
@@ -383,7 +388,7 @@ impl Refiner {
         }
         if report.data_rms_mm > limit && self.recovering {
             let kept_before = Some(prev.clone());
-            if let Some(fresh) = self.initialise(obs)
+            if let Some(fresh) = self.start(obs, self.params.recover_trial_iterations)
                 && fresh.fit_energy < self.params.recover_gain as f64 * tracked.0.fit_energy
             {
                 return fresh;

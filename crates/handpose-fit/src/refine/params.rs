@@ -13,6 +13,9 @@ pub struct RefineParams {
     /// Steps each of the initialisation's starting shapes takes before the best of them
     /// alone takes the rest of `init_iterations`.
     pub init_trial_iterations: usize,
+    /// The same for a fresh start tried while tracking (a poorly fitted frame), which must
+    /// only tell whether another basin is clearly better: most such tries lose to the track.
+    pub recover_trial_iterations: usize,
     /// After an initialisation each digit tries a few flexions of its own and keeps the one
     /// that explains the frame best (see [`Refiner::initialise`](super::Refiner::initialise)).
     pub digit_starts: bool,
@@ -101,6 +104,12 @@ impl Default for RefineParams {
             // held-out sequences: 6.68 mm, 85.5 % within 40 mm, fit 5.19 ms a frame on average,
             // against 6.65 mm, 87.5 %, 7.73 ms with every start taking all 30.
             init_trial_iterations: 30,
+            // 10: over 40 held-out sequences (seeds 31337, 4242, 777, 999, 2024; 6000 frames)
+            // with the demo's forest, 5.98 mm mean joint error, 91.1 % of frames within 40 mm,
+            // 1.70 re-initialisations per 100 frames, against 6.08 mm, 90.9 %, 1.82 with 30
+            // (15: 6.03 mm, 90.5 %, 1.67); oracle labels 2.35 against 2.37 mm. The bench's
+            // fit p95 fell from 25 to 17 ms: a try is 3 × 10 + 20 steps, not 3 × 30.
+            recover_trial_iterations: 10,
             // Over the 20 held-out sequences with the demo's forest: 4.79 mm mean joint error,
             // 95.7 % of frames within 40 mm, 2.10 (re)initialisations per 100 frames, against
             // 5.48 mm, 93.7 %, 2.10 without; oracle labels 2.40 mm, 98.4 % against 2.43, 98.0 %.
@@ -260,12 +269,13 @@ impl RefineParams {
         if self.iterations == 0
             || self.init_iterations == 0
             || self.init_trial_iterations == 0
+            || self.recover_trial_iterations == 0
             || self.points_per_bone == 0
             || self.reassign_every == 0
         {
             return bad(
                 "refine.iterations",
-                "iterations, init_iterations, init_trial_iterations, points_per_bone and reassign_every must be at least 1"
+                "iterations, init_iterations, init_trial_iterations, recover_trial_iterations, points_per_bone and reassign_every must be at least 1"
                     .into(),
             );
         }

@@ -261,3 +261,69 @@ fn a_curled_finger_over_a_straight_one_is_straightened_by_the_digits_trial() {
     assert!(with < 15.0, "with the trial: {with}°");
     assert!(without > 150.0, "without: {without}°");
 }
+
+/// A hand that closes between two frames (flat, then every finger at 0.6 of its flexion
+/// range) is beyond a tracking step's reach; the fresh start tried on the poor frame, at
+/// `recover_trial_iterations` steps per starting shape, must still find it and replace the
+/// track. Measured: mean joint error 0.50 mm after the recovery, both at 10 and at 30 steps
+/// per shape; 18.8 mm with recovery off.
+#[test]
+fn a_hand_closing_between_frames_is_recovered_by_a_short_fresh_start() {
+    let model = HandModel::mean();
+    let flat = HandPose::facing_camera(Point3::new(0.0, 10.0, 400.0));
+    let mut closed = flat.clone();
+    for finger in [Finger::Index, Finger::Middle, Finger::Ring, Finger::Pinky] {
+        for j in finger.joints() {
+            let l = model.joint(j).limits;
+            closed.set_angles(j, 0.6 * l.max[0], 0.0, 0.0);
+        }
+    }
+    let (a, b) = (
+        Rendered::new(&model, &flat, 2),
+        Rendered::new(&model, &closed, 2),
+    );
+    let truth = model.icvl_joints(&model.bone_poses(&closed));
+    let run = |trial: usize, recovering: bool| {
+        let params = RefineParams {
+            recover_trial_iterations: trial,
+            ..RefineParams::default()
+        };
+        let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
+        r.set_recovering(recovering);
+        r.initialise(&a.observation()).expect("labels");
+        // A few well fitted frames set what a good fit's residual is.
+        for _ in 0..3 {
+            assert!(!r.track(&a.observation()).initialised);
+        }
+        let report = r.track(&b.observation());
+        let error = r
+            .icvl_joints()
+            .iter()
+            .zip(&truth)
+            .map(|(p, q)| (p - q).norm())
+            .sum::<f32>()
+            / 16.0;
+        (report.initialised, error)
+    };
+    let (short, full, off) = (run(10, true), run(30, true), run(10, false));
+    eprintln!("after the hand closed: 10 steps {short:?}, 30 steps {full:?}, no recovery {off:?}");
+    assert!(short.0 && full.0, "recovered: {short:?} {full:?}");
+    assert!(short.1 < 2.0, "10 steps per shape: {} mm", short.1);
+    assert!(!off.0 && off.1 > 10.0, "no recovery: {off:?}");
+}
+
+/// Every step count must be at least 1, the recovery's trial too.
+#[test]
+fn a_recovery_without_trial_steps_is_refused() {
+    let params = RefineParams {
+        recover_trial_iterations: 0,
+        ..RefineParams::default()
+    };
+    assert!(matches!(
+        params.check(),
+        Err(Error::Param {
+            name: "refine.iterations",
+            ..
+        })
+    ));
+}
