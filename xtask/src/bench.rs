@@ -35,6 +35,9 @@ struct Pass {
     stages_ms: [f64; 3],
     total_ms: f64,
     stats: RunStats,
+    /// The frames tracked once the hand's shape was settled (no size or digit search): what
+    /// a live camera runs at after a new hand's first second or two.
+    settled: RunStats,
 }
 
 impl Pass {
@@ -46,17 +49,23 @@ impl Pass {
 
 fn one_pass(tracker: &mut Tracker, frames: &[SynthFrame]) -> Result<Pass> {
     tracker.reset();
-    let mut run = RunStats::default();
+    let (mut run, mut settled) = (RunStats::default(), RunStats::default());
     for f in frames {
+        let searched = !tracker.shape_settled();
         let t = Instant::now();
         let hand = tracker.track(&f.depth)?;
-        run.add(t.elapsed(), &hand);
+        let elapsed = t.elapsed();
+        run.add(elapsed, &hand);
+        if !searched {
+            settled.add(elapsed, &hand);
+        }
     }
     Ok(Pass {
         fps: run.fps(),
         stages_ms: run.ms_per_stage(),
         total_ms: run.ms_per_frame(),
         stats: run,
+        settled,
     })
 }
 
@@ -110,6 +119,9 @@ pub fn run(args: Args) -> Result<()> {
             "fit_ms_p95": one.fit_quantile(0.95),
             "fps_single_core": one.fps,
             "fps_all_cores": all_fps,
+            "settled_frames": one.settled.frames(),
+            "fps_single_core_settled": (one.settled.frames() > 0).then(|| one.settled.fps()),
+            "fit_ms_median_settled": one.settled.fit_ms_quantile(0.5),
             "threads": threads,
             "ms_per_stage": {
                 "segmentation": one.stages_ms[0],
@@ -137,6 +149,14 @@ pub fn run(args: Args) -> Result<()> {
             one.fit_quantile(0.5),
             one.fit_quantile(0.95)
         );
+        if one.settled.frames() > 0 {
+            println!(
+                "  once the hand's shape is settled ({} of the frames): {:.0} fps, fit median {:.3} ms",
+                one.settled.frames(),
+                one.settled.fps(),
+                one.settled.fit_ms_quantile(0.5).unwrap_or(0.0)
+            );
+        }
         println!("{threads} threads: {all_fps:.0} fps over the batch");
     }
     Ok(())

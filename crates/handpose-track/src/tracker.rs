@@ -169,6 +169,18 @@ impl Tracker {
             .map_or(self.digit_lengths, DigitSearch::lengths)
     }
 
+    /// Whether this hand's shape is settled: the refined fit's size and digit searches (three
+    /// refiners tracking side by side over a new hand's first frames) are over or not asked
+    /// for. Always true for the other methods, which search nothing.
+    pub fn shape_settled(&self) -> bool {
+        if self.params.method != Method::Refined {
+            return true;
+        }
+        let sized = self.sized || !self.params.estimate_scale;
+        let shaped = self.shaped || self.params.digit_search_frames == 0;
+        sized && shaped && self.size_search.is_none() && self.digit_search.is_none()
+    }
+
     /// The refined fit's refiner in charge: the size or digit search's leader while it runs.
     fn active_refiner(&self) -> &Refiner {
         if let Some(s) = &self.size_search {
