@@ -5,30 +5,22 @@
 //! frame the hand is found again before the fix, 1.7 mm after; the bound, 15 mm, is far from
 //! both.
 
+mod common;
+
 use handpose_depth::DepthFrame;
-use handpose_model::HandModel;
-use handpose_synth::dataset::{FrameMaker, SceneParams, SynthParams, plan_sequence};
-use handpose_track::{Method, Status, Tracker, TrackerParams};
+use handpose_track::{Method, Status};
 
 #[test]
 fn a_hand_found_again_during_the_digit_search_is_reported_where_it_is() {
     let frames = 120;
-    let mut p = SynthParams::icvl(31, 1, frames);
-    p.scene = SceneParams::empty();
-    let config = p.check().unwrap();
-    let plan = plan_sequence(&config, 0).unwrap();
-    let mut maker = FrameMaker::new(&config, &plan.model).unwrap();
-    let params = TrackerParams::default()
-        .with_method(Method::Refined)
-        .check()
-        .unwrap();
-    let mut tracker = Tracker::without_forest(HandModel::mean(), params).unwrap();
+    let mut hand = common::Hand::new(frames);
+    let mut tracker = common::tracker(common::params(Method::Refined));
     // 45 frames: the size search (40) is over, the digit search's first round runs.
     for f in 0..45 {
-        let frame = maker.make(&plan, 0, f);
+        let frame = hand.frame(f);
         tracker.track_labelled(&frame.depth, &frame.labels).unwrap();
     }
-    let like = maker.make(&plan, 0, 45);
+    let like = hand.frame(45);
     let (w, h, k) = (
         like.depth.width(),
         like.depth.height(),
@@ -38,7 +30,7 @@ fn a_hand_found_again_during_the_digit_search_is_reported_where_it_is() {
     let lost = tracker.track_labelled(&empty, &like.labels);
     assert!(lost.is_ok_and(|h| h.status == Status::NoHand));
     // The hand comes back at the sequence's last frame, far from where it was lost.
-    let back = maker.make(&plan, 0, frames - 1);
+    let back = hand.frame(frames - 1);
     let out = tracker.track_labelled(&back.depth, &back.labels).unwrap();
     assert_eq!(out.status, Status::Initialised);
     let error = out
