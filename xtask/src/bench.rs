@@ -51,12 +51,12 @@ fn one_pass(tracker: &mut Tracker, frames: &[SynthFrame]) -> Result<Pass> {
     tracker.reset();
     let (mut run, mut settled) = (RunStats::default(), RunStats::default());
     for f in frames {
-        let searched = !tracker.shape_settled();
+        let was_settled = tracker.shape_settled();
         let t = Instant::now();
         let hand = tracker.track(&f.depth)?;
         let elapsed = t.elapsed();
         run.add(elapsed, &hand);
-        if !searched {
+        if was_settled {
             settled.add(elapsed, &hand);
         }
     }

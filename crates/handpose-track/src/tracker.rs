@@ -176,9 +176,10 @@ impl Tracker {
         if self.params.method != Method::Refined {
             return true;
         }
+        // Each search is taken out of the tracker when it ends, which sets its flag.
         let sized = self.sized || !self.params.estimate_scale;
         let shaped = self.shaped || self.params.digit_search_frames == 0;
-        sized && shaped && self.size_search.is_none() && self.digit_search.is_none()
+        sized && shaped
     }
 
     /// The refined fit's refiner in charge: the size or digit search's leader while it runs.
