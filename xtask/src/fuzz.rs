@@ -152,6 +152,9 @@ pub fn run(args: Args) -> Result<()> {
                 }
             }
             let out = root.join(out);
+            // AFL++ creates its own output folder but not the folders above it (a fresh
+            // clone has no target/fuzz).
+            std::fs::create_dir_all(&out)?;
             for t in &targets {
                 let dir = out.join(t);
                 // An earlier run's output is resumed (`-i -`), not started again.
