@@ -188,6 +188,7 @@ pub fn run(args: Args) -> Result<()> {
             );
             o.insert("no_hand_frames".into(), st.no_hand_frames().into());
             o.insert("initialisations".into(), st.initialisations().into());
+            o.insert("reinitialisations".into(), st.reinitialisations().into());
             o.insert("final_scale".into(), (r.run.final_scale as f64).into());
             o.insert(
                 "final_digit_lengths".into(),
@@ -204,14 +205,16 @@ pub fn run(args: Args) -> Result<()> {
             let s = &r.run.scored.summary;
             println!(
                 "{}: {} frames, mean {:.2} mm, {:.1} % of frames with worst joint within 40 mm, \
-                 {:.1} fps (one thread), {} no-hand, {} (re)initialisations",
+                 {:.1} fps (one thread), {} no-hand, {} initialisations ({} after the first \
+                 frame with a hand)",
                 s.name,
                 s.frames,
                 s.mean_error_mm,
                 100.0 * s.frames_within_40mm,
                 st.fps(),
                 st.no_hand_frames(),
-                st.initialisations()
+                st.initialisations(),
+                st.reinitialisations()
             );
             println!("  {}", fit_alone_line(&r.run));
         }
@@ -318,6 +321,7 @@ fn fit_alone(run: &MethodRun) -> Vec<(&'static str, serde_json::Value)> {
             }),
         ),
         ("inits_per_100", st.inits_per_100().into()),
+        ("reinits_per_100", st.reinits_per_100().into()),
         ("converge_frames_median", opt(conv.and_then(|c| c.median()))),
         (
             "converge_frames_max",
@@ -360,11 +364,13 @@ fn fit_alone_line(run: &MethodRun) -> String {
     let ms = |q| st.fit_ms_quantile(q).unwrap_or(f64::NAN);
     let _ = write!(
         line,
-        "; fit {:.2} ms median, {:.2} ms p95, {:.1} steps; {:.2} inits per 100 frames",
+        "; fit {:.2} ms median, {:.2} ms p95, {:.1} steps; {:.2} initialisations per 100 frames, \
+         {:.2} re-initialisations",
         ms(0.5),
         ms(0.95),
         st.steps_mean().unwrap_or(f64::NAN),
-        st.inits_per_100()
+        st.inits_per_100(),
+        st.reinits_per_100()
     );
     if let Some(c) = &run.convergence {
         let _ = write!(
@@ -486,7 +492,7 @@ fn write_report(
     writeln!(
         md,
         "| method | frames | mean (mm) | worst joint ≤ 40 mm | mean ≤ 40 mm | \
-        joints ≤ 40 mm | fps (1 thread) | ms seg / forest / fit | no hand | (re)inits |"
+        joints ≤ 40 mm | fps (1 thread) | ms seg / forest / fit | no hand | inits (re-inits) |"
     )?;
     writeln!(md, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")?;
     let row = |md: &mut String, s: &handpose::eval::Summary, extra: &str| {
@@ -505,13 +511,14 @@ fn write_report(
         let st = &r.run.stats;
         let ms = st.ms_per_stage();
         let extra = format!(
-            "{:.1} | {:.1} / {:.1} / {:.1} | {} | {}",
+            "{:.1} | {:.1} / {:.1} / {:.1} | {} | {} ({})",
             st.fps(),
             ms[0],
             ms[1],
             ms[2],
             st.no_hand_frames(),
-            st.initialisations()
+            st.initialisations(),
+            st.reinitialisations()
         );
         row(&mut md, &r.run.scored.summary, &extra)?;
     }

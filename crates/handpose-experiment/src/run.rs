@@ -116,6 +116,11 @@ pub struct RunStats {
     stage: [Duration; 3],
     no_hand: usize,
     initialisations: usize,
+    /// Initialisations after the sequence's first frame with a hand (see
+    /// [`reinitialisations`](Self::reinitialisations)).
+    reinitialisations: usize,
+    /// Whether a frame of the current sequence has had a hand.
+    had_hand: bool,
     /// The fit's time (ms) on each frame with a hand.
     fit_ms: Vec<f64>,
     steps: usize,
@@ -129,15 +134,33 @@ impl RunStats {
         self.stage[0] += hand.timings.segmentation;
         self.stage[1] += hand.timings.forest;
         self.stage[2] += hand.timings.fit;
-        match hand.status {
-            Status::NoHand => self.no_hand += 1,
-            Status::Initialised | Status::Recovered => self.initialisations += 1,
-            Status::Tracked => {}
-        }
+        self.count_status(hand.status);
         // A frame without a hand runs no fit: its zero would pull the figures down.
         if hand.status != Status::NoHand {
             self.fit_ms.push(hand.timings.fit.as_secs_f64() * 1e3);
             self.steps += hand.steps;
+        }
+    }
+
+    /// Starts a new sequence (the tracker was reset): its first initialisation is not a
+    /// re-initialisation.
+    pub fn start_sequence(&mut self) {
+        self.had_hand = false;
+    }
+
+    fn count_status(&mut self, status: Status) {
+        match status {
+            Status::NoHand => self.no_hand += 1,
+            Status::Initialised | Status::Recovered => {
+                self.initialisations += 1;
+                if self.had_hand {
+                    self.reinitialisations += 1;
+                }
+            }
+            Status::Tracked => {}
+        }
+        if status != Status::NoHand {
+            self.had_hand = true;
         }
     }
 
@@ -175,6 +198,19 @@ impl RunStats {
     /// (Re-)initialisations per 100 frames.
     pub fn inits_per_100(&self) -> f64 {
         100.0 * self.initialisations as f64 / self.frames.max(1) as f64
+    }
+
+    /// Frames initialised again after an earlier frame of the same sequence had a hand: the
+    /// track given up for a fresh start (a recovery that won, or a new start after the hand
+    /// was lost). A sequence's first initialisation is not one; sequences are told apart by
+    /// [`start_sequence`](Self::start_sequence).
+    pub fn reinitialisations(&self) -> usize {
+        self.reinitialisations
+    }
+
+    /// Re-initialisations per 100 frames.
+    pub fn reinits_per_100(&self) -> f64 {
+        100.0 * self.reinitialisations as f64 / self.frames.max(1) as f64
     }
 
     /// The fit's time (ms) at quantile `q` (0.5 the median) over the frames with a hand;
@@ -245,6 +281,7 @@ where
     let mut voxel_labels = Confusion::new(Bone::COUNT + 1);
     for (s, sequence) in sequences.into_iter().enumerate() {
         tracker.reset();
+        stats.start_sequence();
         let first = predictions.len();
         for frame in sequence {
             let frame = frame?;
@@ -317,4 +354,34 @@ pub fn labelled_frames<'a>(
     range: std::ops::Range<usize>,
 ) -> impl Iterator<Item = Result<LabelledFrame>> + 'a {
     range.map(move |i| load(i).map_err(|source| Error::Frame { frame: i, source }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sequence's first initialisation is not a re-initialisation, a recovery and a new
+    /// start after a lost hand are, and a new sequence starts the count afresh.
+    #[test]
+    fn only_initialisations_after_a_hand_count_as_re_initialisations() {
+        let mut st = RunStats::default();
+        use Status::*;
+        for s in [
+            NoHand,
+            Initialised,
+            Tracked,
+            Recovered,
+            Tracked,
+            NoHand,
+            Initialised,
+        ] {
+            st.count_status(s);
+        }
+        assert_eq!((st.initialisations(), st.reinitialisations()), (3, 2));
+        st.start_sequence();
+        st.count_status(Initialised);
+        st.count_status(Tracked);
+        assert_eq!((st.initialisations(), st.reinitialisations()), (4, 2));
+        assert_eq!(st.no_hand_frames(), 2);
+    }
 }

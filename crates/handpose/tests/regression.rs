@@ -71,12 +71,13 @@ fn tracker_meets_the_recorded_synthetic_figures() {
         let s = &run.scored.summary;
         eprintln!(
             "{name}: mean {:.2} mm, {:.1} % of frames within 40 mm (worst joint), {:.1} % (mean), \
-             {} no-hand, {} inits, scale {:.3}",
+             {} no-hand, {} inits ({} re-inits), scale {:.3}",
             s.mean_error_mm,
             100.0 * s.frames_within_40mm,
             100.0 * s.frames_mean_within_40mm,
             run.stats.no_hand_frames(),
             run.stats.initialisations(),
+            run.stats.reinitialisations(),
             run.final_scale
         );
         assert!(
