@@ -240,16 +240,28 @@ impl HandExtractor {
             _ => {
                 let end = self.region.free_end(p.end_radius_mm, k);
                 let xyz = self.region.xyz();
-                let e = xyz[end];
                 let re2 = p.end_radius_mm * p.end_radius_mm;
-                centroid(
-                    self.region
-                        .object()
-                        .iter()
-                        .map(|&i| xyz[i as usize])
-                        .filter(|q| (q - e).norm_squared() <= re2),
-                )
-                .expect("the object has at least its free end")
+                let surface_near = |e: Point3<f32>| {
+                    centroid(
+                        self.region
+                            .object()
+                            .iter()
+                            .map(|&i| xyz[i as usize])
+                            .filter(|q| (q - e).norm_squared() <= re2),
+                    )
+                };
+                let e = xyz[end];
+                let c = surface_near(e).expect("the object has at least its free end");
+                // The hand is looked for within `hand_radius_mm` of where it was: a centre
+                // found farther off is at the object's other end (an arm whose link to the
+                // hand, across missing readings, the free end's hops do not cross), so the
+                // hand's surface is taken round where it was instead.
+                match hint {
+                    Some(Hint::Previous(was)) if (c - was).norm_squared() > r2 => {
+                        surface_near(was).unwrap_or(was)
+                    }
+                    _ => c,
+                }
             }
         };
         if !matches!(hint, Some(Hint::CentreUvd(_))) {
