@@ -14,7 +14,8 @@ use nalgebra::{Point3, Vector3};
 pub enum Hint {
     /// The hand centre found in the previous frame (mm, camera frame). The hand is looked for
     /// within `hand_radius_mm` of it (the seed) and `grow_radius_mm` (the object); its centre
-    /// is then found on the object as without a hint.
+    /// is then found on the object as without a hint, or round the hint where that centre
+    /// lies beyond `hand_radius_mm` of it (the object's other end).
     Previous(Point3<f32>),
     /// A hand centre supplied with the data as `(u, v, d)` (pixels, pixels, mm), such as ICVL's
     /// `icvl_center.txt`. It is used as the centre as is.
@@ -234,7 +235,8 @@ impl HandExtractor {
         // The hand centre.
         let r2 = p.hand_radius_mm * p.hand_radius_mm;
         // A dataset's centre is used as is; a previous frame's only says where to look (the
-        // hand has moved since), so the centre is found on the object as without a hint.
+        // hand has moved since), so the centre is found on the object as without a hint,
+        // unless that puts it beyond the hand's reach of the hint (below).
         let mut centre = match (hint, hint_xyz) {
             (Some(Hint::CentreUvd(_)), Some(c)) => c,
             _ => {
