@@ -36,9 +36,11 @@ pub struct ExtractorParams {
     /// of the hand) cover 3–21 mm²; on `handpose-synth` sequences a 40 mm² minimum lost a ring
     /// fingertip of 26 pixels, 25 loses none.
     pub min_part_area_mm2: f32,
-    /// See `max_part_step_mm`: a part must cover at most this surface (mm²), well above a
-    /// finger's (the largest part joined on `handpose-synth` sequences covered 2,193 mm²) and
-    /// well below a wall's or a table's share of the hand sphere.
+    /// See `max_part_step_mm`: a part must cover at most this surface (mm²), above two
+    /// fingers side by side (a large hand's index and middle finger, touching, covered more
+    /// than 4,000 mm² at 380 mm: `tests/finger_pair_part.rs` in `handpose-experiment`) and
+    /// well below a wall's or a table's share of the hand sphere (which a wall or table also
+    /// leaves, and is rejected for).
     pub max_part_area_mm2: f32,
     /// Radius of the sphere around the hand centre that is kept: the fingertips are about
     /// 100 mm from the palm centre, the wrist about 90 mm, so 150 mm keeps the whole hand and
@@ -107,7 +109,7 @@ impl ExtractorParams {
             step_per_spacing: 3.0,
             max_part_step_mm: 80.0,
             min_part_area_mm2: 25.0,
-            max_part_area_mm2: 4000.0,
+            max_part_area_mm2: 8000.0,
             hand_radius_mm: 150.0,
             grow_radius_mm: 300.0,
             end_radius_mm: 150.0,
@@ -322,7 +324,7 @@ mod tests {
                 .contains("min_neighbours")
         );
         let bad = ExtractorParams {
-            min_part_area_mm2: 5000.0,
+            min_part_area_mm2: 9000.0,
             ..Default::default()
         };
         assert!(
