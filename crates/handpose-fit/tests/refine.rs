@@ -2,6 +2,7 @@
 //! ray caster, its own labels): what it must do when the data are perfect.
 
 use handpose_depth::{Dataset, DepthFrame, Intrinsics};
+use handpose_fit::refine::label_motion::TurnLimits;
 use handpose_fit::refine::silhouette::Silhouette;
 use handpose_fit::refine::{Observation, RefineParams, Refiner};
 use handpose_model::{HandModel, HandPose, Joint, JointAngles};
@@ -204,6 +205,32 @@ fn bad_settings_name_the_parameter() {
                 ..RefineParams::default()
             },
             "refine.iterations",
+        ),
+        (
+            RefineParams {
+                follow_turn: Some(TurnLimits {
+                    min_bones: 2,
+                    min_spread_mm: 10.0,
+                    max_angle: 0.8,
+                    max_residual_mm: 15.0,
+                    check_points_per_bone: 16,
+                }),
+                ..RefineParams::default()
+            },
+            "refine.follow_turn",
+        ),
+        (
+            RefineParams {
+                follow_turn: Some(TurnLimits {
+                    min_bones: 4,
+                    min_spread_mm: 10.0,
+                    max_angle: f32::NAN,
+                    max_residual_mm: 15.0,
+                    check_points_per_bone: 16,
+                }),
+                ..RefineParams::default()
+            },
+            "refine.follow_turn",
         ),
     ] {
         let e = p.check().unwrap_err().to_string();

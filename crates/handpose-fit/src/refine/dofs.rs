@@ -1,6 +1,7 @@
 //! The pose as a parameter vector: the palm's rigid motion and every joint axis the model's
 //! limits leave free.
 
+use super::label_motion::LabelMotion;
 use handpose_model::{Bone, HandModel, HandPose, Joint, JointAngles};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -153,6 +154,21 @@ impl PoseParams {
             joints: self
                 .angles
                 .map(|a| JointAngles::from_array(a).to_rotation()),
+        }
+    }
+
+    /// These parameters with the whole hand moved by `m` (camera space, mm): world points
+    /// are the scale times the unit model's, so `x ↦ R·(x − from) + to` acts on the palm's
+    /// pose in the shrunk space as a turn by `R` and a shift by `(to − R·from) / scale`.
+    pub fn carried(&self, m: &LabelMotion) -> PoseParams {
+        let r = m.rotation;
+        let t = r * self.root.translation.vector + (m.to.coords - r * m.from.coords) / self.scale();
+        PoseParams {
+            root: Isometry3::from_parts(
+                Translation3::from(t),
+                UnitQuaternion::from_rotation_matrix(&r) * self.root.rotation,
+            ),
+            ..self.clone()
         }
     }
 

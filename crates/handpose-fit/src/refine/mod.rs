@@ -24,6 +24,7 @@ pub mod correspondence;
 pub mod digit_search;
 pub mod dofs;
 pub mod jacobian;
+pub mod label_motion;
 pub mod normal_equations;
 mod params;
 pub mod placement;
@@ -37,6 +38,7 @@ use bone_sums::BoneSums;
 use dofs::{DofLayout, MAX_DOFS, PoseParams};
 use handpose_model::{Bone, Finger, HandModel, HandPose};
 use jacobian::Kinematics;
+use label_motion::label_motion;
 use nalgebra::{Isometry3, Point3, Vector3};
 use normal_equations::NormalEquations;
 pub use params::{RefineParams, ValidRefineParams};
@@ -370,10 +372,31 @@ impl Refiner {
             self.params.probability_power,
         );
         if self.params.follow_labels
-            && let Some(shift) = self.label_shift()
+            && let Some(m) = label_motion(
+                &self.targets,
+                &self.last_targets,
+                self.params.follow_turn.as_ref(),
+            )
         {
-            let s = self.current.scale();
-            self.current.root.translation.vector += shift / s;
+            let shifted = self.current.carried(&m.without_turn());
+            match &self.params.follow_turn {
+                Some(turn) if m.rotation.angle() > 0.0 => {
+                    // The labels' turn comes from centroids that a forest's mislabelled
+                    // points bias, so it is taken only where the frame's data say it starts
+                    // nearer: both starts' energies on a sparser subsample of the points.
+                    let full = self.params.points_per_bone;
+                    self.params.points_per_bone = turn.check_points_per_bone;
+                    self.current = self.current.carried(&m);
+                    let turned_energy = self.start_energy(obs, Some(&prev));
+                    let turned = std::mem::replace(&mut self.current, shifted);
+                    let shifted_energy = self.start_energy(obs, Some(&prev));
+                    self.params.points_per_bone = full;
+                    if turned_energy < shifted_energy {
+                        self.current = turned;
+                    }
+                }
+                _ => self.current = shifted,
+            }
         }
         self.last_targets = self.targets;
         let report = self.solve(obs, self.params.iterations, None);
@@ -443,27 +466,33 @@ impl Refiner {
         changed
     }
 
-    /// How far the labels moved since the last frame (mm): the mean of the shifts of the
-    /// bones' label centroids seen in both frames, each weighted by its smaller weight.
-    fn label_shift(&self) -> Option<Vector3<f32>> {
-        let (mut sum, mut total) = (Vector3::zeros(), 0.0f32);
-        for (b, (now, last)) in self.targets.iter().zip(&self.last_targets).enumerate() {
-            if b == Bone::Forearm.index() {
-                continue;
-            }
-            if let (Some((c, w)), Some((l, v))) = (now, last) {
-                let w = w.min(*v);
-                sum += (c - l) * w;
-                total += w;
-            }
-        }
-        (total > 0.0).then(|| sum / total)
-    }
-
     /// The energy of the current pose on `obs`, without moving it (with the previous frame's
     /// prior, if any): for comparing poses.
     pub fn evaluate(&mut self, obs: &Observation<'_>) -> RefineReport {
         self.solve(obs, 0, None)
+    }
+
+    /// The energy of the current pose on `obs` with correspondences searched afresh, as a
+    /// tracked frame's first step sees it: for choosing between starting poses.
+    fn start_energy(&mut self, obs: &Observation<'_>, previous: Option<&PoseParams>) -> f64 {
+        self.count_labels(obs);
+        self.initialising = false;
+        (self.centroid_w, self.centroid_slack) = (
+            self.params.centroid_tracking_weight,
+            self.params.centroid_slack_mm,
+        );
+        let use_silhouette = obs.silhouette.is_some_and(Silhouette::is_ready);
+        self.linearise(obs, use_silhouette, previous, true).0
+    }
+
+    /// Each bone's label count on `obs`, which sets how its points are subsampled.
+    fn count_labels(&mut self, obs: &Observation<'_>) {
+        self.counts = [0; Bone::COUNT];
+        for &l in obs.labels {
+            if (l as usize) < Bone::COUNT {
+                self.counts[l as usize] += 1;
+            }
+        }
     }
 
     /// At most `steps` LM steps on `obs`. An initialisation passes `fade`: the steps it has
@@ -477,12 +506,7 @@ impl Refiner {
         self.initialising = fade.is_some();
         let use_silhouette = obs.silhouette.is_some_and(Silhouette::is_ready);
         let previous = self.previous.clone();
-        self.counts = [0; Bone::COUNT];
-        for &l in obs.labels {
-            if (l as usize) < Bone::COUNT {
-                self.counts[l as usize] += 1;
-            }
-        }
+        self.count_labels(obs);
         let every = self.params.reassign_every;
         let mut lambda = self.params.damping as f64;
         let mut best: Option<(f64, PoseParams)> = None;

@@ -1,5 +1,6 @@
 //! The refinement's settings and their validation.
 
+use super::label_motion::TurnLimits;
 use super::priors::PriorWeights;
 use crate::{Error, Result};
 
@@ -70,6 +71,10 @@ pub struct RefineParams {
     /// the last frame (the bones' label centroids, each bone seen in both frames): a
     /// prediction from the data, where momentum would be one from the noisy fits.
     pub follow_labels: bool,
+    /// With `follow_labels`, the palm also turns as the labels turned, when they tell it
+    /// and the turned start explains the frame better ([`super::label_motion`]); `None`: the
+    /// shift alone.
+    pub follow_turn: Option<TurnLimits>,
     /// A point lying nearer than this (mm) to another bone's surface than to its labelled
     /// bones' is matched to that bone instead (articulated ICP's nearest-surface
     /// correspondence, the labels breaking ties); `None`: the labels decide.
@@ -173,6 +178,25 @@ impl Default for RefineParams {
             // sequences' hands move up to 27 mm a frame, beyond the point-to-plane terms' reach
             // from the last frame's pose.
             follow_labels: true,
+            // Over the 40 held-out sequences (seeds 31337, 4242, 777, 999, 2024) with the
+            // demo's forest: 5.54 mm mean joint error, 91.3 % of frames within 40 mm, 1.43
+            // re-initialisations per 100 frames, against 5.75 mm, 91.7 %, 1.63 with the shift
+            // alone; on 40 more (seeds 4711, 8080, 1234, 5555) 6.26 mm, 91.6 %, 2.10 against
+            // 6.31 mm, 91.7 %, 2.35. Oracle labels: 2.25 against 2.41 mm (0.68 against 1.08
+            // re-initialisations per 100 frames) and 2.44 against 2.48 mm (1.63 against 2.15).
+            // Those sequences turn the hand by up to 40° a frame. Without the residual limit:
+            // 5.79 / 6.42 mm, 1.32 / 1.95 re-initialisations, but on the real SR305 open palm
+            // 88.8 % of the digits inside the mask against 91.6 %, 5 of 8 frames straight
+            // against 6; with it the SR305 figures are unchanged. Checking the turn on every
+            // point (64 a bone, no residual limit) gave 5.62 / 6.17 mm, at twice the check's
+            // cost; taking it unchecked 5.57 / 7.20 mm.
+            follow_turn: Some(TurnLimits {
+                min_bones: 4,
+                min_spread_mm: 10.0,
+                max_angle: 0.8,
+                max_residual_mm: 15.0,
+                check_points_per_bone: 16,
+            }),
             // Measured with the demo's forest, mean joint error / frames within 40 mm: on the
             // held-out 4 x 150 frames (seed 31337) labels only 20.9 mm / 46.7 %, margin 3 mm
             // 13.7, 5 mm 10.7 / 75.5 %, 7 mm 12.4, 10 mm 14.5; on another 8 x 150 (seed
@@ -259,6 +283,31 @@ impl RefineParams {
                 "refine.reassign_mm",
                 format!("{m} is not a non-negative number"),
             );
+        }
+        if let Some(t) = &self.follow_turn {
+            if t.min_bones < 3 || t.check_points_per_bone == 0 {
+                return bad(
+                    "refine.follow_turn",
+                    format!(
+                        "min_bones ({}) must be at least 3 and check_points_per_bone ({}) at least 1",
+                        t.min_bones, t.check_points_per_bone
+                    ),
+                );
+            }
+            let non_negative = |x: f32| x.is_finite() && x >= 0.0;
+            if !(non_negative(t.min_spread_mm)
+                && non_negative(t.max_residual_mm)
+                && t.max_angle > 0.0
+                && t.max_angle <= std::f32::consts::PI)
+            {
+                return bad(
+                    "refine.follow_turn",
+                    format!(
+                        "min_spread_mm ({}) and max_residual_mm ({}) must be non-negative numbers and max_angle ({}) in (0, π]",
+                        t.min_spread_mm, t.max_residual_mm, t.max_angle
+                    ),
+                );
+            }
         }
         if !(self.scale_prior_sd.is_finite() && self.scale_prior_sd > 0.0) {
             return bad("refine.scale_prior_sd", "must be positive".into());

@@ -220,6 +220,60 @@ fn a_fast_hand_is_followed_by_the_labels_shift() {
     assert!(without > 8.0, "without: {without} mm");
 }
 
+/// A hand turning 25° a frame in the image plane is followed: with the palm also turned as
+/// its labels turned, every frame ends near the truth without a fresh start, where the
+/// labels' shift alone leaves the steps too far to turn it back (measured: worst mean joint
+/// error 0.2 mm with the turn, 27.8 mm without).
+#[test]
+fn a_turning_hand_is_followed_by_the_labels_turn() {
+    let model = HandModel::mean();
+    let frames: Vec<(HandPose, Rendered)> = (0..5)
+        .map(|i| {
+            let mut pose = HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0));
+            let roll =
+                nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.44 * i as f32);
+            pose.root.rotation = roll * pose.root.rotation;
+            let rendered = Rendered::new(&model, &pose, 3);
+            (pose, rendered)
+        })
+        .collect();
+    let run = |turn: bool| {
+        let defaults = RefineParams::default();
+        let params = RefineParams {
+            follow_turn: if turn { defaults.follow_turn } else { None },
+            ..defaults
+        };
+        let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
+        r.set_recovering(false);
+        let mut worst = 0.0f32;
+        for (i, (pose, rendered)) in frames.iter().enumerate() {
+            let obs = rendered.observation();
+            if i == 0 {
+                r.initialise(&obs).expect("labels");
+                continue;
+            }
+            let report = r.track(&obs);
+            assert!(!report.initialised);
+            let truth = model.icvl_joints(&model.bone_poses(pose));
+            let mean = r
+                .icvl_joints()
+                .iter()
+                .zip(&truth)
+                .map(|(a, b)| (a - b).norm())
+                .sum::<f32>()
+                / 16.0;
+            worst = worst.max(mean);
+        }
+        worst
+    };
+    let (with, without) = (run(true), run(false));
+    eprintln!(
+        "worst mean joint error: with the labels' turn {with:.1} mm, without {without:.1} mm"
+    );
+    assert!(with < 2.0, "with the turn: {with} mm");
+    assert!(without > 2.0 * with.max(1.0), "without: {without} mm");
+}
+
 /// A fist-like start whose index finger lies curled where the camera sees it straight: the
 /// whole hand's starting shapes are all wrong for one digit at a time, and only the digits'
 /// own trial puts the finger straight (measured: the index's summed flexion 0.0° with the
