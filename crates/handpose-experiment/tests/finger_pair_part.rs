@@ -9,21 +9,15 @@
 //! labels the refined fit then had to guess them, its data RMS rose from 1.5 to 4.2 mm, and
 //! a fresh start replaced the track with a pose 44 mm off.
 
-use handpose_experiment::icvl_like_poses;
+mod common;
+
 use handpose_model::{Bone, Finger};
-use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
 use handpose_voxel::{ExtractorParams, HandExtractor, Hint};
 use nalgebra::Point3;
 
 #[test]
 fn two_touching_fingers_across_a_step_stay_in_the_mask() {
-    let mut params = SynthParams::icvl(4711, 10, 150);
-    params.pose = icvl_like_poses();
-    params.pose.depth_range_mm = (250.0, 450.0);
-    let config = params.check().unwrap();
-    let plan = plan_sequence(&config, 2).unwrap();
-    let mut maker = FrameMaker::new(&config, &plan.model).unwrap();
-    let frame = maker.make(&plan, 2, 95);
+    let frame = common::held_out_frame(4711, 2, 95);
     // The refined tracker's palm centre after frame 94 of the same sequence (oracle labels).
     let palm = Point3::new(-14.60, -5.78, 405.34);
     let bones: Vec<u8> = [Finger::Index, Finger::Middle]

@@ -8,20 +8,14 @@
 //! sphere cut round it kept 3 033 mm², below `min_area_mm2`, so the tracker found no hand
 //! and started again from scratch.
 
-use handpose_experiment::icvl_like_poses;
-use handpose_synth::dataset::{FrameMaker, SynthParams, plan_sequence};
+mod common;
+
 use handpose_voxel::{ExtractorParams, HandExtractor, Hint};
 use nalgebra::Point3;
 
 #[test]
 fn a_hint_keeps_the_hand_centre_off_the_arms_end() {
-    let mut params = SynthParams::icvl(2024, 10, 150);
-    params.pose = icvl_like_poses();
-    params.pose.depth_range_mm = (250.0, 450.0);
-    let config = params.check().unwrap();
-    let plan = plan_sequence(&config, 6).unwrap();
-    let mut maker = FrameMaker::new(&config, &plan.model).unwrap();
-    let frame = maker.make(&plan, 6, 19);
+    let frame = common::held_out_frame(2024, 6, 19);
     let mut ex = HandExtractor::new(ExtractorParams::qvga().check().unwrap());
 
     let free = ex

@@ -170,49 +170,53 @@ fn the_digit_search_finds_each_digits_length() {
     );
 }
 
+/// Renders each of `poses` and tracks them with `params` (initialised on the first, no
+/// fresh starts after it); returns the worst frame's mean ICVL joint error (mm) after the
+/// first.
+fn worst_tracked_error(model: &HandModel, poses: &[HandPose], params: RefineParams) -> f32 {
+    let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
+    r.set_recovering(false);
+    let mut worst = 0.0f32;
+    for (i, pose) in poses.iter().enumerate() {
+        let rendered = Rendered::new(model, pose, 3);
+        let obs = rendered.observation();
+        if i == 0 {
+            r.initialise(&obs).expect("labels");
+            continue;
+        }
+        let report = r.track(&obs);
+        assert!(!report.initialised);
+        let truth = model.icvl_joints(&model.bone_poses(pose));
+        let mean = r
+            .icvl_joints()
+            .iter()
+            .zip(&truth)
+            .map(|(a, b)| (a - b).norm())
+            .sum::<f32>()
+            / 16.0;
+        worst = worst.max(mean);
+    }
+    worst
+}
+
 /// A hand moving 25 mm a frame (the held-out sequences' fastest) is followed: with the
 /// palm moved by the labels' shift every frame ends near the truth without a fresh start,
 /// where from the last frame's pose alone the point-to-plane terms lose it (measured: worst
-/// mean joint error 0.2 mm following the labels, 16.0 mm without).
+/// mean joint error 0.2 mm following the labels, 15.1 mm without).
 #[test]
 fn a_fast_hand_is_followed_by_the_labels_shift() {
     let model = HandModel::mean();
     let start = Point3::new(-40.0, 0.0, 400.0);
     let step = Vector3::new(25.0, 5.0, 0.0);
-    let frames: Vec<(HandPose, Rendered)> = (0..5)
-        .map(|i| {
-            let pose = HandPose::facing_camera(start + step * i as f32);
-            let rendered = Rendered::new(&model, &pose, 3);
-            (pose, rendered)
-        })
+    let poses: Vec<HandPose> = (0..5)
+        .map(|i| HandPose::facing_camera(start + step * i as f32))
         .collect();
     let run = |follow: bool| {
         let params = RefineParams {
             follow_labels: follow,
             ..RefineParams::default()
         };
-        let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
-        r.set_recovering(false);
-        let mut worst = 0.0f32;
-        for (i, (pose, rendered)) in frames.iter().enumerate() {
-            let obs = rendered.observation();
-            if i == 0 {
-                r.initialise(&obs).expect("labels");
-                continue;
-            }
-            let report = r.track(&obs);
-            assert!(!report.initialised);
-            let truth = model.icvl_joints(&model.bone_poses(pose));
-            let mean = r
-                .icvl_joints()
-                .iter()
-                .zip(&truth)
-                .map(|(a, b)| (a - b).norm())
-                .sum::<f32>()
-                / 16.0;
-            worst = worst.max(mean);
-        }
-        worst
+        worst_tracked_error(&model, &poses, params)
     };
     let (with, without) = (run(true), run(false));
     eprintln!("worst mean joint error: following the labels {with:.1} mm, without {without:.1} mm");
@@ -227,14 +231,13 @@ fn a_fast_hand_is_followed_by_the_labels_shift() {
 #[test]
 fn a_turning_hand_is_followed_by_the_labels_turn() {
     let model = HandModel::mean();
-    let frames: Vec<(HandPose, Rendered)> = (0..5)
+    let poses: Vec<HandPose> = (0..5)
         .map(|i| {
             let mut pose = HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0));
             let roll =
                 nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.44 * i as f32);
             pose.root.rotation = roll * pose.root.rotation;
-            let rendered = Rendered::new(&model, &pose, 3);
-            (pose, rendered)
+            pose
         })
         .collect();
     let run = |turn: bool| {
@@ -243,28 +246,7 @@ fn a_turning_hand_is_followed_by_the_labels_turn() {
             follow_turn: if turn { defaults.follow_turn } else { None },
             ..defaults
         };
-        let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
-        r.set_recovering(false);
-        let mut worst = 0.0f32;
-        for (i, (pose, rendered)) in frames.iter().enumerate() {
-            let obs = rendered.observation();
-            if i == 0 {
-                r.initialise(&obs).expect("labels");
-                continue;
-            }
-            let report = r.track(&obs);
-            assert!(!report.initialised);
-            let truth = model.icvl_joints(&model.bone_poses(pose));
-            let mean = r
-                .icvl_joints()
-                .iter()
-                .zip(&truth)
-                .map(|(a, b)| (a - b).norm())
-                .sum::<f32>()
-                / 16.0;
-            worst = worst.max(mean);
-        }
-        worst
+        worst_tracked_error(&model, &poses, params)
     };
     let (with, without) = (run(true), run(false));
     eprintln!(
