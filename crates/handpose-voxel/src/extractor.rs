@@ -3,7 +3,7 @@
 use crate::hand::{Aabb, Hand, Rejection};
 use crate::outliers::OutlierTest;
 use crate::raster::{MAX_PIXELS, NEIGHBOURS, Raster};
-use crate::region::{Region, Scan, Sphere};
+use crate::region::{PartReach, Region, Scan, Sphere};
 use crate::voxel::VoxelGrid;
 use crate::{Error, ExtractorParams, Result, ValidExtractorParams};
 use handpose_depth::{DepthFrame, Intrinsics};
@@ -280,12 +280,20 @@ impl HandExtractor {
                 }
             }
         }
-        // Fingers across an occlusion boundary join the object before the cut.
         let hand_sphere = Sphere {
             centre,
             radius: p.hand_radius_mm,
         };
-        self.region.attach_parts(scan, &hand_sphere, p);
+        // Fingers across an occlusion boundary join the object before the cut, also round
+        // where the hand was (see `PartReach`).
+        let reach = PartReach {
+            hand: hand_sphere,
+            was: match hint {
+                Some(Hint::Previous(was)) => Some(was),
+                _ => None,
+            },
+        };
+        self.region.attach_parts(scan, &reach, p);
         let (object, xyz) = (self.region.object(), self.region.xyz());
 
         // Cut to the sphere; measure the object's surface inside it and the cut's length.

@@ -2,6 +2,7 @@
 //! and the object's free end (where the hand is), with the per-pixel buffers they share.
 
 mod parts;
+pub(crate) use parts::PartReach;
 
 use crate::ExtractorParams;
 use crate::raster::{NEIGHBOURS, Raster};

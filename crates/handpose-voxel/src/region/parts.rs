@@ -13,6 +13,30 @@
 use super::{Next, Region, Scan, Sphere, continuations};
 use crate::ExtractorParams;
 use crate::raster::NEIGHBOURS;
+use nalgebra::Point3;
+
+/// Where a part may lie: inside the hand sphere, or (with the previous frame's hand as the
+/// hint) inside a sphere of the same radius round where the hand was. The centre is found on
+/// the object before its parts are joined, so when the parts are a large share of the hand
+/// (a fist across a step from its thumb and forearm) it slides down the arm, and the parts
+/// would poke out of its sphere; one frame earlier the hand was round the hint.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PartReach {
+    /// The hand sphere.
+    pub hand: Sphere,
+    /// Where the hand was, if the hint says.
+    pub was: Option<Point3<f32>>,
+}
+
+impl PartReach {
+    /// Whether `q` lies inside either sphere.
+    #[inline(always)]
+    fn contains(&self, q: &Point3<f32>) -> bool {
+        let r2 = self.hand.radius * self.hand.radius;
+        (q - self.hand.centre).norm_squared() <= r2
+            || self.was.is_some_and(|w| (q - w).norm_squared() <= r2)
+    }
+}
 
 /// Part growing attempts per object at most: each rejected part uses one, and the generations
 /// reserved per frame must cover them.
@@ -26,11 +50,10 @@ impl Region {
     ///
     /// A part that is joined to a rejected one by continuity is rejected with it (it is the
     /// rest of the same surface).
-    pub fn attach_parts(&mut self, scan: &Scan, hand: &Sphere, p: &ExtractorParams) {
+    pub fn attach_parts(&mut self, scan: &Scan, hand: &PartReach, p: &ExtractorParams) {
         if p.max_part_step_mm <= 0.0 {
             return;
         }
-        let r2 = hand.radius * hand.radius;
         let mut attempts = 0;
         let mut f = 0;
         while f < self.fronts.len() && attempts < MAX_PART_ATTEMPTS {
@@ -42,13 +65,11 @@ impl Region {
                 continue;
             }
             let (di, dj) = (scan.depth[i] as f32, scan.depth[j] as f32);
-            if (di - dj).abs() > p.max_part_step_mm
-                || (self.xyz[i] - hand.centre).norm_squared() > r2
-            {
+            if (di - dj).abs() > p.max_part_step_mm || !hand.contains(&self.xyz[i]) {
                 continue;
             }
             let q = scan.point(&self.raster, j);
-            if (q - hand.centre).norm_squared() > r2 {
+            if !hand.contains(&q) {
                 continue;
             }
             attempts += 1;
@@ -70,7 +91,13 @@ impl Region {
     /// to the object if it stays inside `hand`, covers `min_part_area_mm2..=max_part_area_mm2`
     /// and touches no rejected part; its own depth steps join the fronts. Returns whether it
     /// was joined.
-    fn grow_part(&mut self, scan: &Scan, seed: usize, hand: &Sphere, p: &ExtractorParams) -> bool {
+    fn grow_part(
+        &mut self,
+        scan: &Scan,
+        seed: usize,
+        hand: &PartReach,
+        p: &ExtractorParams,
+    ) -> bool {
         let (depth, k) = (scan.depth, scan.k);
         self.generation += 1;
         let g = self.generation;
@@ -138,7 +165,14 @@ impl Region {
     /// [`offer`](Region::offer) does for an object; returns `false` if the part must be
     /// rejected: `c` is on a rejected part, or outside `hand`.
     #[inline(always)]
-    fn offer_to_part(&mut self, scan: &Scan, hand: &Sphere, i: usize, c: Next, step: f32) -> bool {
+    fn offer_to_part(
+        &mut self,
+        scan: &Scan,
+        hand: &PartReach,
+        i: usize,
+        c: Next,
+        step: f32,
+    ) -> bool {
         let (g, g_obj) = (self.generation, self.object_generation);
         let s = self.stamp[c.j];
         if s == g || s == g_obj || c.depth < scan.lo || c.depth > scan.hi {
@@ -153,7 +187,7 @@ impl Region {
             return false;
         }
         let q = scan.k.back_project(c.x as f32, c.y as f32, c.depth as f32);
-        if (q - hand.centre).norm_squared() > hand.radius * hand.radius {
+        if !hand.contains(&q) {
             return false;
         }
         self.part_stamps.push(s);
