@@ -72,7 +72,7 @@ pub struct RefineParams {
     /// prediction from the data, where momentum would be one from the noisy fits.
     pub follow_labels: bool,
     /// With `follow_labels`, the palm also turns as the labels turned, when they tell it
-    /// and the turned start explains the frame better ([`super::label_motion`]); `None`: the
+    /// and the turned start explains the frame better ([`mod@super::label_motion`]); `None`: the
     /// shift alone.
     pub follow_turn: Option<TurnLimits>,
     /// A point lying nearer than this (mm) to another bone's surface than to its labelled
