@@ -320,6 +320,23 @@ fn fit_alone(run: &MethodRun) -> Vec<(&'static str, serde_json::Value)> {
                 )
             }),
         ),
+        (
+            "hand_pixels_kept",
+            opt(run.mask_recall.as_ref().and_then(|m| m.mean())),
+        ),
+        (
+            "frames_hand_kept_under_90",
+            run.mask_recall
+                .as_ref()
+                .map_or(Value::Null, |m| m.frames_below(0.9).into()),
+        ),
+        (
+            "worst_hand_kept",
+            run.mask_recall
+                .as_ref()
+                .and_then(|m| m.worst())
+                .map_or(Value::Null, |(f, share)| serde_json::json!([f, share])),
+        ),
         ("inits_per_100", st.inits_per_100().into()),
         ("reinits_per_100", st.reinits_per_100().into()),
         ("converge_frames_median", opt(conv.and_then(|c| c.median()))),

@@ -7,7 +7,7 @@ use crate::fit_figures::{
     SEEN_MIN_PIXELS, SeenSplit, icvl_joint_bones, joints_seen, quantile, seen_split,
 };
 use crate::perturb::{Convergence, PerturbSpec, perturb_sequence};
-use crate::{Confusion, Error, Result};
+use crate::{Confusion, Error, MaskRecall, Result};
 use handpose_depth::{Dataset, DepthFrame, Intrinsics, JointFrame, LabelImage, LabelledFrame};
 use handpose_eval::{FrameRange, JointFormat, JointSequence, Scored, score_sequences};
 use handpose_forest::Forest;
@@ -252,6 +252,9 @@ pub struct MethodRun {
     /// The tracker's per-voxel labels against the frames' label images (the bones and a
     /// "not hand" class); `None` for oracle runs and when no frame has a label image.
     pub voxel_labels: Option<Confusion>,
+    /// How much of each frame's labelled hand the segmentation kept; `None` when no frame
+    /// has a label image.
+    pub mask_recall: Option<MaskRecall>,
 }
 
 /// Runs a fresh tracker with `method` over each sequence in turn (reset between sequences, so
@@ -279,6 +282,7 @@ where
     // The perturbed starts replay each sequence, so with them its frames are kept.
     let mut kept = Vec::new();
     let mut voxel_labels = Confusion::new(Bone::COUNT + 1);
+    let mut mask_recall = MaskRecall::default();
     for (s, sequence) in sequences.into_iter().enumerate() {
         tracker.reset();
         stats.start_sequence();
@@ -298,6 +302,12 @@ where
                     .labels()
                     .map(|l| joints_seen(l, &bones, SEEN_MIN_PIXELS)),
             );
+            if let Some(truth) = frame.labels() {
+                let mask = (hand.status != Status::NoHand)
+                    .then(|| tracker.last_masked())
+                    .flatten();
+                mask_recall.add(predictions.len() - 1, truth, frame.depth(), mask);
+            }
             if !setup.oracle
                 && hand.status != Status::NoHand
                 && let Some(truth) = frame.labels()
@@ -345,6 +355,7 @@ where
         split,
         convergence,
         voxel_labels: (voxel_labels.pixels() > 0).then_some(voxel_labels),
+        mask_recall: (mask_recall.frames() > 0).then_some(mask_recall),
     })
 }
 
