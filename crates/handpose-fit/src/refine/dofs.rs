@@ -163,11 +163,12 @@ impl PoseParams {
     pub fn carried(&self, m: &LabelMotion) -> PoseParams {
         let r = m.rotation;
         let t = r * self.root.translation.vector + (m.to.coords - r * m.from.coords) / self.scale();
+        // The turn comes from an SVD in f32, orthonormal only to about 1e-4, and frame after
+        // frame its error would build up in the palm's quaternion: it is renormalised.
+        let mut rotation = UnitQuaternion::from_rotation_matrix(&r) * self.root.rotation;
+        rotation.renormalize();
         PoseParams {
-            root: Isometry3::from_parts(
-                Translation3::from(t),
-                UnitQuaternion::from_rotation_matrix(&r) * self.root.rotation,
-            ),
+            root: Isometry3::from_parts(Translation3::from(t), rotation),
             ..self.clone()
         }
     }

@@ -256,6 +256,31 @@ fn a_turning_hand_is_followed_by_the_labels_turn() {
     assert!(without > 2.0 * with.max(1.0), "without: {without} mm");
 }
 
+/// Regression: the labels' turn comes from an SVD in f32, a rotation matrix orthonormal only
+/// to about 1e-4, and carried frame after frame its error built up in the palm's quaternion
+/// (the Python binding's test found bone rotations of norm 0.99986 after 20 frames).
+#[test]
+fn a_carried_pose_keeps_a_unit_quaternion() {
+    use super::label_motion::LabelMotion;
+    use nalgebra::{Matrix3, Rotation3};
+    let model = HandModel::mean();
+    let pose = HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0));
+    let mut p = PoseParams::from_pose(&model, &pose, 1.0);
+    let turn = Rotation3::from_axis_angle(&Vector3::y_axis(), 0.1);
+    // 2e-4 off orthonormal, as such an SVD's result can be.
+    let sloppy = Rotation3::from_matrix_unchecked(turn.matrix() * (Matrix3::identity() * 1.0002));
+    let m = LabelMotion {
+        rotation: sloppy,
+        from: Point3::new(0.0, 0.0, 400.0),
+        to: Point3::new(0.0, 0.0, 400.0),
+    };
+    for _ in 0..50 {
+        p = p.carried(&m);
+    }
+    let norm = p.root.rotation.quaternion().norm();
+    assert!((norm - 1.0).abs() < 1e-5, "norm {norm}");
+}
+
 /// A fist-like start whose index finger lies curled where the camera sees it straight: the
 /// whole hand's starting shapes are all wrong for one digit at a time, and only the digits'
 /// own trial puts the finger straight (measured: the index's summed flexion 0.0° with the
