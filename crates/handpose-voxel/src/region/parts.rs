@@ -1,5 +1,6 @@
 //! Parts of the hand that depth continuity does not reach: a finger seen across an occlusion
-//! boundary, joined to the object it touches when it is small and lies inside the hand sphere.
+//! boundary, joined to the object it touches when it is small and lies inside the hand sphere
+//! (or round where the hand was in the last frame: [`PartReach`]).
 //!
 //! Region growing stops at every depth step above `max_step_mm` (plus the slant allowance).
 //! Inside a hand, such steps are where one part hides another: a straight finger whose base is
@@ -44,9 +45,9 @@ pub(crate) const MAX_PART_ATTEMPTS: u32 = 64;
 
 impl Region {
     /// Joins to the current object every part reached across one of its depth steps of at
-    /// most `max_part_step_mm`, from an object pixel inside `hand` (the hand sphere), that
-    /// stays inside `hand` and covers `min_part_area_mm2..=max_part_area_mm2`; parts reached
-    /// from parts count too.
+    /// most `max_part_step_mm`, from an object pixel inside `hand` (the hand sphere, or the
+    /// sphere round where the hand was), that stays inside `hand` and covers
+    /// `min_part_area_mm2..=max_part_area_mm2`; parts reached from parts count too.
     ///
     /// A part that is joined to a rejected one by continuity is rejected with it (it is the
     /// rest of the same surface).
