@@ -19,8 +19,9 @@ pub fn frames(poses: &[Isometry3<f32>; Bone::COUNT]) -> [Frame; Bone::COUNT] {
 }
 
 /// At most this many faces: a convex hull of `MAX_HULL_VERTICES` points has at most
-/// `2·V − 4` triangles, and its faces are coplanar unions of them.
-const MAX_FACES: usize = 2 * MAX_HULL_VERTICES;
+/// `2·V − 4` triangles, and its faces are coplanar unions of them (a whole number of
+/// [`LANES`]).
+const MAX_FACES: usize = (2 * MAX_HULL_VERTICES).div_ceil(LANES) * LANES;
 /// Faces of the largest hull of the mean and Intel's models (the palm's 30).
 const USUAL_FACES: usize = 32;
 
@@ -28,7 +29,8 @@ const USUAL_FACES: usize = 32;
 #[derive(Clone, Debug)]
 struct BonePlanes {
     normals: Vec<Vector3<f32>>,
-    /// The normals' components apart, so that the distance to every plane vectorises.
+    /// The normals' components apart, so that the distance to every plane vectorises, padded
+    /// to whole [`LANES`] with planes no point lies in front of (normal 0, offset +∞).
     nx: Vec<f32>,
     ny: Vec<f32>,
     nz: Vec<f32>,
@@ -45,8 +47,8 @@ struct BonePlanes {
     vz: Vec<f32>,
 }
 
-/// Corners tested at a time by [`is_nearest`]: the width of the vector registers every
-/// x86-64 has, so that the compiler's vector code needs no wider ones.
+/// Planes and corners measured at a time: the width of the vector registers every x86-64
+/// has, so that the compiler's vector code needs no wider ones.
 const LANES: usize = 4;
 
 /// One edge of a face, from corner `a` along `d` to the next corner, with what the nearest
@@ -146,14 +148,24 @@ impl HullPlanes {
                     v.resize(shape.hull.len().div_ceil(LANES) * LANES, v[0]);
                     v
                 };
+                let lanes = normals.len().div_ceil(LANES) * LANES;
+                let padded = |v: Vec<f32>, pad: f32| {
+                    let mut v = v;
+                    v.resize(lanes, pad);
+                    v
+                };
+                let component = |k: usize| padded(normals.iter().map(|n| n[k]).collect(), 0.0);
                 BonePlanes {
                     vx: corner(0),
                     vy: corner(1),
                     vz: corner(2),
-                    nx: normals.iter().map(|n| n.x).collect(),
-                    ny: normals.iter().map(|n| n.y).collect(),
-                    nz: normals.iter().map(|n| n.z).collect(),
-                    offsets: shape.faces.iter().map(|f| f.offset).collect(),
+                    nx: component(0),
+                    ny: component(1),
+                    nz: component(2),
+                    offsets: padded(
+                        shape.faces.iter().map(|f| f.offset).collect(),
+                        f32::INFINITY,
+                    ),
                     polygons: shape
                         .faces
                         .iter()
@@ -235,6 +247,7 @@ impl HullPlanes {
         // The signed distances' buffer is cleared on every call: one sized for the usual
         // hull, not the largest, keeps that to a few stores.
         let nf = self.bones[bone].offsets.len();
+        debug_assert!(nf <= MAX_FACES && nf.is_multiple_of(LANES));
         if nf <= USUAL_FACES {
             let mut signed = [0.0f32; USUAL_FACES];
             self.closest_at(bone, pose, &local, ray, bound, &mut signed[..nf])
@@ -257,20 +270,24 @@ impl HullPlanes {
     ) -> Option<Match> {
         let planes = &self.bones[bone];
         let local = *local;
-        for (((s, nx), (ny, nz)), d) in signed
-            .iter_mut()
-            .zip(&planes.nx)
-            .zip(planes.ny.iter().zip(&planes.nz))
-            .zip(&planes.offsets)
+        // Whole lanes at a time, so that the planes' distances and their maximum vectorise;
+        // the padding's planes give −∞.
+        let mut top = [f32::NEG_INFINITY; LANES];
+        for ((((s, nx), ny), nz), d) in signed
+            .chunks_exact_mut(LANES)
+            .zip(planes.nx.chunks_exact(LANES))
+            .zip(planes.ny.chunks_exact(LANES))
+            .zip(planes.nz.chunks_exact(LANES))
+            .zip(planes.offsets.chunks_exact(LANES))
         {
-            *s = nx * local.x + ny * local.y + nz * local.z - d;
-        }
-        let mut any = (f32::NEG_INFINITY, usize::MAX);
-        for (f, &s) in signed.iter().enumerate() {
-            if s > any.0 {
-                any = (s, f);
+            for k in 0..LANES {
+                s[k] = nx[k] * local.x + ny[k] * local.y + nz[k] * local.z - d[k];
+                top[k] = top[k].max(s[k]);
             }
         }
+        let top = top.into_iter().fold(f32::NEG_INFINITY, f32::max);
+        // The first face at the maximum, as a scan keeping the first of equals would find.
+        let any = (top, signed.iter().position(|&s| s == top)?);
         if any.0 > 0.0 {
             if any.0 >= bound {
                 return None;
