@@ -384,13 +384,11 @@ impl Refiner {
                     // The labels' turn comes from centroids that a forest's mislabelled
                     // points bias, so it is taken only where the frame's data say it starts
                     // nearer: both starts' energies on a sparser subsample of the points.
-                    let full = self.params.points_per_bone;
-                    self.params.points_per_bone = turn.check_points_per_bone;
+                    let sparse = turn.check_points_per_bone;
                     self.current = self.current.carried(&m);
-                    let turned_energy = self.start_energy(obs, Some(&prev));
+                    let turned_energy = self.start_energy(obs, Some(&prev), sparse);
                     let turned = std::mem::replace(&mut self.current, shifted);
-                    let shifted_energy = self.start_energy(obs, Some(&prev));
-                    self.params.points_per_bone = full;
+                    let shifted_energy = self.start_energy(obs, Some(&prev), sparse);
                     if turned_energy < shifted_energy {
                         self.current = turned;
                     }
@@ -473,8 +471,14 @@ impl Refiner {
     }
 
     /// The energy of the current pose on `obs` with correspondences searched afresh, as a
-    /// tracked frame's first step sees it: for choosing between starting poses.
-    fn start_energy(&mut self, obs: &Observation<'_>, previous: Option<&PoseParams>) -> f64 {
+    /// tracked frame's first step sees it, on at most `per_bone` points a bone: for choosing
+    /// between starting poses.
+    fn start_energy(
+        &mut self,
+        obs: &Observation<'_>,
+        previous: Option<&PoseParams>,
+        per_bone: usize,
+    ) -> f64 {
         self.count_labels(obs);
         self.initialising = false;
         (self.centroid_w, self.centroid_slack) = (
@@ -482,7 +486,8 @@ impl Refiner {
             self.params.centroid_slack_mm,
         );
         let use_silhouette = obs.silhouette.is_some_and(Silhouette::is_ready);
-        self.linearise(obs, use_silhouette, previous, true).0
+        self.linearise_sampled(obs, use_silhouette, previous, true, per_bone)
+            .0
     }
 
     /// Each bone's label count on `obs`, which sets how its points are subsampled.
@@ -615,7 +620,20 @@ impl Refiner {
         obs: &Observation<'_>,
         use_silhouette: bool,
         previous: Option<&PoseParams>,
+        search: bool,
+    ) -> (f64, f32) {
+        let per_bone = self.params.points_per_bone;
+        self.linearise_sampled(obs, use_silhouette, previous, search, per_bone)
+    }
+
+    /// [`Refiner::linearise`] on at most `per_bone` labelled points a bone.
+    fn linearise_sampled(
+        &mut self,
+        obs: &Observation<'_>,
+        use_silhouette: bool,
+        previous: Option<&PoseParams>,
         mut search: bool,
+        per_bone: usize,
     ) -> (f64, f32) {
         // A copy (no heap in it), so that the correspondences' cache can be written below.
         let p = &self.params.clone();
@@ -627,7 +645,7 @@ impl Refiner {
         let huber = p.huber_mm;
         let (mut sq, mut n) = (0.0f64, 0usize);
         let stride: [usize; Bone::COUNT] =
-            std::array::from_fn(|b| self.counts[b].div_ceil(p.points_per_bone).max(1));
+            std::array::from_fn(|b| self.counts[b].div_ceil(per_bone).max(1));
         // Points of each bone still to skip before the next one taken: every `stride`th is,
         // the first included (a countdown, not a division a point).
         let mut skip = [0usize; Bone::COUNT];
