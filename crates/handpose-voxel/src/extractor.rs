@@ -15,7 +15,8 @@ pub enum Hint {
     /// The hand centre found in the previous frame (mm, camera frame). The hand is looked for
     /// within `hand_radius_mm` of it (the seed) and `grow_radius_mm` (the object); its centre
     /// is then found on the object as without a hint, or round the hint where that centre
-    /// lies beyond `hand_radius_mm` of it (the object's other end).
+    /// lies beyond `hand_radius_mm` of it (the object's other end). Parts across a depth step
+    /// may also lie within `hand_radius_mm + hint_motion_mm` of it.
     Previous(Point3<f32>),
     /// A hand centre supplied with the data as `(u, v, d)` (pixels, pixels, mm), such as ICVL's
     /// `icvl_center.txt`. It is used as the centre as is.
@@ -289,7 +290,10 @@ impl HandExtractor {
         let reach = PartReach {
             hand: hand_sphere,
             was: match hint {
-                Some(Hint::Previous(was)) => Some(was),
+                Some(Hint::Previous(was)) => Some(Sphere {
+                    centre: was,
+                    radius: p.hand_radius_mm + p.hint_motion_mm,
+                }),
                 _ => None,
             },
         };

@@ -46,6 +46,10 @@ pub struct ExtractorParams {
     /// 100 mm from the palm centre, the wrist about 90 mm, so 150 mm keeps the whole hand and
     /// about 50 mm of forearm and drops the rest of the arm.
     pub hand_radius_mm: f32,
+    /// With a [`Hint::Previous`](crate::Hint::Previous) a part may also lie within
+    /// `hand_radius_mm` plus this of where the hand was (see `max_part_step_mm`): the hand
+    /// has moved since, by up to 27 mm a frame on `handpose-synth` sequences.
+    pub hint_motion_mm: f32,
     /// Region growing never leaves a sphere of this radius around the seed, which bounds the
     /// work when the nearest object is a wall, a table or a whole body.
     pub grow_radius_mm: f32,
@@ -111,6 +115,7 @@ impl ExtractorParams {
             min_part_area_mm2: 25.0,
             max_part_area_mm2: 8000.0,
             hand_radius_mm: 150.0,
+            hint_motion_mm: 30.0,
             grow_radius_mm: 300.0,
             end_radius_mm: 150.0,
             centre_iterations: 0,
@@ -177,6 +182,7 @@ impl ExtractorParams {
             ("max_part_step_mm", p.max_part_step_mm),
             ("min_part_area_mm2", p.min_part_area_mm2),
             ("max_part_area_mm2", p.max_part_area_mm2),
+            ("hint_motion_mm", p.hint_motion_mm),
             ("speck_area_mm2", p.speck_area_mm2),
             ("min_area_mm2", p.min_area_mm2),
             ("min_extent_mm", p.min_extent_mm),

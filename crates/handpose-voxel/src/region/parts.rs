@@ -17,25 +17,25 @@ use crate::raster::NEIGHBOURS;
 use nalgebra::Point3;
 
 /// Where a part may lie: inside the hand sphere, or (with the previous frame's hand as the
-/// hint) inside a sphere of the same radius round where the hand was. The centre is found on
-/// the object before its parts are joined, so when the parts are a large share of the hand
-/// (a fist across a step from its thumb and forearm) it slides down the arm, and the parts
-/// would poke out of its sphere; one frame earlier the hand was round the hint.
+/// hint) inside a sphere round where the hand was, as large as the hand sphere plus the
+/// hand's motion since. The centre is found on the object before its parts are joined, so
+/// when the parts are a large share of the hand (a fist across a step from its thumb and
+/// forearm) it slides down the arm, and the parts would poke out of its sphere; one frame
+/// earlier the hand was round the hint.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct PartReach {
     /// The hand sphere.
     pub hand: Sphere,
     /// Where the hand was, if the hint says.
-    pub was: Option<Point3<f32>>,
+    pub was: Option<Sphere>,
 }
 
 impl PartReach {
     /// Whether `q` lies inside either sphere.
     #[inline(always)]
     fn contains(&self, q: &Point3<f32>) -> bool {
-        let r2 = self.hand.radius * self.hand.radius;
-        (q - self.hand.centre).norm_squared() <= r2
-            || self.was.is_some_and(|w| (q - w).norm_squared() <= r2)
+        let inside = |s: &Sphere| (q - s.centre).norm_squared() <= s.radius * s.radius;
+        inside(&self.hand) || self.was.as_ref().is_some_and(inside)
     }
 }
 
