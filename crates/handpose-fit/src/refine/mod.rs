@@ -356,8 +356,9 @@ impl Refiner {
     }
 
     /// Tracks: refines the previous frame's pose, carried on by the momentum, on `obs` (at
-    /// most `iterations` steps); a poor fit also tries [`Refiner::initialise`] and keeps the
-    /// better. The result becomes the next frame's temporal prior.
+    /// most `iterations` steps); a poor fit takes `recover_extra_iterations` more, also tries
+    /// [`Refiner::initialise`] and keeps the better. The result becomes the next frame's
+    /// temporal prior.
     pub fn track(&mut self, obs: &Observation<'_>) -> RefineReport {
         let Some(prev) = self.previous.clone() else {
             return self.initialise(obs).unwrap_or_default();
@@ -397,17 +398,32 @@ impl Refiner {
             }
         }
         self.last_targets = self.targets;
-        let report = self.solve(obs, self.params.iterations, None);
-        let tracked = (report, self.current.clone());
+        let mut report = self.solve(obs, self.params.iterations, None);
         let typical = self.typical_rms.unwrap_or(report.data_rms_mm);
         let limit = self
             .params
             .recover_rms_mm
             .max(self.params.recover_ratio * typical);
+        let poor = report.data_rms_mm > limit;
+        let extra = self.params.recover_extra_iterations;
+        if poor && self.recovering && extra > 0 {
+            // A hand that moved or turned far leaves a frame's steps short of it; more steps
+            // often reach it, and a fresh start then replaces the track less often.
+            let first = self.current.clone();
+            self.previous = Some(prev.clone());
+            let longer = self.solve(obs, extra, None);
+            if longer.energy < report.energy {
+                report = longer;
+            } else {
+                self.current = first.clone();
+                self.previous = Some(first);
+            }
+        }
+        let tracked = (report, self.current.clone());
         if report.data_rms_mm <= limit {
             self.typical_rms = Some(0.9 * typical + 0.1 * report.data_rms_mm);
         }
-        if report.data_rms_mm > limit && self.recovering {
+        if poor && self.recovering {
             let kept_before = Some(prev.clone());
             if let Some(fresh) = self.start(obs, self.params.recover_trial_iterations)
                 && fresh.fit_energy < self.params.recover_gain as f64 * tracked.0.fit_energy

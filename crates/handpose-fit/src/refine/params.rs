@@ -63,6 +63,10 @@ pub struct RefineParams {
     pub recover_rms_mm: f32,
     /// See `recover_rms_mm`.
     pub recover_ratio: f32,
+    /// A poorly fitted tracked frame (see `recover_rms_mm`) first takes this many more steps
+    /// from where its steps left it, correspondences searched afresh; the fresh
+    /// initialisation is still tried, and must then beat the longer track. 0: none.
+    pub recover_extra_iterations: usize,
     /// A fresh initialisation replaces the tracked pose only when its energy is below this
     /// fraction of the tracked pose's: a fresh start that is barely better is as likely a
     /// wrong pose that happens to fit the frame's noise, and a switch is a jump in the track.
@@ -168,6 +172,17 @@ impl Default for RefineParams {
             momentum: 0.0,
             recover_rms_mm: 3.0,
             recover_ratio: 1.8,
+            // Over 120 held-out sequences (seeds 31337, 4242, 777, 999, 2024 | 4711, 8080,
+            // 1234, 5555 | 2468, 1357, 8642, 9753) with the demo's forest: 5.25 / 6.18 /
+            // 7.53 mm mean joint error, 0.82 / 1.25 / 1.23 re-initialisations per 100 frames,
+            // against 5.29 / 6.44 / 7.69 mm, 1.07 / 1.75 / 1.65 with none; 6 steps 5.20 /
+            // 6.21 / 7.55 mm, 0.88 / 1.23 / 1.25; 15 5.24 / 6.30 / 7.51, 0.80 / 1.25 / 1.17.
+            // Oracle labels 2.12 / 2.19 / 2.25 mm, 0.62 / 1.05 / 0.82, against 2.11 / 2.18 /
+            // 2.24, 0.75 / 1.33 / 1.10. Taking the longer track without a fresh start when it
+            // fits (6 steps) gave 0.60 / 1.00 / 0.92 re-initialisations, 5.14 / 6.06 / 7.61 mm,
+            // but on the SR305 open palm two frames kept fingers curled that a fresh start
+            // straightens (89.3 % inside the mask, 4 of 8 frames straight, against 91.6 %, 6).
+            recover_extra_iterations: 10,
             // Over the 20 held-out sequences with the demo's forest (and follow_labels): 1.0
             // 6.80 mm, 87.1 % within 40 mm, 3.97 (re)initialisations per 100 frames; 0.8
             // 6.66 mm, 87.5 %, 3.17; 0.6 6.65 mm, 87.5 %, 2.77; 0.4 7.11 mm, 83.9 %, 2.20.
