@@ -12,7 +12,7 @@
 mod common;
 
 use handpose_model::{Bone, Finger};
-use handpose_voxel::{ExtractorParams, HandExtractor, Hint};
+use handpose_voxel::{ExtractorParams, Hint};
 use nalgebra::Point3;
 
 #[test]
@@ -32,20 +32,13 @@ fn two_touching_fingers_across_a_step_stay_in_the_mask() {
         .filter(|l| bones.contains(l))
         .count();
     let kept = |max_part_area_mm2: f32| {
-        let p = ExtractorParams {
+        let params = ExtractorParams {
             max_part_area_mm2,
             ..ExtractorParams::qvga()
         };
-        let mut ex = HandExtractor::new(p.check().unwrap());
-        let hand = ex
-            .extract(&frame.depth, Some(Hint::Previous(palm)), None)
-            .unwrap()
-            .expect("the frame shows a hand");
-        hand.mask
-            .iter()
-            .zip(frame.labels.labels())
-            .filter(|&(&m, l)| m && bones.contains(l))
-            .count()
+        common::pixels_kept(&frame, params, Some(Hint::Previous(palm)), |l| {
+            bones.contains(&l)
+        })
     };
     let (now, before) = (
         kept(ExtractorParams::qvga().max_part_area_mm2),

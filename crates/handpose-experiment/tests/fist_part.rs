@@ -13,7 +13,7 @@
 mod common;
 
 use handpose_model::Bone;
-use handpose_voxel::{ExtractorParams, HandExtractor, Hint};
+use handpose_voxel::{ExtractorParams, Hint};
 use nalgebra::Point3;
 
 #[test]
@@ -29,18 +29,8 @@ fn a_fist_across_a_step_from_its_arm_stays_in_the_mask() {
             && Bone::from_index(b).and_then(|b| b.finger()) != Some(handpose_model::Finger::Thumb)
     };
     let shown = frame.labels.labels().iter().filter(|&&l| fist(l)).count();
-    let mut ex = HandExtractor::new(ExtractorParams::qvga().check().unwrap());
-    let mut kept = |hint: Option<Hint>| {
-        let hand = ex
-            .extract(&frame.depth, hint, None)
-            .unwrap()
-            .expect("the frame shows a hand");
-        hand.mask
-            .iter()
-            .zip(frame.labels.labels())
-            .filter(|&(&m, &l)| m && fist(l))
-            .count()
-    };
+    let kept =
+        |hint: Option<Hint>| common::pixels_kept(&frame, ExtractorParams::qvga(), hint, fist);
     let (hinted, free) = (kept(Some(Hint::Previous(palm))), kept(None));
     eprintln!(
         "palm and fingers: {shown} pixels in the frame, {hinted} kept with the hint, {free} without"

@@ -13,7 +13,7 @@
 mod common;
 
 use handpose_model::{Bone, Finger};
-use handpose_voxel::{ExtractorParams, HandExtractor, Hint};
+use handpose_voxel::{ExtractorParams, Hint};
 use nalgebra::Point3;
 
 #[test]
@@ -34,16 +34,7 @@ fn a_hand_that_moved_keeps_its_fingers_across_a_step() {
             hint_motion_mm,
             ..ExtractorParams::qvga()
         };
-        let mut ex = HandExtractor::new(params.check().unwrap());
-        let hand = ex
-            .extract(&frame.depth, Some(Hint::Previous(palm)), None)
-            .unwrap()
-            .expect("the frame shows a hand");
-        hand.mask
-            .iter()
-            .zip(frame.labels.labels())
-            .filter(|&(&m, &l)| m && behind(l))
-            .count()
+        common::pixels_kept(&frame, params, Some(Hint::Previous(palm)), behind)
     };
     let (now, before) = (kept(ExtractorParams::qvga().hint_motion_mm), kept(0.0));
     eprintln!("palm and fingers: {shown} pixels in the frame, {now} kept, {before} before");
