@@ -103,6 +103,21 @@ impl Held {
     };
 }
 
+/// A linearisation kept: a step that makes things worse goes back to the pose it started
+/// from, and that pose's normal equations are these, so they need not be built again.
+#[derive(Clone, Debug)]
+struct Kept {
+    ne: NormalEquations,
+    fit_energy: f64,
+    bone_energy: [f64; Bone::COUNT],
+    rms: f32,
+    /// Whether its correspondences were searched at its pose: only then is it what
+    /// linearising there again would give (held ones come from an earlier pose).
+    searched: bool,
+    /// The correspondences it was built with.
+    held: Vec<Held>,
+}
+
 /// The refinement's state: the model, the current pose and the buffers of one frame.
 #[derive(Clone, Debug)]
 pub struct Refiner {
@@ -116,6 +131,8 @@ pub struct Refiner {
     samples: Vec<Vec<Point3<f32>>>,
     kin: Kinematics,
     ne: NormalEquations,
+    /// The linearisation at the best pose of the current solve's steps.
+    kept: Kept,
     placement: Placement,
     /// Each bone's labels' centroid and weight, for the initialisation's centroid term.
     targets: [Option<(Point3<f32>, f32)>; Bone::COUNT],
@@ -163,6 +180,14 @@ impl Refiner {
             samples: silhouette::bone_samples(&model),
             kin: Kinematics::new(&layout),
             ne: NormalEquations::new(layout.len()),
+            kept: Kept {
+                ne: NormalEquations::new(layout.len()),
+                fit_energy: 0.0,
+                bone_energy: [0.0; Bone::COUNT],
+                rms: 0.0,
+                searched: false,
+                held: Vec::new(),
+            },
             placement: Placement::new(&model),
             targets: [None; Bone::COUNT],
             last_targets: [None; Bone::COUNT],
@@ -532,6 +557,10 @@ impl Refiner {
         let mut lambda = self.params.damping as f64;
         let mut best: Option<(f64, PoseParams)> = None;
         let mut report = RefineReport::default();
+        // An initialisation's centroid weight changes from step to step, so its kept
+        // linearisation is not what the same pose gives at a later step.
+        let reuse = fade.is_none();
+        self.kept.searched = false;
         for step in 0..steps {
             (self.centroid_w, self.centroid_slack) = if let Some((done, total)) = fade {
                 let f = 1.0 - (done + step) as f32 / total as f32;
@@ -542,26 +571,40 @@ impl Refiner {
                     self.params.centroid_slack_mm,
                 )
             };
-            let (energy, rms) =
-                self.linearise(obs, use_silhouette, previous.as_ref(), step % every == 0);
+            let search = step % every == 0;
+            let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref(), search);
             report.energy = energy;
             report.data_rms_mm = rms;
             match &best {
-                // The last step made things worse: go back and damp harder.
+                // The last step made things worse: go back, with the normal equations of
+                // where it started, and damp harder.
                 Some((e, p)) if energy > *e => {
                     self.current = p.clone();
                     lambda *= 8.0;
                     if lambda > 1e4 {
                         break;
                     }
-                    let (energy, rms) =
-                        self.linearise(obs, use_silhouette, previous.as_ref(), true);
-                    report.energy = energy;
-                    report.data_rms_mm = rms;
+                    if self.kept.searched {
+                        report.energy = *e;
+                        report.data_rms_mm = self.restore_kept(search);
+                    } else {
+                        let (energy, rms) =
+                            self.linearise(obs, use_silhouette, previous.as_ref(), true);
+                        report.energy = energy;
+                        report.data_rms_mm = rms;
+                        if reuse {
+                            self.keep(rms);
+                        }
+                    }
                 }
                 _ => {
                     best = Some((energy, self.current.clone()));
                     lambda = (lambda * 0.5).max(1e-6);
+                    self.kept.searched = false;
+                    if reuse && search {
+                        // Before the joint limits pin any parameter of the system below.
+                        self.keep(rms);
+                    }
                 }
             }
             if self.ne.solve(lambda, 1e-2).is_none() {
@@ -627,6 +670,29 @@ impl Refiner {
         }
         self.previous = Some(self.current.clone());
         report
+    }
+
+    /// Keeps the linearisation just made, its correspondences searched at its pose and its
+    /// data term's RMS `rms`, for undoing a step from there.
+    fn keep(&mut self, rms: f32) {
+        self.kept.ne.copy_from(&self.ne);
+        self.kept.fit_energy = self.fit_energy;
+        self.kept.bone_energy = self.bone_energy;
+        self.kept.rms = rms;
+        self.kept.held.clone_from(&self.held);
+        self.kept.searched = true;
+    }
+
+    /// Goes back to the kept linearisation (the pose must be set back to its pose); `searched`:
+    /// whether the correspondences were searched since it was kept. Returns its RMS.
+    fn restore_kept(&mut self, searched: bool) -> f32 {
+        if searched {
+            self.held.clone_from(&self.kept.held);
+        }
+        self.ne.copy_from(&self.kept.ne);
+        self.fit_energy = self.kept.fit_energy;
+        self.bone_energy = self.kept.bone_energy;
+        self.kept.rms
     }
 
     /// Forward kinematics, correspondences and every residual at the current parameters into

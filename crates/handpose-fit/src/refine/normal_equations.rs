@@ -35,6 +35,13 @@ impl NormalEquations {
         self.energy = 0.0;
     }
 
+    /// Takes `other`'s residuals in place of its own (the same size; no allocation).
+    pub fn copy_from(&mut self, other: &NormalEquations) {
+        self.h.copy_from_slice(&other.h);
+        self.g.copy_from_slice(&other.g);
+        self.energy = other.energy;
+    }
+
     /// Adds residual `e` with weight `w` whose derivative is `row[i]` for parameter
     /// `index[i]` (zero for every other parameter).
     pub fn add(&mut self, index: &[usize], row: &[f64], e: f64, w: f64) {

@@ -388,3 +388,49 @@ fn a_recovery_without_trial_steps_is_refused() {
         })
     ));
 }
+
+/// An undone step goes back to the normal equations its starting pose gave, kept from
+/// before the step: the same to the bit as linearising there again with a fresh search,
+/// after the step's own search moved the correspondences and a limit pinned a parameter,
+/// and the correspondences held for the next step are the start's.
+#[test]
+fn an_undone_step_restores_the_normal_equations_of_its_start() {
+    let model = HandModel::mean();
+    let truth = HandPose::facing_camera(Point3::new(10.0, 40.0, 380.0));
+    let rendered = Rendered::new(&model, &truth, 3);
+    let obs = rendered.observation();
+    let params = RefineParams::default().check().unwrap();
+    let mut start = PoseParams::from_pose(&model, &truth, 1.0);
+    start.root.translation.vector += Vector3::new(4.0, -3.0, 6.0);
+    let mut next = start.clone();
+    next.root.translation.vector += Vector3::new(1.0, 0.5, -1.0);
+    let summary = |r: &mut Refiner, rms: f32| {
+        let (g, e) = (r.ne.gradient().to_vec(), r.ne.energy());
+        let step = r.ne.solve(1e-3, 1e-2).unwrap().to_vec();
+        let fit = r.fit_energy;
+        // The next step's linearisation, on the correspondences held.
+        r.current = next.clone();
+        let held = r.linearise(&obs, true, None, false);
+        (g, e, step, fit, rms, held)
+    };
+
+    let mut undone = Refiner::new(model.clone(), params.clone()).unwrap();
+    undone.count_labels(&obs);
+    undone.current = start.clone();
+    let (_, rms) = undone.linearise(&obs, true, None, true);
+    undone.keep(rms);
+    // The step away, its correspondences searched there, and a parameter pinned.
+    undone.current.root.translation.vector += Vector3::new(-9.0, 7.0, 5.0);
+    undone.current.angles[3][0] += 0.3;
+    undone.linearise(&obs, true, None, true);
+    undone.ne.fix(3);
+    undone.current = start.clone();
+    let rms = undone.restore_kept(true);
+    let restored = summary(&mut undone, rms);
+
+    let mut fresh = Refiner::new(model, params).unwrap();
+    fresh.count_labels(&obs);
+    fresh.current = start;
+    let (_, rms) = fresh.linearise(&obs, true, None, true);
+    assert_eq!(restored, summary(&mut fresh, rms));
+}
