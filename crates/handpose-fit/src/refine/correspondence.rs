@@ -26,12 +26,13 @@ pub fn correspond(
 ) -> Option<(usize, Match)> {
     let mut m = planes.closest(label, &poses[label], x, &x.coords)?;
     let mut b = label;
-    // A bone whose bounding sphere, or box, lies `bound` or farther cannot be nearer than
-    // `bound`: most competitors are ruled out so, before their planes are measured.
+    // A bone whose bounding sphere lies `bound` or farther cannot be nearer than `bound`:
+    // most competitors are ruled out so, before any transform (their boxes come next, in
+    // `closest_within`).
     let beyond = |c: usize, bound: f32| {
         let (centre, radius) = &spheres[c];
         let reach = bound + radius;
-        (x - centre).norm_squared() >= reach * reach || planes.lower_bound(c, &poses[c], x) >= bound
+        (x - centre).norm_squared() >= reach * reach
     };
     if let Some(alt) = alternative
         && !beyond(alt, m.distance.abs())

@@ -209,12 +209,13 @@ impl HullPlanes {
         })
     }
 
-    /// A lower bound of the distance from world point `x` to `bone`'s surface at `pose`
-    /// (0 inside its bounding box).
-    pub fn lower_bound(&self, bone: usize, pose: &Frame, x: &Point3<f32>) -> f32 {
+    /// A lower bound of the distance from `local` (bone frame) to `bone`'s surface: the
+    /// distance to its bounding box (0 inside).
+    fn lower_bound(&self, bone: usize, local: &Point3<f32>) -> f32 {
         let (lo, hi) = &self.boxes[bone];
-        let local = pose.inverse_transform_point(x).coords;
-        let out = (lo - local).sup(&(local - hi)).sup(&Vector3::zeros());
+        let out = (lo - local.coords)
+            .sup(&(local.coords - hi))
+            .sup(&Vector3::zeros());
         out.norm()
     }
 
@@ -233,8 +234,9 @@ impl HullPlanes {
 
     /// [`HullPlanes::closest`] for a caller that only takes a match nearer than `bound`
     /// (mm): `None` also when the point lies outside at `bound` or farther. A bone that
-    /// competes for a point is usually far from it, and its farthest plane tells that for
-    /// the cost of the planes alone, before any face's polygon is searched.
+    /// competes for a point is usually far from it, and its bounding box tells that for one
+    /// transform, else its farthest plane for the cost of the planes alone, before any
+    /// face's polygon is searched.
     pub fn closest_within(
         &self,
         bone: usize,
@@ -244,6 +246,9 @@ impl HullPlanes {
         bound: f32,
     ) -> Option<Match> {
         let local = pose.inverse_transform_point(x);
+        if bound < f32::INFINITY && self.lower_bound(bone, &local) >= bound {
+            return None;
+        }
         // The signed distances' buffer is cleared on every call: one sized for the usual
         // hull, not the largest, keeps that to a few stores.
         let nf = self.bones[bone].offsets.len();
@@ -286,12 +291,12 @@ impl HullPlanes {
             }
         }
         let top = top.into_iter().fold(f32::NEG_INFINITY, f32::max);
+        if top > 0.0 && top >= bound {
+            return None;
+        }
         // The first face at the maximum, as a scan keeping the first of equals would find.
         let any = (top, signed.iter().position(|&s| s == top)?);
         if any.0 > 0.0 {
-            if any.0 >= bound {
-                return None;
-            }
             return self.outside(bone, pose, &local, signed, any, bound * bound);
         }
         // Faces turned away from the camera cannot be where the camera saw the point.
