@@ -125,6 +125,14 @@ pub fn run(args: Args) -> Result<()> {
         setup.params.refine.estimate_scale = false;
     }
     let entries: Vec<JointFrame> = seq.entries()[range.clone()].to_vec();
+    let first = seq
+        .load(range.start)
+        .with_context(|| format!("frame {} of {}", range.start, args.labels.display()))?;
+    let out_of_view = frames_out_of_view(
+        &entries,
+        first.frame.width() as f32,
+        first.frame.height() as f32,
+    );
     let gt =
         JointSequence::from_frames(&args.labels, entries.clone(), &intrinsics, JointFormat::Uvd);
     // The tracker alone is timed on one thread, as the issue's fps asks.
@@ -189,6 +197,7 @@ pub fn run(args: Args) -> Result<()> {
             o.insert("no_hand_frames".into(), st.no_hand_frames().into());
             o.insert("initialisations".into(), st.initialisations().into());
             o.insert("reinitialisations".into(), st.reinitialisations().into());
+            o.insert("frames_out_of_view".into(), out_of_view.into());
             o.insert("final_scale".into(), (r.run.final_scale as f64).into());
             o.insert(
                 "final_digit_lengths".into(),
@@ -206,7 +215,7 @@ pub fn run(args: Args) -> Result<()> {
             println!(
                 "{}: {} frames, mean {:.2} mm, {:.1} % of frames with worst joint within 40 mm, \
                  {:.1} fps (one thread), {} no-hand, {} initialisations ({} after the first \
-                 frame with a hand)",
+                 frame with a hand), {} frames with a true joint outside the image",
                 s.name,
                 s.frames,
                 s.mean_error_mm,
@@ -214,7 +223,8 @@ pub fn run(args: Args) -> Result<()> {
                 st.fps(),
                 st.no_hand_frames(),
                 st.initialisations(),
-                st.reinitialisations()
+                st.reinitialisations(),
+                out_of_view
             );
             println!("  {}", fit_alone_line(&r.run));
         }
@@ -224,6 +234,19 @@ pub fn run(args: Args) -> Result<()> {
         eprintln!("report: {}", file.display());
     }
     Ok(())
+}
+
+/// The frames of `uvd` (joints as pixel column, row and depth) with a joint outside the
+/// `width` × `height` image: the issue's re-initialisation bound is for sequences where the
+/// hand never leaves the view, and these frames tell which sequences those are.
+fn frames_out_of_view(uvd: &[JointFrame], width: f32, height: f32) -> usize {
+    uvd.iter()
+        .filter(|f| {
+            f.joints
+                .iter()
+                .any(|j| !((0.0..width).contains(&j.x) && (0.0..height).contains(&j.y)))
+        })
+        .count()
 }
 
 /// The intrinsics: `--intrinsics`, else a synthetic set's manifest, else the dataset's.
@@ -596,6 +619,27 @@ fn write_report(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A frame counts as out of view when any joint's pixel lies outside the image, on
+    /// either side and on the far edge itself (columns 0 to width − 1 are the image's).
+    #[test]
+    fn a_frame_is_out_of_view_when_any_joint_leaves_the_image() {
+        let frame = |pts: &[(f32, f32)]| JointFrame {
+            name: None,
+            joints: pts
+                .iter()
+                .map(|&(u, v)| nalgebra::Point3::new(u, v, 400.0))
+                .collect(),
+        };
+        let frames = [
+            frame(&[(10.0, 10.0), (319.5, 239.5)]),
+            frame(&[(10.0, 10.0), (320.0, 100.0)]),
+            frame(&[(-0.5, 100.0)]),
+            frame(&[(100.0, 240.0)]),
+            frame(&[(0.0, 0.0)]),
+        ];
+        assert_eq!(frames_out_of_view(&frames, 320.0, 240.0), 3);
+    }
 
     #[test]
     fn several_methods_get_one_prediction_file_each() {
