@@ -381,8 +381,9 @@ impl Refiner {
     }
 
     /// Tracks: refines the previous frame's pose, carried on by the momentum, on `obs` (at
-    /// most `iterations` steps); a poor fit takes `recover_extra_iterations` more, also tries
-    /// [`Refiner::initialise`] and keeps the better. The result becomes the next frame's
+    /// most `iterations` steps); a poor fit takes `recover_extra_iterations` more and (with
+    /// `recover_digits`) tries the digits' flexions, then also tries [`Refiner::initialise`]
+    /// and keeps the better. The result becomes the next frame's
     /// temporal prior.
     pub fn track(&mut self, obs: &Observation<'_>) -> RefineReport {
         let Some(prev) = self.previous.clone() else {
@@ -434,15 +435,16 @@ impl Refiner {
         if poor && self.recovering && extra > 0 {
             // A hand that moved or turned far leaves a frame's steps short of it; more steps
             // often reach it, and a fresh start then replaces the track less often.
-            let first = self.current.clone();
-            self.previous = Some(prev.clone());
-            let longer = self.solve(obs, extra, None);
-            if longer.energy < report.energy {
-                report = longer;
-            } else {
-                self.current = first.clone();
-                self.previous = Some(first);
-            }
+            report = self.try_better(&prev, report, |r| Some(r.solve(obs, extra, None)));
+        }
+        if poor && self.recovering && self.params.recover_digits {
+            // A digit fitted curled where the camera sees it straight (or the reverse) is out
+            // of any step's reach; the fresh start below tries the digits' flexions too, and
+            // would otherwise win for that one digit alone, a jump of the whole track.
+            let steps = self.params.iterations;
+            report = self.try_better(&prev, report, |r| {
+                r.try_digits(obs).then(|| r.solve(obs, steps, None))
+            });
         }
         let tracked = (report, self.current.clone());
         if report.data_rms_mm <= limit {
@@ -462,6 +464,27 @@ impl Refiner {
         }
         self.before = Some(prev);
         report
+    }
+
+    /// Runs `attempt` from the current pose, the previous frame's pose `prev` as its temporal
+    /// prior, and keeps what it reached if that has a lower energy than `report` (the
+    /// current pose's); else goes back. Returns the report of the pose kept.
+    fn try_better(
+        &mut self,
+        prev: &PoseParams,
+        report: RefineReport,
+        attempt: impl FnOnce(&mut Refiner) -> Option<RefineReport>,
+    ) -> RefineReport {
+        let start = self.current.clone();
+        self.previous = Some(prev.clone());
+        match attempt(self) {
+            Some(tried) if tried.energy < report.energy => tried,
+            _ => {
+                self.current = start;
+                self.previous = Some(self.current.clone());
+                report
+            }
+        }
     }
 
     /// Each digit in turn tries four flexions in place of its own (every joint of the

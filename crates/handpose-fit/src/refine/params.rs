@@ -67,6 +67,10 @@ pub struct RefineParams {
     /// from where its steps left it, correspondences searched afresh; the fresh
     /// initialisation is still tried, and must then beat the longer track. 0: none.
     pub recover_extra_iterations: usize,
+    /// A poorly fitted tracked frame (see `recover_rms_mm`) also tries the digits' flexions
+    /// on its track, as a fresh start does (`digit_starts`), before the fresh start is
+    /// tried: the fresh start must then beat a track that had the same trial.
+    pub recover_digits: bool,
     /// A fresh initialisation replaces the tracked pose only when its energy is below this
     /// fraction of the tracked pose's: a fresh start that is barely better is as likely a
     /// wrong pose that happens to fit the frame's noise, and a switch is a jump in the track.
@@ -183,6 +187,14 @@ impl Default for RefineParams {
             // but on the SR305 open palm two frames kept fingers curled that a fresh start
             // straightens (89.3 % inside the mask, 4 of 8 frames straight, against 91.6 %, 6).
             recover_extra_iterations: 10,
+            // Over the 120 held-out sequences with the demo's forest: 5.19 / 6.07 / 7.63 mm,
+            // 0.58 / 0.93 / 0.95 re-initialisations per 100 frames, against 5.25 / 6.18 /
+            // 7.53 mm, 0.82 / 1.25 / 1.23 without; oracle labels 2.11 / 2.20 / 2.25 mm,
+            // 0.45 / 0.85 / 0.68 against 2.12 / 2.19 / 2.25, 0.62 / 1.05 / 0.82. Of the
+            // re-initialisations without it on panels B and C, 130 of 149 replaced a track
+            // within 20 mm of the truth, and no better on average (6.0 mm before, 6.3 after).
+            // The SR305 open palm is unchanged (91.6 % inside the mask, 6 of 8 frames straight).
+            recover_digits: true,
             // Over the 20 held-out sequences with the demo's forest (and follow_labels): 1.0
             // 6.80 mm, 87.1 % within 40 mm, 3.97 (re)initialisations per 100 frames; 0.8
             // 6.66 mm, 87.5 %, 3.17; 0.6 6.65 mm, 87.5 %, 2.77; 0.4 7.11 mm, 83.9 %, 2.20.
