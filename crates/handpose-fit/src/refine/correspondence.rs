@@ -14,7 +14,11 @@ use nalgebra::Point3;
 
 /// The bone `x` is matched to and its match: `label`, or `alternative` if nearer, or with
 /// `margin` any bone nearer than both by more than the margin. `None` when the label's
-/// match is on an ignored face (the forearm's cut end).
+/// match is on an ignored face (the forearm's cut end). `last`: the bone it was matched to
+/// at the last search, if any, which is measured first among the other bones: it usually
+/// wins again, and the bound it sets rules most of the rest out before their planes are
+/// measured (the same bone is found, but for exact ties of distance).
+#[allow(clippy::too_many_arguments)]
 pub fn correspond(
     planes: &HullPlanes,
     poses: &[Frame; Bone::COUNT],
@@ -23,6 +27,7 @@ pub fn correspond(
     label: usize,
     alternative: Option<usize>,
     margin: Option<f32>,
+    last: Option<usize>,
 ) -> Option<(usize, Match)> {
     let mut m = planes.closest(label, &poses[label], x, &x.coords)?;
     let mut b = label;
@@ -46,8 +51,19 @@ pub fn correspond(
         return Some((b, m));
     };
     let mut best = m.distance.abs() - margin;
+    let first = last.filter(|&c| c != label && c != b && c < poses.len());
+    if let Some(c) = first
+        && best > 0.0
+        && !beyond(c, best)
+        && let Some(m2) = planes.closest_within(c, &poses[c], x, &x.coords, best)
+        && m2.distance.abs() < best
+    {
+        best = m2.distance.abs();
+        m = m2;
+        b = c;
+    }
     for (c, pose) in poses.iter().enumerate() {
-        if c == label || c == b || best <= 0.0 || beyond(c, best) {
+        if c == label || c == b || Some(c) == first || best <= 0.0 || beyond(c, best) {
             continue;
         }
         if let Some(m2) = planes.closest_within(c, pose, x, &x.coords, best)
@@ -65,6 +81,48 @@ pub fn correspond(
 mod tests {
     use super::*;
     use handpose_model::{HandModel, HandPose};
+
+    /// The bone measured first changes no match: round a hand, at random, every point with
+    /// every bone (and none) as its last match gets the same bone and distance.
+    #[test]
+    fn the_last_bone_first_finds_the_same_match() {
+        let model = HandModel::mean();
+        let planes = HullPlanes::new(&model);
+        let poses = super::super::surface::frames(
+            &model.bone_poses(&HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0))),
+        );
+        let s = planes.spheres(&poses);
+        let mut uniform = super::super::fixed_uniform();
+        let mut moved = 0;
+        for _ in 0..3000 {
+            let x = Point3::new(
+                -90.0 + 180.0 * uniform(),
+                -110.0 + 220.0 * uniform(),
+                350.0 + 100.0 * uniform(),
+            );
+            let label = (uniform() * Bone::COUNT as f32) as usize % Bone::COUNT;
+            let key = |r: Option<(usize, Match)>| r.map(|(b, m)| (b, m.distance));
+            let plain = key(correspond(
+                &planes,
+                &poses,
+                &s,
+                &x,
+                label,
+                None,
+                Some(5.0),
+                None,
+            ));
+            if plain.is_some_and(|(b, _)| b != label) {
+                moved += 1;
+            }
+            for last in 0..Bone::COUNT {
+                let first = correspond(&planes, &poses, &s, &x, label, None, Some(5.0), Some(last));
+                assert_eq!(key(first), plain, "{x} labelled {label}, last {last}");
+            }
+        }
+        // Meaningful only if many points went to a bone other than their label.
+        assert!(moved > 300, "{moved} points matched another bone");
+    }
 
     /// A point on the index distal bone's surface that the forest called the ring distal bone goes to the
     /// index tip with a margin, stays with the label without one, and a point about as near
@@ -89,13 +147,13 @@ mod tests {
                     .is_some_and(|m| m.distance > 0.5)
             })
             .expect("leaves the hull");
-        let (b, _) = correspond(&planes, &poses, &s, &x, ring, None, None).unwrap();
+        let (b, _) = correspond(&planes, &poses, &s, &x, ring, None, None, None).unwrap();
         assert_eq!(b, ring);
-        let (b, m) = correspond(&planes, &poses, &s, &x, ring, None, Some(5.0)).unwrap();
+        let (b, m) = correspond(&planes, &poses, &s, &x, ring, None, Some(5.0), None).unwrap();
         assert_eq!(b, index);
         assert!(m.distance.abs() < 1.0, "{}", m.distance);
         // The runner-up label competes without a margin.
-        let (b, _) = correspond(&planes, &poses, &s, &x, ring, Some(index), None).unwrap();
+        let (b, _) = correspond(&planes, &poses, &s, &x, ring, Some(index), None, None).unwrap();
         assert_eq!(b, index);
         // A margin larger than the gap between the two keeps the label.
         let gap = planes
@@ -103,7 +161,8 @@ mod tests {
             .unwrap()
             .distance
             .abs();
-        let (b, _) = correspond(&planes, &poses, &s, &x, ring, None, Some(gap + 1.0)).unwrap();
+        let (b, _) =
+            correspond(&planes, &poses, &s, &x, ring, None, Some(gap + 1.0), None).unwrap();
         assert_eq!(b, ring);
     }
 }

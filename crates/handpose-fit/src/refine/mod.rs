@@ -791,6 +791,7 @@ impl Refiner {
                     .get(i)
                     .map(|&a| a as usize)
                     .filter(|&a| a < Bone::COUNT);
+                let last = Some(self.held[i].bone as usize).filter(|&c| c < Bone::COUNT);
                 let found = correspondence::correspond(
                     &self.planes,
                     &self.kin.frames,
@@ -799,6 +800,7 @@ impl Refiner {
                     b,
                     alt,
                     p.reassign_mm,
+                    last,
                 );
                 self.held[i] = match &found {
                     Some((c, m)) => Held {
