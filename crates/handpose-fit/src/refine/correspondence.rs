@@ -82,16 +82,25 @@ mod tests {
     use super::*;
     use handpose_model::{HandModel, HandPose};
 
-    /// The bone measured first changes no match: round a hand, at random, every point with
-    /// every bone (and none) as its last match gets the same bone and distance.
-    #[test]
-    fn the_last_bone_first_finds_the_same_match() {
+    type Spheres = [(Point3<f32>, f32); Bone::COUNT];
+
+    /// The mean hand, flat and facing the camera 400 mm away: its model, planes, bone
+    /// frames and bounding spheres.
+    fn flat_hand() -> (HandModel, HullPlanes, [Frame; Bone::COUNT], Spheres) {
         let model = HandModel::mean();
         let planes = HullPlanes::new(&model);
         let poses = super::super::surface::frames(
             &model.bone_poses(&HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0))),
         );
         let s = planes.spheres(&poses);
+        (model, planes, poses, s)
+    }
+
+    /// The bone measured first changes no match: round a hand, at random, every point with
+    /// every bone (and none) as its last match gets the same bone and distance.
+    #[test]
+    fn the_last_bone_first_finds_the_same_match() {
+        let (_, planes, poses, s) = flat_hand();
         let mut uniform = super::super::fixed_uniform();
         let mut moved = 0;
         for _ in 0..3000 {
@@ -129,12 +138,7 @@ mod tests {
     /// to both keeps its label.
     #[test]
     fn the_geometry_overrides_a_label_only_by_more_than_the_margin() {
-        let model = HandModel::mean();
-        let planes = HullPlanes::new(&model);
-        let poses = super::super::surface::frames(
-            &model.bone_poses(&HandPose::facing_camera(Point3::new(0.0, 0.0, 400.0))),
-        );
-        let s = planes.spheres(&poses);
+        let (model, planes, poses, s) = flat_hand();
         let index = Bone::IndexDistal.index();
         let ring = Bone::RingDistal.index();
         // Just outside the index distal bone's hull, towards the camera.
