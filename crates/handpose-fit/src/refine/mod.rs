@@ -383,7 +383,8 @@ impl Refiner {
     /// Tracks: refines the previous frame's pose, carried on by the momentum, on `obs` (at
     /// most `iterations` steps); a poor fit takes `recover_extra_iterations` more and (with
     /// `recover_digits`) tries the digits' flexions, then also tries [`Refiner::initialise`]
-    /// and keeps the better. The result becomes the next frame's
+    /// and keeps the better; a good fit in which a digit's flexion jumped by more than
+    /// `flexion_jump_deg` tries the digits' flexions. The result becomes the next frame's
     /// temporal prior.
     pub fn track(&mut self, obs: &Observation<'_>) -> RefineReport {
         let Some(prev) = self.previous.clone() else {
@@ -446,6 +447,16 @@ impl Refiner {
                 r.try_digits(obs).then(|| r.solve(obs, steps, None))
             });
         }
+        if !poor
+            && self.params.digit_starts
+            && let Some(jump) = self.params.flexion_jump_deg
+            && self.flexion_jumped(&prev, jump.to_radians())
+        {
+            let steps = self.params.iterations;
+            report = self.try_better(&prev, report, |r| {
+                r.try_digits(obs).then(|| r.solve(obs, steps, None))
+            });
+        }
         let tracked = (report, self.current.clone());
         if report.data_rms_mm <= limit {
             self.typical_rms = Some(0.9 * typical + 0.1 * report.data_rms_mm);
@@ -464,6 +475,19 @@ impl Refiner {
         }
         self.before = Some(prev);
         report
+    }
+
+    /// Whether a digit's summed flexion differs from `prev`'s by more than `jump` (radians).
+    fn flexion_jumped(&self, prev: &PoseParams, jump: f32) -> bool {
+        let flexion = |p: &PoseParams, f: Finger| {
+            f.joints()
+                .iter()
+                .map(|j| p.angles[j.index()][0])
+                .sum::<f32>()
+        };
+        Finger::ALL
+            .into_iter()
+            .any(|f| (flexion(&self.current, f) - flexion(prev, f)).abs() > jump)
     }
 
     /// Runs `attempt` from the current pose, the previous frame's pose `prev` as its temporal

@@ -71,6 +71,12 @@ pub struct RefineParams {
     /// on its track, as a fresh start does (`digit_starts`), before the fresh start is
     /// tried: the fresh start must then beat a track that had the same trial.
     pub recover_digits: bool,
+    /// A tracked frame in which a digit's summed flexion changed by more than this (degrees)
+    /// from the last frame's also tries the digits' flexions (`digit_starts`' trial) and keeps
+    /// the better: a finger that closes or opens that far in a frame has as often been pulled
+    /// into the wrong basin by its neighbours' points or the silhouette as followed the hand.
+    /// `None`: never.
+    pub flexion_jump_deg: Option<f32>,
     /// A fresh initialisation replaces the tracked pose only when its energy is below this
     /// fraction of the tracked pose's: a fresh start that is barely better is as likely a
     /// wrong pose that happens to fit the frame's noise, and a switch is a jump in the track.
@@ -195,6 +201,15 @@ impl Default for RefineParams {
             // within 20 mm of the truth, and no better on average (6.0 mm before, 6.3 after).
             // The SR305 open palm is unchanged (91.6 % inside the mask, 6 of 8 frames straight).
             recover_digits: true,
+            // Over the 120 held-out sequences with the demo's forest: 45° 4.90 / 5.34 /
+            // 7.37 mm, 94.6 / 94.5 / 94.3 % within 40 mm, 0.67 / 0.92 / 0.98
+            // re-initialisations per 100 frames, against 5.19 / 6.07 / 7.63 mm, 92.8 / 92.8 /
+            // 93.1 %, 0.58 / 0.93 / 0.95 without; 60° 4.89 / 5.56 / 7.24 mm, 0.65 / 0.93 / 1.07;
+            // 90° 5.08 / 5.69 / 7.45 mm, 0.60 / 0.98 / 1.03. Oracle labels (45°) 2.05 / 2.16 /
+            // 2.14 mm against 2.11 / 2.20 / 2.25. On the SR305 open palm every digit straight
+            // in 7 of 8 frames against 6 (a ring finger that curled 125° between two frames),
+            // 92.8 % inside the mask against 91.6 %, with each of the three.
+            flexion_jump_deg: Some(45.0),
             // Over the 20 held-out sequences with the demo's forest (and follow_labels): 1.0
             // 6.80 mm, 87.1 % within 40 mm, 3.97 (re)initialisations per 100 frames; 0.8
             // 6.66 mm, 87.5 %, 3.17; 0.6 6.65 mm, 87.5 %, 2.77; 0.4 7.11 mm, 83.9 %, 2.20.
@@ -301,6 +316,14 @@ impl RefineParams {
             return bad(
                 "refine.scale_range",
                 format!("({lo}, {hi}) must hold 1 and be positive"),
+            );
+        }
+        if let Some(j) = self.flexion_jump_deg
+            && !(j.is_finite() && j > 0.0)
+        {
+            return bad(
+                "refine.flexion_jump_deg",
+                format!("{j} is not a positive number of degrees"),
             );
         }
         if let Some(m) = self.reassign_mm
