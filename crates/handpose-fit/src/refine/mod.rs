@@ -452,9 +452,14 @@ impl Refiner {
             && let Some(jump) = self.params.flexion_jump_deg
             && self.flexion_jumped(&prev, jump.to_radians())
         {
-            let steps = self.params.iterations;
+            // The trial only ranks flexions, on a sparser sample; the steps after it use all.
+            let (steps, sparse) = (
+                self.params.iterations,
+                self.params.flexion_jump_points_per_bone,
+            );
             report = self.try_better(&prev, report, |r| {
-                r.try_digits(obs).then(|| r.solve(obs, steps, None))
+                r.try_digits_sampled(obs, sparse)
+                    .then(|| r.solve(obs, steps, None))
             });
         }
         let tracked = (report, self.current.clone());
@@ -519,9 +524,15 @@ impl Refiner {
     /// the whole-hand starting shapes cannot choose for every finger apart. Returns whether
     /// any digit changed.
     fn try_digits(&mut self, obs: &Observation<'_>) -> bool {
+        let per_bone = self.params.points_per_bone;
+        self.try_digits_sampled(obs, per_bone)
+    }
+
+    /// [`Refiner::try_digits`] comparing the flexions on at most `per_bone` points a bone.
+    fn try_digits_sampled(&mut self, obs: &Observation<'_>, per_bone: usize) -> bool {
         let use_silhouette = obs.silhouette.is_some_and(Silhouette::is_ready);
         self.centroid_w = 0.0;
-        self.linearise(obs, use_silhouette, None, true);
+        self.linearise_sampled(obs, use_silhouette, None, true, per_bone);
         let mut best = self.fit_energy;
         let mut changed = false;
         for finger in Finger::ALL {
@@ -537,7 +548,7 @@ impl Refiner {
                         (curl * l.max[0]).clamp(l.min[0], l.max[0])
                     };
                 }
-                self.linearise(obs, use_silhouette, None, true);
+                self.linearise_sampled(obs, use_silhouette, None, true, per_bone);
                 if self.fit_energy < best {
                     best = self.fit_energy;
                     won = Some(self.current.angles);

@@ -77,6 +77,8 @@ pub struct RefineParams {
     /// into the wrong basin by its neighbours' points or the silhouette as followed the hand.
     /// `None`: never.
     pub flexion_jump_deg: Option<f32>,
+    /// The points a bone the flexion jump's trial compares the flexions on.
+    pub flexion_jump_points_per_bone: usize,
     /// A fresh initialisation replaces the tracked pose only when its energy is below this
     /// fraction of the tracked pose's: a fresh start that is barely better is as likely a
     /// wrong pose that happens to fit the frame's noise, and a switch is a jump in the track.
@@ -210,6 +212,11 @@ impl Default for RefineParams {
             // in 7 of 8 frames against 6 (a ring finger that curled 125° between two frames),
             // 92.8 % inside the mask against 91.6 %, with each of the three.
             flexion_jump_deg: Some(45.0),
+            // 16 (with 45°): 4.88 / 5.35 / 7.19 mm, 0.65 / 0.88 / 1.02 re-initialisations,
+            // oracle 2.05 / 2.16 / 2.14 mm, SR305 7 of 8 straight (92.2 % inside), the bench's
+            // fit p95 10 ms; 32: 4.90 / 5.37 / 7.64 mm, 0.68 / 0.88 / 1.00; all 64 (as above):
+            // 4.90 / 5.34 / 7.37 mm, 0.67 / 0.92 / 0.98, p95 17 ms.
+            flexion_jump_points_per_bone: 16,
             // Over the 20 held-out sequences with the demo's forest (and follow_labels): 1.0
             // 6.80 mm, 87.1 % within 40 mm, 3.97 (re)initialisations per 100 frames; 0.8
             // 6.66 mm, 87.5 %, 3.17; 0.6 6.65 mm, 87.5 %, 2.77; 0.4 7.11 mm, 83.9 %, 2.20.
@@ -369,12 +376,13 @@ impl RefineParams {
             || self.init_iterations == 0
             || self.init_trial_iterations == 0
             || self.recover_trial_iterations == 0
+            || self.flexion_jump_points_per_bone == 0
             || self.points_per_bone == 0
             || self.reassign_every == 0
         {
             return bad(
                 "refine.iterations",
-                "iterations, init_iterations, init_trial_iterations, recover_trial_iterations, points_per_bone and reassign_every must be at least 1"
+                "iterations, init_iterations, init_trial_iterations, recover_trial_iterations, flexion_jump_points_per_bone, points_per_bone and reassign_every must be at least 1"
                     .into(),
             );
         }
