@@ -442,10 +442,8 @@ impl Refiner {
             // A digit fitted curled where the camera sees it straight (or the reverse) is out
             // of any step's reach; the fresh start below tries the digits' flexions too, and
             // would otherwise win for that one digit alone, a jump of the whole track.
-            let steps = self.params.iterations;
-            report = self.try_better(&prev, report, |r| {
-                r.try_digits(obs).then(|| r.solve(obs, steps, None))
-            });
+            let all = self.params.points_per_bone;
+            report = self.try_digits_on_track(obs, &prev, report, all);
         }
         if !poor
             && self.params.digit_starts
@@ -453,14 +451,8 @@ impl Refiner {
             && self.flexion_jumped(&prev, jump.to_radians())
         {
             // The trial only ranks flexions, on a sparser sample; the steps after it use all.
-            let (steps, sparse) = (
-                self.params.iterations,
-                self.params.flexion_jump_points_per_bone,
-            );
-            report = self.try_better(&prev, report, |r| {
-                r.try_digits_sampled(obs, sparse)
-                    .then(|| r.solve(obs, steps, None))
-            });
+            let sparse = self.params.flexion_jump_points_per_bone;
+            report = self.try_digits_on_track(obs, &prev, report, sparse);
         }
         let tracked = (report, self.current.clone());
         if report.data_rms_mm <= limit {
@@ -493,6 +485,23 @@ impl Refiner {
         Finger::ALL
             .into_iter()
             .any(|f| (flexion(&self.current, f) - flexion(prev, f)).abs() > jump)
+    }
+
+    /// The digits' flexions tried on the tracked pose (ranked on `per_bone` points a bone),
+    /// then a frame's steps from the flexions chosen, kept if better (see
+    /// [`Refiner::try_better`]).
+    fn try_digits_on_track(
+        &mut self,
+        obs: &Observation<'_>,
+        prev: &PoseParams,
+        report: RefineReport,
+        per_bone: usize,
+    ) -> RefineReport {
+        let steps = self.params.iterations;
+        self.try_better(prev, report, |r| {
+            r.try_digits_sampled(obs, per_bone)
+                .then(|| r.solve(obs, steps, None))
+        })
     }
 
     /// Runs `attempt` from the current pose, the previous frame's pose `prev` as its temporal
