@@ -51,22 +51,17 @@ pub fn correspond(
         return Some((b, m));
     };
     let mut best = m.distance.abs() - margin;
-    let first = last.filter(|&c| c != label && c != b && c < poses.len());
-    if let Some(c) = first
-        && best > 0.0
-        && !beyond(c, best)
-        && let Some(m2) = planes.closest_within(c, &poses[c], x, &x.coords, best)
-        && m2.distance.abs() < best
-    {
-        best = m2.distance.abs();
-        m = m2;
-        b = c;
-    }
-    for (c, pose) in poses.iter().enumerate() {
-        if c == label || c == b || Some(c) == first || best <= 0.0 || beyond(c, best) {
+    let first = last.filter(|&c| c != label && c != b && c < Bone::COUNT);
+    let rest = (0..Bone::COUNT).filter(|&c| Some(c) != first);
+    for c in first.into_iter().chain(rest) {
+        // `best` only falls: at zero nothing can be nearer.
+        if best <= 0.0 {
+            break;
+        }
+        if c == label || c == b || beyond(c, best) {
             continue;
         }
-        if let Some(m2) = planes.closest_within(c, pose, x, &x.coords, best)
+        if let Some(m2) = planes.closest_within(c, &poses[c], x, &x.coords, best)
             && m2.distance.abs() < best
         {
             best = m2.distance.abs();
