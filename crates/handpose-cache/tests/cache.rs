@@ -205,7 +205,8 @@ fn the_training_set_is_what_its_version_stands_for() {
     let found = hash_bytes(&trained.forest.to_bytes().unwrap());
     assert_eq!(
         (TRAINING_SET_VERSION, found),
-        (1, 0x49e5_75f9_3a1e_fcae),
+        // Trainer version 2 (its header records the focal lengths); the set is version 1's.
+        (1, 0xdcec_364d_d1c5_b50b),
         "the small recipe trains another forest than version {TRAINING_SET_VERSION} did \
          (fingerprint {found:#018x}); if the generator's and the trainer's version tests pass, \
          raise handpose_cache::TRAINING_SET_VERSION and record the new pair here, otherwise \

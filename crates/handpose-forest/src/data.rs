@@ -45,6 +45,10 @@ pub struct TrainingSet {
     pub(crate) depth: Vec<u16>,
     pub(crate) labels: Vec<u8>,
     frames: usize,
+    /// The frames' focal lengths summed, in milli-pixels, and their squares summed: (fx, fy,
+    /// fx², fy²). Integers, so that workers holding parts of a set sum to what one machine
+    /// holding all of it finds, in any order (the header's [`focal_px`](crate::Header)).
+    pub(crate) focal_sums: [u64; 4],
     description: String,
     // Reused per push: the rotated copy's buffers.
     scratch_depth: Vec<u16>,
@@ -61,6 +65,7 @@ impl TrainingSet {
             depth: vec![0],
             labels: Vec::new(),
             frames: 0,
+            focal_sums: [0; 4],
             description: String::new(),
             scratch_depth: Vec::new(),
             scratch_labels: Vec::new(),
@@ -184,6 +189,15 @@ impl TrainingSet {
         }
         self.scratch_labels = sampled;
         self.frames += 1;
+        let milli = |f: f32| (f as f64 * 1000.0).round().clamp(0.0, u32::MAX as f64) as u64;
+        let (fx, fy) = (milli(depth.intrinsics.fx), milli(depth.intrinsics.fy));
+        for (sum, v) in
+            self.focal_sums
+                .iter_mut()
+                .zip([fx, fy, fx.saturating_mul(fx), fy.saturating_mul(fy)])
+        {
+            *sum = sum.saturating_add(v);
+        }
         Ok(())
     }
 

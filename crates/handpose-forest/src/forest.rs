@@ -24,6 +24,29 @@ pub struct Header {
     pub data: DataDescription,
     /// The depth (mm) a probe read off the image or on no reading.
     pub background_mm: i32,
+    /// The training frames' focal lengths (fx, fy, pixels) when they all had the same; `None`
+    /// when they did not, and in files written before this was recorded. The splits' offsets
+    /// are pixel·metres at these focal lengths: a camera of other focal lengths (another
+    /// resolution) needs them rescaled, [`Forest::for_focal`].
+    #[serde(default)]
+    pub focal_px: Option<[f32; 2]>,
+}
+
+/// The focal lengths (pixels) that the sums of a training set's frames say they all had:
+/// `sums` = (Σ fx, Σ fy, Σ fx², Σ fy²) in milli-pixels over `frames` frames.
+pub(crate) fn common_focal(sums: &[u64; 4], frames: u64) -> Option<[f32; 2]> {
+    if frames == 0 {
+        return None;
+    }
+    let n = frames as u128;
+    // All equal exactly when n·Σx² = (Σx)² (the variance is 0); a sum that saturated fails it.
+    let same = |s: u64, s2: u64| n * s2 as u128 == (s as u128) * (s as u128);
+    (same(sums[0], sums[2]) && same(sums[1], sums[3])).then(|| {
+        [
+            sums[0] as f32 / frames as f32 / 1000.0,
+            sums[1] as f32 / frames as f32 / 1000.0,
+        ]
+    })
 }
 
 /// The training data a forest was trained on.
@@ -57,6 +80,31 @@ impl Forest {
     /// Total nodes over all trees.
     pub fn num_nodes(&self) -> usize {
         self.trees.iter().map(|t| t.nodes.len()).sum()
+    }
+
+    /// This forest for frames of focal lengths `fx`, `fy` (pixels), when they differ from the
+    /// training frames' ([`Header::focal_px`]) by more than 0.1 %: a copy whose splits' offsets
+    /// are scaled by the ratios, so that each probe lands as far from its pixel, in
+    /// millimetres on the hand, as in training (a forest trained at 320 × 240 on a camera's
+    /// 640 × 480 frames). `None` when no rescaling is needed or the training focal lengths are
+    /// unknown.
+    pub fn for_focal(&self, fx: f32, fy: f32) -> Option<Forest> {
+        let [f0x, f0y] = self.header.focal_px?;
+        let (rx, ry) = (fx / f0x, fy / f0y);
+        let near = |r: f32| (r - 1.0).abs() <= 1e-3;
+        if !(rx.is_finite() && ry.is_finite() && rx > 0.0 && ry > 0.0) || (near(rx) && near(ry)) {
+            return None;
+        }
+        let mut out = self.clone();
+        for node in out.trees.iter_mut().flat_map(|t| t.nodes.iter_mut()) {
+            if node.leaf_index().is_none() {
+                let o = &mut node.offsets;
+                o.u = [o.u[0] * rx, o.u[1] * ry];
+                o.v = [o.v[0] * rx, o.v[1] * ry];
+            }
+        }
+        out.header.focal_px = Some([fx, fy]);
+        Some(out)
     }
 
     /// The averaged distributions (Eq. 2) of `pixels` (column, row), `num_classes` values each,

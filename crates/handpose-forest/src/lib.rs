@@ -47,8 +47,9 @@ pub use tree::{Node, Tree};
 /// different forest, because forests cached for later (`handpose-cache`) are keyed by it: a
 /// forest trained by another trainer is then trained again rather than silently reused.
 /// `tests/trainer_version.rs` pins the forest this version stands for, so a change of output
-/// fails it until the version is raised.
-pub const TRAINER_VERSION: u32 = 1;
+/// fails it until the version is raised. 2: the header records the training frames' focal
+/// lengths ([`Header::focal_px`]); the trees are those of 1.
+pub const TRAINER_VERSION: u32 = 2;
 
 /// This crate's version, as Cargo knows it, for the records of trained forests.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -48,6 +48,7 @@ fn tiny() -> Forest {
                 samples_per_tree: vec![0],
             },
             background_mm: 10_000,
+            focal_px: None,
         },
         trees: vec![Tree {
             nodes: vec![split(1), leaf(0), leaf(1)],

@@ -69,6 +69,61 @@ fn accuracy(forest: &Forest, images: &[TrainingImage]) -> f64 {
     right as f64 / all as f64
 }
 
+/// `im` at twice the resolution, each pixel a 2 × 2 block, from a camera of twice the focal
+/// lengths: the same scene as a 640 × 480 camera sees what a 320 × 240 one does.
+fn doubled(im: &TrainingImage) -> TrainingImage {
+    let (w, h) = (im.depth.width(), im.depth.height());
+    let at = |x: u32, y: u32| ((y / 2) * w + x / 2) as usize;
+    let (mut depth, mut labels) = (Vec::new(), Vec::new());
+    for y in 0..2 * h {
+        for x in 0..2 * w {
+            depth.push(im.depth.depth()[at(x, y)]);
+            labels.push(im.labels.labels()[at(x, y)]);
+        }
+    }
+    let k = im.depth.intrinsics;
+    let k2 = Intrinsics {
+        fx: 2.0 * k.fx,
+        fy: 2.0 * k.fy,
+        cx: 2.0 * k.cx,
+        cy: 2.0 * k.cy,
+        ..k
+    };
+    TrainingImage {
+        depth: DepthFrame::new(2 * w, 2 * h, depth, k2).unwrap(),
+        labels: LabelImage::new(2 * w, 2 * h, labels).unwrap(),
+    }
+}
+
+#[test]
+fn a_camera_of_twice_the_focal_lengths_is_labelled_as_in_training() {
+    let params = toy_params().check().unwrap();
+    let forest = Forest::train(&params, &frames(1, 30)).unwrap();
+    let k = Intrinsics::ICVL;
+    let [fx, fy] = forest
+        .header
+        .focal_px
+        .expect("the training frames' focal lengths");
+    assert!(
+        (fx - k.fx).abs() < 1e-3 && (fy - k.fy).abs() < 1e-3,
+        "{fx} {fy}"
+    );
+    assert!(
+        forest.for_focal(k.fx, k.fy).is_none(),
+        "the same camera needs no copy"
+    );
+    let held: Vec<_> = frames(2, 10).iter().map(doubled).collect();
+    let as_is = accuracy(&forest, &held);
+    let scaled = forest
+        .for_focal(2.0 * k.fx, 2.0 * k.fy)
+        .expect("other focal lengths");
+    let acc = accuracy(&scaled, &held);
+    println!("twice the focal lengths: {acc:.4} with the offsets rescaled, {as_is:.4} without");
+    // Measured 0.980 rescaled (1.0 at the training resolution: a probe rounded to the other
+    // pixel of a 2 × 2 block explains the rest) and 0.728 as is.
+    assert!(acc >= 0.97 && as_is < 0.8, "{acc} rescaled, {as_is} as is");
+}
+
 #[test]
 fn learns_a_separable_toy_problem_exactly_on_held_out_frames() {
     let params = toy_params().check().unwrap();

@@ -53,7 +53,7 @@ fn the_trainer_trains_what_its_version_stands_for() {
     let found = hash_bytes(&forest.to_bytes().unwrap());
     assert_eq!(
         (TRAINER_VERSION, found),
-        (1, 0x8fe1_7d6b_6fa1_d325),
+        (2, 0xd27e_2585_e8a4_0702),
         "the trainer trains another forest than version {TRAINER_VERSION} did (fingerprint \
          {found:#018x}): raise handpose_forest::TRAINER_VERSION, so that cached forests are \
          trained again, and record the new pair here"

@@ -269,6 +269,7 @@ fn forest(classes: usize, background: Option<u8>, trees: Vec<Tree>) -> Forest {
                 samples_per_tree: vec![0; trees.len()],
             },
             background_mm: 10_000,
+            focal_px: None,
         },
         trees,
     }

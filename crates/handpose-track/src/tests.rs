@@ -242,3 +242,77 @@ fn the_last_mask_is_the_segmented_hand_of_the_last_frame() {
             .all(|(&a, &b)| a == 0 || a == b)
     );
 }
+
+/// A hand-made forest of one split (offsets 10 and −4 pixel·metres) trained, it says, at
+/// ICVL's focal lengths.
+fn one_split_forest() -> handpose_forest::Forest {
+    use handpose_forest::{DataDescription, Forest, ForestParams, Header, Node, Offsets, Tree};
+    let split = Node {
+        offsets: Offsets {
+            u: [10.0, -4.0],
+            v: [0.0, 2.0],
+        },
+        threshold: 0,
+        next: 1,
+    };
+    let leaf = |i: u32| Node {
+        offsets: Offsets {
+            u: [0.0; 2],
+            v: [0.0; 2],
+        },
+        threshold: 0,
+        next: (1 << 31) | i,
+    };
+    Forest {
+        header: Header {
+            num_classes: 2,
+            background: None,
+            class_names: Vec::new(),
+            params: ForestParams {
+                classes: 2,
+                ..ForestParams::ci()
+            },
+            data: DataDescription {
+                description: "hand-made".into(),
+                frames: 1,
+                images: 1,
+                samples_per_tree: vec![0],
+            },
+            background_mm: 10_000,
+            focal_px: Some([Intrinsics::ICVL.fx, Intrinsics::ICVL.fy]),
+        },
+        trees: vec![Tree {
+            nodes: vec![split, leaf(0), leaf(1)],
+            leaves: vec![1.0, 0.0, 0.0, 1.0],
+        }],
+    }
+}
+
+#[test]
+fn frames_of_another_camera_get_the_forest_rescaled_once() {
+    use std::sync::Arc;
+    let params = TrackerParams::default().check().unwrap();
+    let mut t = Tracker::new(one_split_forest(), HandModel::mean(), params).unwrap();
+    let k = Intrinsics::ICVL;
+    let own = t.forest_for(&DepthFrame::empty(320, 240, k)).unwrap();
+    assert!(
+        std::ptr::eq(own.as_ref(), t.forest().unwrap()),
+        "same camera: the forest itself"
+    );
+    let vga = Intrinsics {
+        fx: 2.0 * k.fx,
+        fy: 2.0 * k.fy,
+        cx: 2.0 * k.cx,
+        cy: 2.0 * k.cy,
+        ..k
+    };
+    let frame = DepthFrame::empty(640, 480, vga);
+    let a = t.forest_for(&frame).unwrap();
+    let b = t.forest_for(&frame).unwrap();
+    assert!(Arc::ptr_eq(&a, &b), "rescaled once, then reused");
+    let o = a.trees[0].nodes[0].offsets;
+    assert_eq!((o.u, o.v), ([20.0, -8.0], [0.0, 4.0]));
+    assert_eq!(a.header.focal_px, Some([vga.fx, vga.fy]));
+    // Tracking the frame (no hand in it) goes through the rescaled forest without error.
+    assert_eq!(t.track(&frame).unwrap().status, Status::NoHand);
+}

@@ -36,6 +36,9 @@ enum Labels<'a> {
 /// per frame once it has seen a frame, except when the hand-size search rebuilds the world).
 pub struct Tracker {
     forest: Option<Arc<Forest>>,
+    /// The forest rescaled to the focal lengths of the last frames, when they differ from
+    /// its training frames' (another camera or resolution): made once per camera.
+    rescaled: Option<Arc<Forest>>,
     base_model: HandModel,
     params: TrackerParams,
     fit: ValidFitParams,
@@ -110,6 +113,7 @@ impl Tracker {
         };
         Ok(Tracker {
             forest,
+            rescaled: None,
             base_model: model,
             fit,
             scale: params.hand_scale,
@@ -250,9 +254,27 @@ impl Tracker {
     }
 
     /// Tracks one frame, labelling the voxels with the forest ([`Error::NoForest`] without one).
+    /// A frame whose focal lengths differ from the forest's training frames' is labelled with
+    /// the forest's offsets rescaled to them ([`Forest::for_focal`]).
     pub fn track(&mut self, frame: &DepthFrame) -> Result<TrackedHand> {
-        let forest = self.forest.clone().ok_or(Error::NoForest)?;
+        let forest = self.forest_for(frame)?;
         self.track_impl(frame, Labels::Forest(&forest))
+    }
+
+    /// The forest for `frame`'s focal lengths: the tracker's own, or its copy rescaled to them,
+    /// kept for the frames after (no copy per frame).
+    pub(crate) fn forest_for(&mut self, frame: &DepthFrame) -> Result<Arc<Forest>> {
+        let forest = self.forest.as_ref().ok_or(Error::NoForest)?;
+        let k = frame.intrinsics;
+        if let Some(r) = &self.rescaled
+            && r.header.focal_px == Some([k.fx, k.fy])
+        {
+            return Ok(r.clone());
+        }
+        Ok(match forest.for_focal(k.fx, k.fy) {
+            Some(r) => self.rescaled.insert(Arc::new(r)).clone(),
+            None => forest.clone(),
+        })
     }
 
     /// Tracks one frame with given per-pixel labels instead of the forest's (an oracle, e.g.

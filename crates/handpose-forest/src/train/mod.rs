@@ -153,7 +153,15 @@ impl Forest {
             },
         };
         // Frames and images over all workers, for the header.
-        let mut sizes = [set.frames() as u64, set.images() as u64];
+        let f = set.focal_sums;
+        let mut sizes = [
+            set.frames() as u64,
+            set.images() as u64,
+            f[0],
+            f[1],
+            f[2],
+            f[3],
+        ];
         reducer.sum_counts(&mut sizes)?;
         for &t in &which[state.done.len()..] {
             let samples = sample_pixels(set, t);
@@ -213,6 +221,10 @@ impl Forest {
                 samples_per_tree: stats.samples.clone(),
             },
             background_mm: BACKGROUND_MM,
+            focal_px: crate::forest::common_focal(
+                &[sizes[2], sizes[3], sizes[4], sizes[5]],
+                sizes[0],
+            ),
         };
         Ok(Some((Forest { header, trees }, stats)))
     }
