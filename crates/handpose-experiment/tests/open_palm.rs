@@ -32,9 +32,15 @@ use handpose_track::Method;
 /// Re-measured 2026-12-23 (session 10) after a fresh start tried while tracking gives each
 /// starting shape 10 steps (`RefineParams::recover_trial_iterations`): refined 89.3 %, 4.9°,
 /// 7 of 8 (the goal's count; 15 steps gave 6 of 8, so the bound stays 6); combined unchanged.
+/// Re-measured 2026-12-24 (session 15) once the tracker labels these 640 × 480 frames (fx 476)
+/// with the forest's offsets rescaled from its 320 × 240 training frames' focal lengths (fx
+/// 241; `Forest::for_focal`): refined 92.3 %, 6.6°, 5 of 8; combined 81.9 %, 0.0°, 7 of 8. The
+/// small `ci` forest's labels change with it; with the demo's forest the refined fit goes from
+/// 92.2 % and 7 of 8 to 96.5 % and 8 of 8 (`cargo xtask open-palm`), and on 600 synthetic
+/// 640 × 480 frames from 41.0 to 5.5 mm (docs/results.md, session 15).
 const BOUNDS: [(Method, f64, f32, usize); 2] = [
-    (Method::Refined, 0.85, 8.1, 6),
-    (Method::Combined, 0.76, 11.7, 4),
+    (Method::Refined, 0.88, 11.6, 4),
+    (Method::Combined, 0.77, 5.0, 6),
 ];
 
 /// The mean of every digit's summed flexion over the frames with a hand (degrees).

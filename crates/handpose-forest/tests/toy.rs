@@ -81,16 +81,8 @@ fn doubled(im: &TrainingImage) -> TrainingImage {
             labels.push(im.labels.labels()[at(x, y)]);
         }
     }
-    let k = im.depth.intrinsics;
-    let k2 = Intrinsics {
-        fx: 2.0 * k.fx,
-        fy: 2.0 * k.fy,
-        cx: 2.0 * k.cx,
-        cy: 2.0 * k.cy,
-        ..k
-    };
     TrainingImage {
-        depth: DepthFrame::new(2 * w, 2 * h, depth, k2).unwrap(),
+        depth: DepthFrame::new(2 * w, 2 * h, depth, im.depth.intrinsics.scaled(2.0)).unwrap(),
         labels: LabelImage::new(2 * w, 2 * h, labels).unwrap(),
     }
 }

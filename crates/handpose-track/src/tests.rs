@@ -299,13 +299,7 @@ fn frames_of_another_camera_get_the_forest_rescaled_once() {
         std::ptr::eq(own.as_ref(), t.forest().unwrap()),
         "same camera: the forest itself"
     );
-    let vga = Intrinsics {
-        fx: 2.0 * k.fx,
-        fy: 2.0 * k.fy,
-        cx: 2.0 * k.cx,
-        cy: 2.0 * k.cy,
-        ..k
-    };
+    let vga = k.scaled(2.0);
     let frame = DepthFrame::empty(640, 480, vga);
     let a = t.forest_for(&frame).unwrap();
     let b = t.forest_for(&frame).unwrap();
