@@ -54,7 +54,11 @@ fn forests_lists_the_cached_entries_and_what_they_were_trained_on() {
         text.contains("6 synthetic frames (2 sequences x 3, seed 3)"),
         "{text}"
     );
-    assert!(text.contains("by trainer 1 (handpose-forest"), "{text}");
+    let trainer = format!(
+        "by trainer {} (handpose-forest",
+        handpose::forest::TRAINER_VERSION
+    );
+    assert!(text.contains(&trainer), "{text}");
     assert!(!text.contains("no longer used"), "{text}");
 
     // The default recipe is not cached here: --path says so, and trains nothing.
