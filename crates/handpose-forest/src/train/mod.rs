@@ -152,7 +152,7 @@ impl Forest {
                 current: None,
             },
         };
-        // Frames and images over all workers, for the header.
+        // Frames, images and focal-length sums over all workers, for the header.
         let f = set.focal_sums;
         let mut sizes = [
             set.frames() as u64,
