@@ -15,6 +15,7 @@ mod label;
 mod longrun;
 mod nnlabel;
 mod open_palm;
+mod rerun_logger;
 mod score;
 mod shard;
 mod sheet;

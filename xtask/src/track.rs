@@ -1,9 +1,11 @@
 //! `cargo xtask track --source SOURCE [--forest FILE]`: tracks a live camera or a recording,
 //! writing one JSON line per frame (the poses file of docs/formats.md), overlays and a recording
 //! as asked, and stopping cleanly on Ctrl-C. Without --forest it uses the default forest, trained
-//! on the first use on a machine and cached (`cargo xtask forests`).
+//! on the first use on a machine and cached (`cargo xtask forests`). `--rerun` shows it live in
+//! Rerun (`rerun_logger`).
 
 use crate::cli::{Camera, MethodArg};
+use crate::rerun_logger::{self, RerunLogger};
 use anyhow::{Context, Result, bail};
 use handpose::Pipeline;
 use handpose::depth::io::DepthUnit;
@@ -79,6 +81,14 @@ pub struct Args {
     /// the run with an error instead of hanging.
     #[arg(long, default_value_t = 5.0)]
     pub frame_timeout: f64,
+    /// Show the tracking live in a Rerun viewer (depth, labelled cloud, fitted hulls, joints,
+    /// fit error and times): connects to a running viewer or starts `rerun` from the PATH
+    /// (`pip install rerun-sdk==0.36.3`). Builds the logger on first use (minutes, once).
+    #[arg(long, conflicts_with = "rerun_save")]
+    pub rerun: bool,
+    /// Write the Rerun view into this `.rrd` file instead (open it later with `rerun FILE`).
+    #[arg(long)]
+    pub rerun_save: Option<PathBuf>,
 }
 
 /// Opens a source named as on the command line; a live camera is read through a
@@ -230,6 +240,11 @@ pub fn run(args: Args) -> Result<()> {
         Some(d) => Some(Recorder::create(d, source.intrinsics())?),
         None => None,
     };
+    let mut rerun = match (&args.rerun_save, args.rerun) {
+        (Some(p), _) => Some(RerunLogger::start(&rerun_logger::Target::Save(p.clone()))?),
+        (None, true) => Some(RerunLogger::start(&rerun_logger::Target::Viewer)?),
+        (None, false) => None,
+    };
     let mut overlay = Overlay::new();
     let every = args.overlay_every.max(1);
 
@@ -265,6 +280,9 @@ pub fn run(args: Args) -> Result<()> {
             writeln!(w, "{}", serde_json::to_string(&line)?)?;
             w.flush()?;
         }
+        if let Some(r) = rerun.as_mut() {
+            r.send(&frame, &hand, pipeline.tracker())?;
+        }
         if let Some(dir) = &args.overlay
             && frames % every == 0
         {
@@ -288,6 +306,16 @@ pub fn run(args: Args) -> Result<()> {
     }
     if let Some(w) = out.as_mut() {
         w.flush()?;
+    }
+    if let Some(r) = rerun {
+        r.finish()?;
+        if let Some(p) = &args.rerun_save {
+            eprintln!(
+                "rerun view: {} (open it with `rerun {}`)",
+                p.display(),
+                p.display()
+            );
+        }
     }
     let secs = started.elapsed().as_secs_f64();
     eprintln!(

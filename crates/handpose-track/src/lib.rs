@@ -6,7 +6,8 @@
 //! - [`Tracker`]: the per-frame loop and its state; [`Method`] selects the paper's method or a
 //!   baseline; [`TrackerParams`] → [`TrackerParams::check`] → [`ValidTrackerParams`].
 //! - [`TrackedHand`]: one frame's answer (status, bone poses, centroids, ICVL joints, the fit's
-//!   residual, per-stage times); [`record::FrameRecord`] writes it as a line of a poses file.
+//!   residual, per-stage times); [`record::FrameRecord`] writes it as a line of a poses file,
+//!   [`snapshot::Snapshot`] holds it with the frame, cloud and hulls for a viewer.
 //!
 //! Units: mm throughout. `docs/fit.md` in the repository has the design and the measured figures.
 
@@ -15,6 +16,7 @@ mod geometry;
 mod method;
 mod params;
 pub mod record;
+pub mod snapshot;
 mod tracked_hand;
 mod tracker;
 

@@ -2,10 +2,10 @@
 
 use crate::{Status, TrackedHand};
 use handpose_depth::DepthFrame;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A bone's world pose and centroid (camera frame, mm).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BoneRecord {
     /// Position of the bone's frame, mm.
     pub position: [f32; 3],
@@ -16,7 +16,7 @@ pub struct BoneRecord {
 }
 
 /// Per-stage times of one frame, milliseconds.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TimingRecord {
     /// Segmentation, back-projection and voxel grid.
     pub segmentation: f64,
@@ -29,14 +29,14 @@ pub struct TimingRecord {
 }
 
 /// One line of a poses file.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FrameRecord {
     /// The frame's index in its source.
     pub frame: u64,
     /// The frame's timestamp, microseconds.
     pub timestamp_us: u64,
     /// `tracked`, `initialised`, `recovered` or `no_hand`.
-    pub status: &'static str,
+    pub status: String,
     /// The 17 bones in label order (forearm, palm, thumb ×3, index ×3, …); empty with no hand.
     pub bones: Vec<BoneRecord>,
     /// ICVL's 16 joints in the camera frame, mm; empty with no hand.
@@ -89,7 +89,7 @@ impl FrameRecord {
         FrameRecord {
             frame: frame.index,
             timestamp_us: frame.timestamp_us,
-            status: status_name(hand.status),
+            status: status_name(hand.status).to_string(),
             bones,
             icvl_joints_mm: if found {
                 hand.joints.iter().map(p3).collect()
