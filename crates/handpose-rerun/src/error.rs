@@ -7,10 +7,10 @@ use thiserror::Error;
 pub enum Error {
     /// Rerun could not open the viewer connection or the file.
     #[error("rerun: {0}")]
-    Rerun(#[from] rerun::RecordingStreamError),
+    Rerun(#[from] re_sdk::RecordingStreamError),
     /// Rerun could not flush what was logged to its sink.
     #[error("rerun: flushing: {0}")]
-    Flush(#[from] rerun::sink::SinkFlushError),
+    Flush(#[from] re_sdk::sink::SinkFlushError),
     /// A snapshot on the input could not be decoded.
     #[error("snapshot {index} (at byte {offset} of the input): {source}")]
     Decode {

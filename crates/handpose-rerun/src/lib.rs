@@ -10,7 +10,7 @@
 //!   ([`SnapshotReader`]) and logs them: `cargo xtask track --rerun` (or `--rerun-save
 //!   FILE.rrd`) runs it and writes what it tracks into it ([`Snapshot::write_to`]).
 //!
-//! Rerun is about 400 crates, so this crate is a workspace of its own, outside the main one.
+//! Rerun's SDK is about 340 crates, so this crate is a workspace of its own, outside the main one.
 
 mod error;
 mod stream;
@@ -34,8 +34,8 @@ pub enum Target {
 
 /// A recording stream for `target`, under the application id `handpose`, with the view's
 /// layout ([`layout`]).
-pub fn open(target: &Target) -> Result<rerun::RecordingStream> {
-    let builder = rerun::RecordingStreamBuilder::new("handpose").with_blueprint(view::layout());
+pub fn open(target: &Target) -> Result<re_sdk::RecordingStream> {
+    let builder = re_sdk::RecordingStreamBuilder::new("handpose").with_blueprint(view::layout());
     Ok(match target {
         Target::Viewer => builder.spawn()?,
         Target::Connect(url) => builder.connect_grpc_opts(url.clone())?,

@@ -11,7 +11,13 @@ use handpose_synth::vis::label_colour;
 use handpose_track::Status;
 use handpose_track::record::status_name;
 use handpose_track::snapshot::{HullMesh, Snapshot};
-use rerun::{RecordingStream, Rgba32};
+use re_sdk::RecordingStream;
+use re_sdk_types::archetypes::{
+    AnnotationContext, Clear, DepthImage, LineStrips3D, Mesh3D, Pinhole, Points3D, Scalars,
+    TextLog, Transform3D, ViewCoordinates,
+};
+use re_sdk_types::components;
+use re_sdk_types::datatypes::{Quaternion, Rgba32};
 
 /// The entity paths, for a reader of the recording (and the tests).
 pub mod paths {
@@ -42,9 +48,9 @@ pub mod paths {
 /// The viewer's layout: the 3-D view of the hand large on the left; on the right the depth
 /// image (with the cloud and hulls projected onto it), the fit figures, the stage times in one
 /// plot, and the status log. Without it the viewer gives every time series a view of its own.
-pub fn layout() -> rerun::blueprint::Blueprint {
-    use rerun::blueprint::components::PanelState;
-    use rerun::blueprint::{
+pub fn layout() -> re_sdk::blueprint::Blueprint {
+    use re_sdk::blueprint::components::PanelState;
+    use re_sdk::blueprint::{
         Blueprint, BlueprintPanel, Horizontal, SelectionPanel, Spatial2DView, Spatial3DView,
         TextLogView, TimeSeriesView, Vertical,
     };
@@ -142,20 +148,14 @@ impl RerunView {
             // The pinhole's axes are those the tracker's points use, so that the depth image
             // back-projects onto them.
             let (xyz, world) = match k.y_axis {
-                YAxis::Down => (
-                    rerun::components::ViewCoordinates::RDF,
-                    rerun::ViewCoordinates::RDF(),
-                ),
-                YAxis::Up => (
-                    rerun::components::ViewCoordinates::RUF,
-                    rerun::ViewCoordinates::RUF(),
-                ),
+                YAxis::Down => (components::ViewCoordinates::RDF, ViewCoordinates::RDF()),
+                YAxis::Up => (components::ViewCoordinates::RUF, ViewCoordinates::RUF()),
             };
             // The 3-D view starts looking as the camera does.
             rec.log_static("world", &world)?;
             rec.log(
                 paths::CAMERA,
-                &rerun::Pinhole::from_focal_length_and_resolution(
+                &Pinhole::from_focal_length_and_resolution(
                     [k.fx, k.fy],
                     [s.width as f32, s.height as f32],
                 )
@@ -167,11 +167,11 @@ impl RerunView {
         let bytes: Vec<u8> = s.depth.iter().flat_map(|d| d.to_le_bytes()).collect();
         rec.log(
             paths::DEPTH,
-            &rerun::DepthImage::from_gray16(bytes, [s.width, s.height]).with_meter(1000.0),
+            &DepthImage::from_gray16(bytes, [s.width, s.height]).with_meter(1000.0),
         )?;
         self.log_figures(s)?;
         if !found(s) {
-            rec.log(paths::HAND, &rerun::Clear::recursive())?;
+            rec.log(paths::HAND, &Clear::recursive())?;
             // A hand found again gets its hulls anew: the clear removed them.
             self.hulls.clear();
         } else {
@@ -199,7 +199,7 @@ impl RerunView {
             .collect();
         classes.push((NO_LABEL, "no label", rgba(NO_LABEL as u8)));
         self.rec
-            .log_static("world", &rerun::AnnotationContext::new(classes))?;
+            .log_static("world", &AnnotationContext::new(classes))?;
         Ok(())
     }
 
@@ -207,11 +207,8 @@ impl RerunView {
         let rec = &self.rec;
         let r = &s.record;
         if found(s) {
-            rec.log(
-                paths::FIT_ERROR,
-                &rerun::Scalars::single(r.fit_error_mm as f64),
-            )?;
-            rec.log(paths::SCALE, &rerun::Scalars::single(r.scale as f64))?;
+            rec.log(paths::FIT_ERROR, &Scalars::single(r.fit_error_mm as f64))?;
+            rec.log(paths::SCALE, &Scalars::single(r.scale as f64))?;
         }
         let t = &r.timings_ms;
         for (name, ms) in [
@@ -220,13 +217,10 @@ impl RerunView {
             ("fit", t.fit),
             ("total", t.total),
         ] {
-            rec.log(
-                format!("{}/{name}", paths::TIMINGS),
-                &rerun::Scalars::single(ms),
-            )?;
+            rec.log(format!("{}/{name}", paths::TIMINGS), &Scalars::single(ms))?;
         }
         if self.status.as_deref() != Some(r.status.as_str()) {
-            rec.log(paths::STATUS, &rerun::TextLog::new(r.status.clone()))?;
+            rec.log(paths::STATUS, &TextLog::new(r.status.clone()))?;
             self.status = Some(r.status.clone());
         }
         Ok(())
@@ -236,7 +230,7 @@ impl RerunView {
         let rec = &self.rec;
         rec.log(
             paths::CLOUD,
-            &rerun::Points3D::new(s.points.iter().map(metres))
+            &Points3D::new(s.points.iter().map(metres))
                 .with_class_ids(s.labels.iter().map(|&l| l as u16))
                 .with_radii([CLOUD_RADIUS]),
         )?;
@@ -246,16 +240,16 @@ impl RerunView {
             let [x, y, z, w] = pose.rotation;
             rec.log(
                 path.as_str(),
-                &rerun::Transform3D::from_translation_rotation(
+                &Transform3D::from_translation_rotation(
                     metres(&pose.position),
-                    rerun::Quaternion::from_xyzw([x, y, z, w]),
+                    Quaternion::from_xyzw([x, y, z, w]),
                 ),
             )?;
             if log_hulls {
                 let [r, g, b] = label_colour(bone.index() as u8);
                 rec.log(
                     format!("{path}/hull"),
-                    &rerun::Mesh3D::new(hull.vertices.iter().map(metres))
+                    &Mesh3D::new(hull.vertices.iter().map(metres))
                         .with_triangle_indices(hull.triangles.iter().copied())
                         .with_albedo_factor(Rgba32::from_unmultiplied_rgba(r, g, b, 200)),
                 )?;
@@ -267,7 +261,7 @@ impl RerunView {
         let joints = &s.record.icvl_joints_mm;
         rec.log(
             paths::JOINTS,
-            &rerun::Points3D::new(joints.iter().map(metres))
+            &Points3D::new(joints.iter().map(metres))
                 .with_radii([JOINT_RADIUS])
                 .with_colors([Rgba32::WHITE]),
         )?;
@@ -280,7 +274,7 @@ impl RerunView {
         });
         rec.log(
             paths::SKELETON,
-            &rerun::LineStrips3D::new(strips)
+            &LineStrips3D::new(strips)
                 .with_radii([BONE_LINE_RADIUS])
                 .with_colors([Rgba32::WHITE]),
         )?;

@@ -62,10 +62,10 @@ fn entities(rrd: &Path) -> BTreeMap<String, BTreeSet<i64>> {
     let decoder = re_log_encoding::DecoderApp::decode_eager(file).unwrap();
     let mut out: BTreeMap<String, BTreeSet<i64>> = BTreeMap::new();
     for msg in decoder {
-        let rerun::log::LogMsg::ArrowMsg(_, arrow) = msg.unwrap() else {
+        let re_sdk::log::LogMsg::ArrowMsg(_, arrow) = msg.unwrap() else {
             continue;
         };
-        let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).unwrap();
+        let chunk = re_sdk::log::Chunk::from_arrow_msg(&arrow).unwrap();
         // Paths read back with a leading `/`, which the logging side may leave out.
         let path = chunk.entity_path().to_string();
         let frames = out
