@@ -60,6 +60,16 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
     }
 }
 
+/// Writes an RGB buffer of [`SIZE`] as a PNG file. plotters draws into the buffer, and the
+/// workspace's `image` encodes it: plotters' own encoder would build a second, older `image`
+/// and PNG codec.
+fn save_png(path: &Path, pixels: Vec<u8>) -> Result<()> {
+    let img = image::RgbImage::from_raw(SIZE.0, SIZE.1, pixels)
+        .ok_or_else(|| plot_err(path, "the drawing buffer is not of the plot's size"))?;
+    img.save_with_format(path, image::ImageFormat::Png)
+        .map_err(|e| plot_err(path, e))
+}
+
 type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
 /// Renders one figure function into `<stem>.png` and `<stem>.svg`.
@@ -70,9 +80,14 @@ macro_rules! render_both {
         let svg = suffixed(stem, "svg");
         font::register().map_err(|e| plot_err(&png, e))?;
         {
-            let root = BitmapText(BitMapBackend::new(&png, SIZE)).into_drawing_area();
-            $draw(&root, $($arg),*).map_err(|e| plot_err(&png, e))?;
-            root.present().map_err(|e| plot_err(&png, e))?;
+            let mut pixels = vec![0u8; SIZE.0 as usize * SIZE.1 as usize * 3];
+            {
+                let root =
+                    BitmapText(BitMapBackend::with_buffer(&mut pixels, SIZE)).into_drawing_area();
+                $draw(&root, $($arg),*).map_err(|e| plot_err(&png, e))?;
+                root.present().map_err(|e| plot_err(&png, e))?;
+            }
+            save_png(&png, pixels)?;
         }
         {
             let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
