@@ -31,15 +31,41 @@ pub(super) fn node_candidates(
     node: u32,
     ctx: &Ctx,
 ) -> Vec<Candidate> {
+    draws(p, tree, node, ctx)
+        .take(p.candidate_offsets)
+        .collect()
+}
+
+/// Candidate `index` of a node's candidates (`None` past the last), drawn as
+/// [`node_candidates`] draws it: the ones before it are drawn too, but not the ones after.
+pub(super) fn node_candidate(
+    p: &ValidForestParams,
+    tree: usize,
+    node: u32,
+    ctx: &Ctx,
+    index: usize,
+) -> Option<Candidate> {
+    if index >= p.candidate_offsets {
+        return None;
+    }
+    draws(p, tree, node, ctx).nth(index)
+}
+
+/// A node's candidates, in the order they are drawn.
+fn draws(
+    p: &ValidForestParams,
+    tree: usize,
+    node: u32,
+    ctx: &Ctx,
+) -> impl Iterator<Item = Candidate> {
     let mut rng = Pcg64Mcg::seed_from_u64(mix(&[p.seed, 0xc4d1, tree as u64, node as u64]));
     let step = 1i32 << ctx.shift;
     let half = (p.thresholds as i32 * step) / 2;
-    (0..p.candidate_offsets)
-        .map(|_| Candidate {
-            offsets: Offsets::random(&mut rng, p.radius, p.zero_offset_probability),
-            lo: -half + rng.random_range(0..step),
-        })
-        .collect()
+    let (radius, p_zero) = (p.radius, p.zero_offset_probability);
+    std::iter::repeat_with(move || Candidate {
+        offsets: Offsets::random(&mut rng, radius, p_zero),
+        lo: -half + rng.random_range(0..step),
+    })
 }
 
 /// Keeps the better of the best so far and candidate `ci`'s result (ties: the lower index,

@@ -1,7 +1,7 @@
 //! Growing one tree breadth-first: each level's open nodes are scored together, then split or
 //! closed as leaves, and their samples routed to the children.
 
-use super::candidate::{Candidate, Split, node_candidates};
+use super::candidate::{Candidate, Split};
 use super::dense::score_dense;
 use super::level::{Level, Open};
 use super::progress::{LevelDone, TrainLevel, TrainProgress};
@@ -16,6 +16,7 @@ use crate::feature::{Offsets, evaluate, inv_metres};
 use crate::tree::{Node, Tree};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// A tree part-grown, after one of its levels: everything training needs to continue at the
@@ -82,6 +83,7 @@ pub(super) fn train_tree(
             (st.nodes, st.leaves, frontier, st.level, st.evaluations)
         }
     };
+    let arena = Mutex::new(Vec::new());
     while !frontier.is_empty() {
         let level_start = Instant::now();
         // Label counts of every open node, over all workers.
@@ -121,20 +123,18 @@ pub(super) fn train_tree(
         if work > 0 {
             progress(TrainProgress::LevelStarted(report));
         }
-        let candidates: Vec<Vec<Candidate>> = splittable
-            .iter()
-            .map(|&i| node_candidates(p, tree, frontier[i].node, &ctx))
-            .collect();
+        let scored = Level {
+            set,
+            ctx: &ctx,
+            samples: &samples,
+            frontier: &frontier,
+            totals: &totals,
+            splittable: &splittable,
+            tree,
+            arena: &arena,
+        };
         let view = LevelView {
-            level: Level {
-                set,
-                ctx: &ctx,
-                samples: &samples,
-                frontier: &frontier,
-                totals: &totals,
-                splittable: &splittable,
-                candidates: &candidates,
-            },
+            level: scored,
             tree,
             depth: level,
             progress,
@@ -151,6 +151,16 @@ pub(super) fn train_tree(
         for (&i, d) in splittable.iter().zip(decided) {
             best[i] = d.map(Split::from);
         }
+        // The winning candidate of each node that splits (`None` also for a decision naming
+        // a candidate the node does not have), drawn again: the level keeps none.
+        let chosen: Vec<Option<Candidate>> = splittable
+            .par_iter()
+            .enumerate()
+            .map(|(j, &i)| match best[i] {
+                Some(s) if s.gain > 1e-9 => scored.candidate(j, s.candidate),
+                _ => None,
+            })
+            .collect();
         evaluations += work;
         if work > 0 {
             progress(TrainProgress::LevelFinished(LevelDone {
@@ -166,12 +176,10 @@ pub(super) fn train_tree(
             let cand_of = |i: usize| splittable.binary_search(&i).ok();
             match (best[i], cand_of(i)) {
                 (Some(s), Some(j)) if s.gain > 1e-9 => {
-                    let Some(&c) = candidates[j].get(s.candidate) else {
+                    let Some(c) = chosen[j] else {
                         return Err(Error::Reduce(format!(
                             "tree {tree} node {}: candidate {} of {}",
-                            o.node,
-                            s.candidate,
-                            candidates[j].len()
+                            o.node, s.candidate, p.candidate_offsets
                         )));
                     };
                     let left = nodes.len() as u32;
@@ -313,7 +321,7 @@ pub(super) fn score(
             let o = level.open(j);
             let r = score_sorted(level, j);
             progress(TrainProgress::Evaluated(
-                (o.end - o.start) as u64 * level.candidates[j].len() as u64,
+                (o.end - o.start) as u64 * level.set.params().candidate_offsets as u64,
             ));
             (level.splittable[j], r)
         })

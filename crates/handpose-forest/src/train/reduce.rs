@@ -181,10 +181,10 @@ impl LevelView<'_> {
             .par_iter()
             .map(|&k| {
                 let j = js[k];
-                let (samples, cands) = (lv.samples_of(j), &lv.candidates[j]);
+                let (samples, cands) = (lv.samples_of(j), lv.candidates(j));
                 let nc = cands.len();
                 let mut row_bins = vec![0u8; samples.len() * nc];
-                compute_bins(lv.set, samples, cands, lv.ctx, &mut row_bins);
+                compute_bins(lv.set, samples, &cands, lv.ctx, &mut row_bins);
                 let mut keys: Vec<u32> = Vec::with_capacity(samples.len());
                 let mut cells_out = Vec::new();
                 for c in 0..nc {
@@ -211,7 +211,7 @@ impl LevelView<'_> {
         for &k in &big {
             let j = js[k];
             let o = lv.open(j);
-            let cands = &lv.candidates[j];
+            let cands = lv.candidates(j);
             let nc = cands.len();
             // Blocks small enough that every thread gets some, large enough to amortise
             // the lock.
@@ -228,7 +228,7 @@ impl LevelView<'_> {
                     let samples = &lv.samples[b..(b + block).min(o.end)];
                     scratch.clear();
                     scratch.resize(samples.len() * nc, 0);
-                    compute_bins(lv.set, samples, cands, lv.ctx, scratch);
+                    compute_bins(lv.set, samples, &cands, lv.ctx, scratch);
                     let mut h = hist.lock().unwrap_or_else(|e| e.into_inner());
                     for (s, row) in samples.iter().zip(scratch.chunks_exact(nc)) {
                         let l = s.label as usize;
@@ -259,7 +259,7 @@ impl LevelView<'_> {
         let per_cand = ctx.bins() * ctx.classes;
         let mut sweep = Sweep::new(ctx, lv.total(j));
         let mut best: Option<Split> = None;
-        let cands = &lv.candidates[j];
+        let cands = lv.candidates(j);
         let mut cells = hist.cells.iter().peekable();
         for (ci, cand) in cands.iter().enumerate() {
             sweep.reset();

@@ -29,11 +29,11 @@ pub(super) fn sorted_keys(
 
 /// The best split of splittable node `j` of `level`.
 pub(super) fn score_sorted(level: &Level, j: usize) -> Option<Split> {
-    let (ctx, samples, candidates) = (level.ctx, level.samples_of(j), &level.candidates[j]);
+    let (ctx, samples, candidates) = (level.ctx, level.samples_of(j), level.candidates(j));
     let mut sweep = Sweep::new(ctx, level.total(j));
     let nc = candidates.len();
     let mut bins = vec![0u8; samples.len() * nc];
-    compute_bins(level.set, samples, candidates, ctx, &mut bins);
+    compute_bins(level.set, samples, &candidates, ctx, &mut bins);
     let mut keys: Vec<u32> = Vec::with_capacity(samples.len());
     let mut best: Option<Split> = None;
     for (ci, c) in candidates.iter().enumerate() {
