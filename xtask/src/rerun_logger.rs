@@ -1,5 +1,5 @@
 //! `track --rerun` / `--rerun-save FILE.rrd`: the Rerun logger (`crates/handpose-rerun`, a
-//! workspace of its own because Rerun is about 400 crates) built on first use and run as a
+//! workspace of its own because Rerun's SDK is about 340 crates) built on first use and run as a
 //! child process, fed one snapshot per tracked frame on its standard input.
 
 use anyhow::{Context, Result, bail};
@@ -37,7 +37,7 @@ fn build() -> Result<PathBuf> {
     let binary = dir.join("target/release/handpose-rerun");
     if !binary.exists() {
         eprintln!(
-            "building the Rerun logger ({}, about 400 crates): several minutes, once",
+            "building the Rerun logger ({}, about 340 crates): several minutes, once",
             dir.display()
         );
     }
