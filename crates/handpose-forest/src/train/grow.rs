@@ -135,7 +135,6 @@ pub(super) fn train_tree(
         };
         let view = LevelView {
             level: scored,
-            tree,
             depth: level,
             progress,
         };

@@ -99,7 +99,6 @@ impl NodeHistogram {
 /// their (global) label counts, and the samples of this worker.
 pub struct LevelView<'a> {
     pub(super) level: Level<'a>,
-    pub(super) tree: usize,
     pub(super) depth: usize,
     pub(super) progress: &'a (dyn Fn(TrainProgress) + Sync),
 }
@@ -107,7 +106,7 @@ pub struct LevelView<'a> {
 impl LevelView<'_> {
     /// The tree being grown (0-based).
     pub fn tree(&self) -> usize {
-        self.tree
+        self.level.tree
     }
 
     /// The level (the root's is 0).
