@@ -5,7 +5,7 @@ use crate::train::select;
 use anyhow::Result;
 use handpose::depth::{DepthFrame, LabelImage};
 use handpose_experiment::icvl_layout::read_masked;
-use handpose_shards::{Row, write_shards};
+use handpose_shards::{Row, Store, write_shards};
 use rayon::prelude::*;
 use std::path::PathBuf;
 
@@ -15,9 +15,10 @@ pub struct Args {
     /// Dataset folders (each with `Depth/<seq>/` and `Labels/<seq>/`).
     #[arg(long, num_args = 1.., required = true)]
     pub data: Vec<PathBuf>,
-    /// Output folder (created): `shard-NNNNN.parquet` and `manifest.json`.
+    /// Output folder (created): `shard-NNNNN.parquet` and `manifest.json`. A path, or a URL
+    /// (`s3://bucket/run`, `gs://…`, `az://…`) when xtask is built with `--features cloud`.
     #[arg(long)]
-    pub out: PathBuf,
+    pub out: String,
     /// Number of shards; frame k goes to shard k mod N.
     #[arg(long, default_value_t = 4)]
     pub shards: usize,
@@ -75,8 +76,9 @@ pub fn run(a: Args) -> Result<()> {
         read += 1;
         rows.pop()
     });
+    let store = Store::create(&a.out)?;
     let m = write_shards(
-        &a.out,
+        &store,
         a.shards,
         a.seed,
         &sel.description,
@@ -90,7 +92,7 @@ pub fn run(a: Args) -> Result<()> {
         "wrote {} frames in {} shards to {} ({})",
         m.frames,
         m.shards.len(),
-        a.out.display(),
+        a.out,
         m.shards
             .iter()
             .map(|s| s.rows.to_string())

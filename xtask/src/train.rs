@@ -11,7 +11,7 @@ use handpose::forest::{
 use handpose_experiment::confusion::{Confusion, PARTS, class_names};
 use handpose_experiment::icvl_layout::{find_sequences, hold_out, read_masked};
 use handpose_forest_timely::{Cluster, Config, Job, LevelStats, WorkerInfo, read_hosts};
-use handpose_shards::Manifest;
+use handpose_shards::{Manifest, Store, split_location};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -49,8 +49,12 @@ pub struct Args {
     pub data: Vec<PathBuf>,
     /// Train on the Parquet shards of this manifest (`cargo xtask shard`) instead of
     /// `--data`: the frames, seed and background setting are the shards'; nothing is held out.
+    /// A path, or a URL: `s3://bucket/run/manifest.json`, `gs://…`, `az://…` when xtask is
+    /// built with `--features cloud` (credentials from the environment, as object_store reads
+    /// them). Each worker reads only the shards that hold its frames when the workers divide
+    /// the shards.
     #[arg(long, conflicts_with_all = ["data", "holdout", "max_frames", "background"])]
-    pub manifest: Option<PathBuf>,
+    pub manifest: Option<String>,
     /// Parameter preset.
     #[arg(long, value_enum, default_value = "default")]
     pub preset: Preset,
@@ -127,8 +131,8 @@ pub struct Args {
 enum Source {
     /// Frame files in training order.
     Folders(Vec<(PathBuf, PathBuf)>),
-    /// Parquet shards: the manifest's path and content.
-    Shards(PathBuf, Manifest),
+    /// Parquet shards: the manifest's location (a path or a URL) and content.
+    Shards(String, Manifest),
 }
 
 impl Source {
@@ -140,13 +144,15 @@ impl Source {
     }
 }
 
-/// The training frames: reads those `keep` accepts, each pushed with its number among all.
+/// The training frames of share `index` of `peers` (frame `k` when `k mod peers` is
+/// `index`; `(0, 1)`: all), each pushed with its number among all.
 fn load_set(
     params: &ValidForestParams,
     source: &Source,
     background: bool,
-    keep: &dyn Fn(usize) -> bool,
+    (index, peers): (usize, usize),
 ) -> Result<TrainingSet> {
+    let keep = |k: usize| k % peers.max(1) == index;
     let mut set = TrainingSet::new(params);
     match source {
         Source::Folders(files) => {
@@ -161,8 +167,9 @@ fn load_set(
                 }
             }
         }
-        Source::Shards(path, m) => {
-            for row in m.read(path, &|id| keep(id as usize))? {
+        Source::Shards(location, m) => {
+            let store = Store::open(split_location(location).0)?;
+            for row in m.read(&store, index, peers)? {
                 set.push_frame(row.id as usize, &row.depth, &row.labels)?;
             }
         }
@@ -257,7 +264,7 @@ fn train_timely(
     let background = p.params().include_background;
     let source = Arc::new(source);
     let load = Arc::new(move |w: WorkerInfo| {
-        let mut set = load_set(&p, &source, background, &|k| w.holds(k))
+        let mut set = load_set(&p, &source, background, (w.index, w.peers))
             .map_err(|e| -> Box<dyn std::error::Error + Send + Sync> { format!("{e:#}").into() })?;
         set.describe(description.clone());
         Ok(set)
@@ -468,7 +475,10 @@ pub fn run(a: Args) -> Result<()> {
     }
     params.include_background = a.background;
     let manifest = match &a.manifest {
-        Some(p) => Some((p.clone(), Manifest::load(p)?)),
+        Some(p) => {
+            let (dir, name) = split_location(p);
+            Some((p.clone(), Manifest::load(&Store::open(dir)?, name)?))
+        }
         None => None,
     };
     if let Some((_, m)) = &manifest {
@@ -482,7 +492,7 @@ pub fn run(a: Args) -> Result<()> {
         Some((path, m)) => {
             println!(
                 "{}: {} frames in {} shards, seed {}",
-                path.display(),
+                path,
                 m.frames,
                 m.shards.len(),
                 m.seed
@@ -507,12 +517,7 @@ pub fn run(a: Args) -> Result<()> {
         (trained, t1.elapsed().as_secs_f64())
     } else {
         let t0 = Instant::now();
-        let mut set = load_set(
-            &params,
-            &source,
-            params.params().include_background,
-            &|_| true,
-        )?;
+        let mut set = load_set(&params, &source, params.params().include_background, (0, 1))?;
         set.describe(description);
         println!(
             "read {} frames ({} images with rotated copies, {:.1} MiB stored) in {:.1} s",

@@ -10,6 +10,10 @@
 
 #![warn(missing_docs)]
 
+mod store;
+
+pub use store::{ObjectWriter, Store};
+
 use arrow_array::{
     Array, ArrayRef, BinaryArray, RecordBatch, StringArray, UInt32Array, UInt64Array,
 };
@@ -55,6 +59,15 @@ pub enum Error {
         path: PathBuf,
         /// What is wrong.
         message: String,
+    },
+    /// The object store could not read or write an object.
+    #[error("{path}")]
+    Store {
+        /// The object (its store's location and name).
+        path: PathBuf,
+        /// The store's error.
+        #[source]
+        source: object_store::Error,
     },
     /// A frame from the depth layer is invalid.
     #[error(transparent)]
@@ -117,13 +130,6 @@ fn schema() -> Arc<Schema> {
     ]))
 }
 
-fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |source| Error::Io {
-        path: path.to_owned(),
-        source,
-    }
-}
-
 fn pq(path: &Path) -> impl Fn(parquet::errors::ParquetError) -> Error + '_ {
     move |source| Error::Parquet {
         path: path.to_owned(),
@@ -131,11 +137,14 @@ fn pq(path: &Path) -> impl Fn(parquet::errors::ParquetError) -> Error + '_ {
     }
 }
 
-/// Writes `shards` Parquet files and `manifest.json` into `out` (created); frame `k` of
-/// `frames` (in order, ids `0..`) goes to shard `k mod shards`. Each file is written under a
-/// temporary name and renamed when complete.
+/// The manifest's name in its folder.
+pub const MANIFEST_NAME: &str = "manifest.json";
+
+/// Writes `shards` Parquet files and [`MANIFEST_NAME`] into `out`; frame `k` of `frames` (in
+/// order, ids `0..`) goes to shard `k mod shards`. Each shard is uploaded in parts as it fills
+/// and appears under its name only when complete; the manifest is written last, at once.
 pub fn write_shards(
-    out: &Path,
+    out: &Store,
     shards: usize,
     seed: u64,
     description: &str,
@@ -143,15 +152,13 @@ pub fn write_shards(
     frames: impl Iterator<Item = Result<Row>>,
 ) -> Result<Manifest> {
     let shards = shards.max(1);
-    std::fs::create_dir_all(out).map_err(io(out))?;
     let names: Vec<String> = (0..shards)
         .map(|i| format!("shard-{i:05}.parquet"))
         .collect();
-    let tmp: Vec<PathBuf> = names.iter().map(|n| out.join(format!("{n}.tmp"))).collect();
+    let paths: Vec<PathBuf> = names.iter().map(|n| out.display(n)).collect();
     let mut writers = Vec::with_capacity(shards);
-    for t in &tmp {
-        let f = std::fs::File::create(t).map_err(io(t))?;
-        writers.push(ArrowWriter::try_new(f, schema(), None).map_err(pq(t))?);
+    for (n, p) in names.iter().zip(&paths) {
+        writers.push(ArrowWriter::try_new(out.writer(n)?, schema(), None).map_err(pq(p))?);
     }
     let mut pending: Vec<Vec<Row>> = vec![Vec::new(); shards];
     let mut rows = vec![0u64; shards];
@@ -164,23 +171,21 @@ pub fn write_shards(
         rows[s] += 1;
         total += 1;
         if pending[s].len() >= BATCH_ROWS {
-            let batch = to_batch(&std::mem::take(&mut pending[s]), &tmp[s])?;
-            writers[s].write(&batch).map_err(pq(&tmp[s]))?;
+            let batch = to_batch(&std::mem::take(&mut pending[s]), &paths[s])?;
+            writers[s].write(&batch).map_err(pq(&paths[s]))?;
         }
     }
     let mut entries = Vec::with_capacity(shards);
     for (s, mut w) in writers.into_iter().enumerate() {
         if !pending[s].is_empty() {
-            let batch = to_batch(&pending[s], &tmp[s])?;
-            w.write(&batch).map_err(pq(&tmp[s]))?;
+            let batch = to_batch(&pending[s], &paths[s])?;
+            w.write(&batch).map_err(pq(&paths[s]))?;
         }
-        w.close().map_err(pq(&tmp[s]))?;
-        let path = out.join(&names[s]);
-        std::fs::rename(&tmp[s], &path).map_err(io(&path))?;
+        let (sha256, _) = w.into_inner().map_err(pq(&paths[s]))?.finish()?;
         entries.push(ShardEntry {
             file: names[s].clone(),
             rows: rows[s],
-            sha256: sha256_file(&path)?,
+            sha256,
         });
     }
     let manifest = Manifest {
@@ -191,14 +196,11 @@ pub fn write_shards(
         background,
         shards: entries,
     };
-    let path = out.join("manifest.json");
     let text = serde_json::to_string_pretty(&manifest).map_err(|e| Error::Corrupt {
-        path: path.clone(),
+        path: out.display(MANIFEST_NAME),
         message: e.to_string(),
     })?;
-    let tmp = out.join("manifest.json.tmp");
-    std::fs::write(&tmp, text).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, &path).map_err(io(&path))?;
+    out.put(MANIFEST_NAME, text.into())?;
     Ok(manifest)
 }
 
@@ -244,26 +246,28 @@ fn to_batch(rows: &[Row], path: &Path) -> Result<RecordBatch> {
     })
 }
 
-/// SHA-256 of a file, lowercase hex.
-pub fn sha256_file(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(io(path))?;
-    Ok(Sha256::digest(&bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
+/// The folder and the file name of a manifest's location (a path or a URL): the store its
+/// shards are in, and the manifest's name there.
+pub fn split_location(location: &str) -> (&str, &str) {
+    match location.rfind('/') {
+        None => (".", location),
+        Some(0) => ("/", &location[1..]),
+        Some(i) => (&location[..i], &location[i + 1..]),
+    }
 }
 
 impl Manifest {
-    /// Reads a manifest.
-    pub fn load(path: &Path) -> Result<Manifest> {
-        let text = std::fs::read_to_string(path).map_err(io(path))?;
-        let m: Manifest = serde_json::from_str(&text).map_err(|e| Error::Corrupt {
-            path: path.to_owned(),
+    /// Reads the manifest `name` of `store`.
+    pub fn load(store: &Store, name: &str) -> Result<Manifest> {
+        let path = store.display(name);
+        let bytes = store.get(name)?;
+        let m: Manifest = serde_json::from_slice(&bytes).map_err(|e| Error::Corrupt {
+            path: path.clone(),
             message: format!("not a shard manifest: {e}"),
         })?;
         if m.version != MANIFEST_VERSION {
             return Err(Error::Corrupt {
-                path: path.to_owned(),
+                path,
                 message: format!(
                     "manifest version {}, this build reads {MANIFEST_VERSION}",
                     m.version
@@ -273,32 +277,41 @@ impl Manifest {
         let rows: u64 = m.shards.iter().map(|s| s.rows).sum();
         if rows != m.frames {
             return Err(Error::Corrupt {
-                path: path.to_owned(),
+                path,
                 message: format!("shards hold {rows} rows, the manifest says {}", m.frames),
             });
         }
         Ok(m)
     }
 
-    /// Reads every frame whose id `keep` accepts from the shards next to the manifest at
-    /// `path`, in id order, checking each shard's SHA-256 and row count first.
-    pub fn read(&self, path: &Path, keep: &dyn Fn(u64) -> bool) -> Result<Vec<Row>> {
-        let dir = path.parent().unwrap_or(Path::new("."));
+    /// Part `part` of `parts` of the frames (those whose id is `part` mod `parts`: a worker's
+    /// share), in id order, from the shards of `store`, each shard's SHA-256 and row count
+    /// checked first. When `parts` divides the number of shards, only the shards that hold
+    /// the part are read (frame `k` is in shard `k mod shards`); otherwise every shard is.
+    pub fn read(&self, store: &Store, part: usize, parts: usize) -> Result<Vec<Row>> {
+        let parts = parts.max(1) as u64;
+        let part = part as u64;
+        let n = self.shards.len() as u64;
         let mut out = Vec::new();
-        for s in &self.shards {
-            let file = dir.join(&s.file);
-            let sum = sha256_file(&file)?;
+        for (i, s) in self.shards.iter().enumerate() {
+            if n.is_multiple_of(parts) && i as u64 % parts != part {
+                continue;
+            }
+            let path = store.display(&s.file);
+            let bytes = store.get(&s.file)?;
+            let sum = store::hex(&Sha256::digest(&bytes));
             if sum != s.sha256 {
                 return Err(Error::Corrupt {
-                    path: file,
+                    path,
                     message: format!("SHA-256 {sum}, the manifest says {}", s.sha256),
                 });
             }
-            let n = read_shard(&file, keep, &mut out)?;
-            if n != s.rows {
+            let keep = |id: u64| id % parts == part;
+            let rows = read_shard(bytes, &path, &keep, &mut out)?;
+            if rows != s.rows {
                 return Err(Error::Corrupt {
-                    path: file,
-                    message: format!("{n} rows, the manifest says {}", s.rows),
+                    path,
+                    message: format!("{rows} rows, the manifest says {}", s.rows),
                 });
             }
         }
@@ -308,13 +321,17 @@ impl Manifest {
 }
 
 /// Appends the rows of one shard that `keep` accepts to `out`; returns the shard's rows.
-fn read_shard(file: &Path, keep: &dyn Fn(u64) -> bool, out: &mut Vec<Row>) -> Result<u64> {
+fn read_shard(
+    bytes: bytes::Bytes,
+    file: &Path,
+    keep: &dyn Fn(u64) -> bool,
+    out: &mut Vec<Row>,
+) -> Result<u64> {
     let corrupt = |message: String| Error::Corrupt {
         path: file.to_owned(),
         message,
     };
-    let f = std::fs::File::open(file).map_err(io(file))?;
-    let reader = ParquetRecordBatchReaderBuilder::try_new(f)
+    let reader = ParquetRecordBatchReaderBuilder::try_new(bytes)
         .map_err(pq(file))?
         .build()
         .map_err(pq(file))?;
@@ -402,9 +419,10 @@ mod tests {
     #[test]
     fn shards_round_trip_and_damage_is_named() {
         let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path().to_str().unwrap()).unwrap();
         let rows: Vec<Row> = (0..10).map(row).collect();
         let m = write_shards(
-            dir.path(),
+            &store,
             3,
             7,
             "ten frames",
@@ -417,12 +435,11 @@ mod tests {
             m.shards.iter().map(|s| s.rows).collect::<Vec<_>>(),
             vec![4, 3, 3]
         );
-        let path = dir.path().join("manifest.json");
-        let back = Manifest::load(&path).unwrap();
+        let back = Manifest::load(&store, MANIFEST_NAME).unwrap();
         assert_eq!(back, m);
-        assert_eq!(back.read(&path, &|_| true).unwrap(), rows);
+        assert_eq!(back.read(&store, 0, 1).unwrap(), rows);
         let odd: Vec<Row> = rows.iter().filter(|r| r.id % 2 == 1).cloned().collect();
-        assert_eq!(back.read(&path, &|id| id % 2 == 1).unwrap(), odd);
+        assert_eq!(back.read(&store, 1, 2).unwrap(), odd);
 
         // A changed byte fails the shard's checksum, naming the file.
         let shard = dir.path().join(&m.shards[1].file);
@@ -430,9 +447,78 @@ mod tests {
         let mid = bytes.len() / 2;
         bytes[mid] ^= 1;
         std::fs::write(&shard, bytes).unwrap();
-        let e = back.read(&path, &|_| true).unwrap_err().to_string();
+        let e = back.read(&store, 0, 1).unwrap_err().to_string();
         assert!(e.contains("shard-00001.parquet: SHA-256"), "{e}");
+        let path = dir.path().join(MANIFEST_NAME);
         std::fs::write(&path, "{}").unwrap();
-        assert!(matches!(Manifest::load(&path), Err(Error::Corrupt { .. })));
+        assert!(matches!(
+            Manifest::load(&store, MANIFEST_NAME),
+            Err(Error::Corrupt { .. })
+        ));
+    }
+
+    /// A worker's share reads only the shards that hold it when the workers divide the
+    /// shards: the other shards may even be missing.
+    #[test]
+    fn a_share_reads_only_its_shards() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path().to_str().unwrap()).unwrap();
+        let rows: Vec<Row> = (0..12).map(row).collect();
+        let m = write_shards(
+            &store,
+            4,
+            1,
+            "twelve",
+            false,
+            rows.clone().into_iter().map(Ok),
+        )
+        .unwrap();
+        for gone in [&m.shards[0].file, &m.shards[2].file] {
+            std::fs::remove_file(dir.path().join(gone)).unwrap();
+        }
+        let odd: Vec<Row> = rows.iter().filter(|r| r.id % 2 == 1).cloned().collect();
+        assert_eq!(m.read(&store, 1, 2).unwrap(), odd);
+        // Three workers do not divide four shards: every shard is read, and one is missing.
+        let e = m.read(&store, 1, 3).unwrap_err().to_string();
+        assert!(e.contains("shard-00000.parquet"), "{e}");
+    }
+
+    /// The same shards through an object store in memory, as a bucket would hold them.
+    #[test]
+    fn shards_in_an_object_store_round_trip() {
+        let store = Store::new(
+            std::sync::Arc::new(object_store::memory::InMemory::new()),
+            "runs/a",
+            "memory://runs/a",
+        )
+        .unwrap();
+        let rows: Vec<Row> = (0..5).map(row).collect();
+        let m = write_shards(
+            &store,
+            2,
+            3,
+            "five",
+            false,
+            rows.clone().into_iter().map(Ok),
+        )
+        .unwrap();
+        let back = Manifest::load(&store, MANIFEST_NAME).unwrap();
+        assert_eq!(back, m);
+        assert_eq!(back.read(&store, 0, 1).unwrap(), rows);
+        let e = Manifest::load(&store, "other.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("memory://runs/a/other.json"), "{e}");
+    }
+
+    #[test]
+    fn a_manifest_location_splits_into_folder_and_name() {
+        assert_eq!(split_location("d/manifest.json"), ("d", "manifest.json"));
+        assert_eq!(split_location("manifest.json"), (".", "manifest.json"));
+        assert_eq!(split_location("/manifest.json"), ("/", "manifest.json"));
+        assert_eq!(
+            split_location("s3://bucket/run/manifest.json"),
+            ("s3://bucket/run", "manifest.json")
+        );
     }
 }
