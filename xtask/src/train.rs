@@ -113,9 +113,10 @@ pub struct Args {
     /// Seconds the cluster's processes have to connect.
     #[arg(long, default_value_t = 60.0)]
     pub connect_timeout: f64,
-    /// Write a checkpoint (`DIR/checkpoint.bin`) after every tree level.
+    /// Write a checkpoint (`DIR/checkpoint.bin`) after every tree level. A folder, or a URL
+    /// (`s3://bucket/run`, `gs://…`, `az://…`) when xtask is built with `--features cloud`.
     #[arg(long)]
-    pub checkpoint: Option<PathBuf>,
+    pub checkpoint: Option<String>,
     /// Continue from the checkpoint in `--checkpoint` (same data and options).
     #[arg(long, requires = "checkpoint")]
     pub resume: bool,
@@ -177,22 +178,67 @@ fn load_set(
     Ok(set)
 }
 
+/// The checkpoint's name in its folder.
+const CHECKPOINT_NAME: &str = "checkpoint.bin";
+
+/// Where a run's checkpoint goes.
+enum CheckpointAt {
+    /// A local file: written beside, flushed to disk, renamed over ([`Checkpoint::save`]).
+    File(PathBuf),
+    /// An object of a store: one put, which is atomic by itself.
+    Object(Store),
+}
+
+impl CheckpointAt {
+    /// The checkpoint in the folder or store at `location` (a local folder is created).
+    fn new(location: &str) -> Result<Self> {
+        let store = Store::create(location)?;
+        Ok(if Path::new(location).is_dir() {
+            CheckpointAt::File(Path::new(location).join(CHECKPOINT_NAME))
+        } else {
+            CheckpointAt::Object(store)
+        })
+    }
+
+    fn save(&self, c: &Checkpoint) -> handpose::forest::Result<()> {
+        match self {
+            CheckpointAt::File(p) => c.save(p),
+            CheckpointAt::Object(store) => store
+                .put(CHECKPOINT_NAME, c.to_bytes()?.into())
+                .map_err(|e| handpose::forest::Error::Io {
+                    path: store.display(CHECKPOINT_NAME),
+                    source: std::io::Error::other(e),
+                }),
+        }
+    }
+
+    fn load(&self) -> Result<Checkpoint> {
+        Ok(match self {
+            CheckpointAt::File(p) => Checkpoint::load(p)?,
+            CheckpointAt::Object(store) => Checkpoint::from_bytes(
+                &store.get(CHECKPOINT_NAME)?,
+                &store.display(CHECKPOINT_NAME),
+            )?,
+        })
+    }
+}
+
 /// What the run trains, resumes and checkpoints, from the arguments.
 struct RunPlan {
     trees: Option<Vec<usize>>,
     resume: Option<Checkpoint>,
-    checkpoint: Option<PathBuf>,
+    checkpoint: Option<Arc<CheckpointAt>>,
     stop_after_level: Option<usize>,
 }
 
 impl RunPlan {
     fn new(a: &Args) -> Result<Self> {
-        let checkpoint = a.checkpoint.as_ref().map(|d| d.join("checkpoint.bin"));
-        if let Some(d) = &a.checkpoint {
-            std::fs::create_dir_all(d).with_context(|| d.display().to_string())?;
-        }
+        let checkpoint = match &a.checkpoint {
+            Some(d) => Some(Arc::new(CheckpointAt::new(d)?)),
+            None => None,
+        };
         let resume = match (&checkpoint, a.resume) {
-            (Some(c), true) => Some(Checkpoint::load(c)?),
+            (Some(c), true) => Some(c.load()?),
             _ => None,
         };
         Ok(RunPlan {
@@ -205,13 +251,13 @@ impl RunPlan {
 
     /// Writes the checkpoint (if `write`) and says whether to go on.
     fn after_level(
-        path: Option<&Path>,
+        at: Option<&CheckpointAt>,
         stop: Option<usize>,
         c: &Checkpoint,
         write: bool,
     ) -> handpose::forest::Result<bool> {
-        if write && let Some(p) = path {
-            c.save(p)?;
+        if write && let Some(at) = at {
+            at.save(c)?;
         }
         let level = c.current.as_ref().map_or(0, |st| st.level);
         Ok(stop.is_none_or(|l| level <= l))

@@ -9,15 +9,23 @@ const CHECKPOINT_MAGIC: &[u8; 8] = b"HPCHKPT\0";
 const CHECKPOINT_VERSION: u32 = 1;
 
 impl Checkpoint {
+    /// The checkpoint as the bytes of its file (a header, then MessagePack): what
+    /// [`Checkpoint::save`] writes, for a store other than a local folder (an object store's
+    /// put is atomic by itself).
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        let mut bytes = CHECKPOINT_MAGIC.to_vec();
+        bytes.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
+        rmp_serde::encode::write(&mut bytes, self).map_err(|e| Error::Encode(e.to_string()))?;
+        Ok(bytes)
+    }
+
     /// Writes the checkpoint to `path` atomically: to a temporary file beside it, flushed to
     /// disk, then renamed over it, so that a run killed while writing leaves the previous
     /// checkpoint whole.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         use std::io::Write;
         let path = path.as_ref();
-        let mut bytes = CHECKPOINT_MAGIC.to_vec();
-        bytes.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
-        rmp_serde::encode::write(&mut bytes, self).map_err(|e| Error::Encode(e.to_string()))?;
+        let bytes = self.to_bytes()?;
         let mut tmp = path.as_os_str().to_owned();
         tmp.push(".tmp");
         let tmp = std::path::PathBuf::from(tmp);
@@ -42,6 +50,12 @@ impl Checkpoint {
             path: path.to_owned(),
             source,
         })?;
+        Checkpoint::from_bytes(&bytes, path)
+    }
+
+    /// A checkpoint from the bytes of its file ([`Checkpoint::to_bytes`]); `path` names it
+    /// in errors.
+    pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Checkpoint> {
         let corrupt = |message: String| Error::CorruptCheckpoint {
             path: path.to_owned(),
             message,
