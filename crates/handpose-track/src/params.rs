@@ -38,6 +38,14 @@ pub struct TrackerParams {
     pub size_search_frames: usize,
     /// The second round's step either side of the first round's winner (0: one round).
     pub size_fine_step: f32,
+    /// After this many frames of a size-search round, a size whose summed energy is more than
+    /// `size_prune_ratio` times the leader's stops being tracked (each size costs a whole fit
+    /// a frame). A ratio of 0 keeps every size to the round's end. At 8 frames and 2 the
+    /// three held-out panels' figures are the same to the last digit as without, and 16 % of
+    /// the search's fits are saved (docs/results.md, session 18).
+    pub size_prune_frames: usize,
+    /// See `size_prune_frames`.
+    pub size_prune_ratio: f64,
     /// The refined fit's digit search ([`handpose_fit::refine::digit_search`]), after the
     /// size: frames of each round (0: the digits keep the model's lengths).
     pub digit_search_frames: usize,
@@ -76,6 +84,8 @@ impl Default for TrackerParams {
             size_factors: vec![0.88, 1.0, 1.12],
             size_search_frames: 20,
             size_fine_step: 0.04,
+            size_prune_frames: 8,
+            size_prune_ratio: 2.0,
             // 10, with the margin below: over the 20 held-out sequences (seeds 31337, 4242,
             // 777; their digits drawn ±6 %) with oracle labels 2.40 → 2.16 mm mean joint error,
             // 1.17 → 0.90 re-initialisations per 100 frames; with the demo's forest 4.79 →
@@ -139,6 +149,15 @@ impl TrackerParams {
                 format!(
                     "({lo}, {hi}) must be positive and hold hand_scale {}",
                     self.hand_scale
+                ),
+            );
+        }
+        if !(self.size_prune_ratio == 0.0 || self.size_prune_ratio >= 1.0) {
+            return bad(
+                "size_prune_ratio",
+                format!(
+                    "{} is neither 0 (off) nor at least 1",
+                    self.size_prune_ratio
                 ),
             );
         }

@@ -29,6 +29,12 @@ pub struct SizeSearch {
     round_frames: usize,
     fine: f32,
     narrowed: bool,
+    /// Frames of a round before a candidate may be dropped, and how far its summed energy
+    /// must then lie above the leader's (a ratio; infinite: never).
+    prune_after: usize,
+    prune_ratio: f64,
+    /// Frames of the current round.
+    round: usize,
 }
 
 impl SizeSearch {
@@ -55,7 +61,20 @@ impl SizeSearch {
             round_frames,
             fine,
             narrowed: fine <= 0.0,
+            prune_after: usize::MAX,
+            prune_ratio: f64::INFINITY,
+            round: 0,
         }
+    }
+
+    /// Drops a candidate once its round has run `after` frames and its summed energy is more
+    /// than `ratio` times the leader's: each candidate costs a whole fit a frame, and a size
+    /// that far behind did not come back to win on any of 240 rounds of the held-out panels
+    /// at 8 frames and twice the energy (docs/results.md, session 18).
+    pub fn with_pruning(mut self, after: usize, ratio: f64) -> SizeSearch {
+        self.prune_after = after;
+        self.prune_ratio = ratio;
+        self
     }
 
     /// Every candidate tracks `obs` (or initialises on it, with `fresh`: a first frame or a
@@ -86,7 +105,13 @@ impl SizeSearch {
             return None;
         }
         self.frames += 1;
+        self.round += 1;
         let report = self.candidates[self.leader_index()].last;
+        if self.round >= self.prune_after {
+            let lead = self.candidates[self.leader_index()].energy;
+            let ratio = self.prune_ratio;
+            self.candidates.retain(|c| c.energy <= lead * ratio);
+        }
         if !self.narrowed && self.frames >= self.round_frames {
             self.narrow();
         }
@@ -118,6 +143,12 @@ impl SizeSearch {
             ..leader
         });
         self.narrowed = true;
+        self.round = 0;
+    }
+
+    /// Sizes still tracked.
+    pub fn sizes(&self) -> usize {
+        self.candidates.len()
     }
 
     /// Frames tracked so far.

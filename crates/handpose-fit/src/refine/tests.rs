@@ -133,6 +133,35 @@ fn the_size_search_finds_the_hands_size() {
     }
 }
 
+/// A size far behind the leader stops being tracked, and the search still ends on the size
+/// it finds without pruning.
+#[test]
+fn a_pruned_size_search_ends_on_the_same_size() {
+    let model = HandModel::mean();
+    let pose = HandPose::facing_camera(Point3::new(5.0, 10.0, 420.0));
+    let hand = model.scaled(0.9, 0.9).unwrap();
+    let rendered = Rendered::new(&hand, &pose, 2);
+    let obs = rendered.observation();
+    let base = Refiner::new(model.clone(), RefineParams::default().check().unwrap()).unwrap();
+    let run = |search: size_search::SizeSearch| {
+        let mut search = search;
+        let (mut fresh, mut fewest) = (true, usize::MAX);
+        while !search.is_done() {
+            search.track(&obs, fresh).expect("labels");
+            fresh = false;
+            fewest = fewest.min(search.sizes());
+        }
+        (search.finish().scale(), fewest)
+    };
+    let plain = size_search::SizeSearch::new(&base, &[0.7, 1.0, 1.3], 10, 0.04);
+    let (found, fewest) = run(plain.clone());
+    assert_eq!(fewest, 3);
+    let (pruned, fewest_pruned) = run(plain.with_pruning(3, 1.5));
+    eprintln!("found {found} without pruning, {pruned} with; fewest sizes {fewest_pruned}");
+    assert!(fewest_pruned < 3, "no size was dropped");
+    assert_eq!(found, pruned);
+}
+
 /// The digit search finds digits 8 % longer and shorter than the model's (and keeps those
 /// at the model's length) to within the second round's step, on a slightly bent hand.
 #[test]

@@ -28,12 +28,16 @@ impl Tracker {
         let searching = self.params.estimate_scale && !self.sized;
         let (report, status) = if searching {
             let search = self.size_search.get_or_insert_with(|| {
-                SizeSearch::new(
+                let search = SizeSearch::new(
                     &self.refiner,
                     &self.params.size_factors,
                     self.params.size_search_frames,
                     self.params.size_fine_step,
-                )
+                );
+                match self.params.size_prune_ratio {
+                    r if r >= 1.0 => search.with_pruning(self.params.size_prune_frames, r),
+                    _ => search,
+                }
             });
             let fresh = !self.initialised;
             let Some(r) = search.track(&obs, fresh) else {
