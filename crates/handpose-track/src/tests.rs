@@ -106,6 +106,19 @@ fn bad_input_gets_a_typed_answer() {
             ..
         })
     ));
+    for ratio in [0.5, f64::NAN] {
+        let bad = TrackerParams {
+            size_prune_ratio: ratio,
+            ..TrackerParams::default()
+        };
+        assert!(matches!(
+            bad.check(),
+            Err(crate::Error::Param {
+                name: "size_prune_ratio",
+                ..
+            })
+        ));
+    }
     let bad_fit = TrackerParams {
         fit: handpose_fit::FitParams {
             iterations: 0,
