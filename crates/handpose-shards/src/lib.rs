@@ -416,20 +416,19 @@ mod tests {
         }
     }
 
+    /// Frames `0..n` written as `shards` shards into `store`.
+    fn written(store: &Store, n: u64, shards: usize) -> (Vec<Row>, Manifest) {
+        let rows: Vec<Row> = (0..n).map(row).collect();
+        let frames = rows.clone().into_iter().map(Ok);
+        let m = write_shards(store, shards, 7, "test frames", false, frames).unwrap();
+        (rows, m)
+    }
+
     #[test]
     fn shards_round_trip_and_damage_is_named() {
         let dir = tempfile::tempdir().unwrap();
         let store = Store::open(dir.path().to_str().unwrap()).unwrap();
-        let rows: Vec<Row> = (0..10).map(row).collect();
-        let m = write_shards(
-            &store,
-            3,
-            7,
-            "ten frames",
-            false,
-            rows.clone().into_iter().map(Ok),
-        )
-        .unwrap();
+        let (rows, m) = written(&store, 10, 3);
         assert_eq!(m.frames, 10);
         assert_eq!(
             m.shards.iter().map(|s| s.rows).collect::<Vec<_>>(),
@@ -463,16 +462,7 @@ mod tests {
     fn a_share_reads_only_its_shards() {
         let dir = tempfile::tempdir().unwrap();
         let store = Store::open(dir.path().to_str().unwrap()).unwrap();
-        let rows: Vec<Row> = (0..12).map(row).collect();
-        let m = write_shards(
-            &store,
-            4,
-            1,
-            "twelve",
-            false,
-            rows.clone().into_iter().map(Ok),
-        )
-        .unwrap();
+        let (rows, m) = written(&store, 12, 4);
         for gone in [&m.shards[0].file, &m.shards[2].file] {
             std::fs::remove_file(dir.path().join(gone)).unwrap();
         }
@@ -492,16 +482,7 @@ mod tests {
             "memory://runs/a",
         )
         .unwrap();
-        let rows: Vec<Row> = (0..5).map(row).collect();
-        let m = write_shards(
-            &store,
-            2,
-            3,
-            "five",
-            false,
-            rows.clone().into_iter().map(Ok),
-        )
-        .unwrap();
+        let (rows, m) = written(&store, 5, 2);
         let back = Manifest::load(&store, MANIFEST_NAME).unwrap();
         assert_eq!(back, m);
         assert_eq!(back.read(&store, 0, 1).unwrap(), rows);
