@@ -11,7 +11,7 @@ use handpose::forest::{
 use handpose_experiment::confusion::{Confusion, PARTS, class_names};
 use handpose_experiment::icvl_layout::{find_sequences, hold_out, read_masked};
 use handpose_forest_timely::{Cluster, Config, Job, LevelStats, WorkerInfo, read_hosts};
-use handpose_shards::{Manifest, Store, split_location};
+use handpose_shards::{Manifest, Store, is_url, split_location};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -192,11 +192,11 @@ enum CheckpointAt {
 impl CheckpointAt {
     /// The checkpoint in the folder or store at `location` (a local folder is created).
     fn new(location: &str) -> Result<Self> {
-        let store = Store::create(location)?;
-        Ok(if Path::new(location).is_dir() {
-            CheckpointAt::File(Path::new(location).join(CHECKPOINT_NAME))
+        Ok(if is_url(location) {
+            CheckpointAt::Object(Store::open(location)?)
         } else {
-            CheckpointAt::Object(store)
+            std::fs::create_dir_all(location).with_context(|| location.to_owned())?;
+            CheckpointAt::File(Path::new(location).join(CHECKPOINT_NAME))
         })
     }
 

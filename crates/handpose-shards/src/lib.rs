@@ -12,7 +12,7 @@
 
 mod store;
 
-pub use store::{ObjectWriter, Store};
+pub use store::{ObjectWriter, Store, is_url};
 
 use arrow_array::{
     Array, ArrayRef, BinaryArray, RecordBatch, StringArray, UInt32Array, UInt64Array,

@@ -37,7 +37,7 @@ impl std::fmt::Debug for Store {
 }
 
 /// Whether `location` is a URL (`scheme://…`) rather than a local path.
-fn is_url(location: &str) -> bool {
+pub fn is_url(location: &str) -> bool {
     location.split_once("://").is_some_and(|(scheme, _)| {
         !scheme.is_empty() && scheme.chars().all(|c| c.is_ascii_alphanumeric())
     })
