@@ -58,7 +58,7 @@ fn bench(c: &mut Criterion) {
             i = (i + 1) % ps.len();
             r.render_bone_poses(black_box(&ps[i]), Some(&wall), 2000.0);
             let (d, l, w) = r.renderer_mut().buffers_mut();
-            sensor.apply(d, l, w, &mut rng);
+            sensor.apply(d, l, w, 240.0, &mut rng);
             black_box(r.renderer().labels()[0]);
         })
     });

@@ -232,18 +232,37 @@ impl Renderer {
     /// # Panics
     /// If the sizes differ (a programming error, not bad input).
     pub fn write_to(&self, depth: &mut DepthFrame, labels: &mut LabelImage) {
-        assert_eq!((depth.width(), depth.height()), (self.width, self.height));
-        assert_eq!((labels.width(), labels.height()), (self.width, self.height));
-        for ((o, &z), (lo, &l)) in depth
+        self.write_decimated_to(depth, labels, 1);
+    }
+
+    /// Like [`write_to`](Self::write_to), but keeps every `factor`-th pixel of every
+    /// `factor`-th row, as `DepthFrame::downsampled` does, into images of the renderer's size
+    /// divided by `factor`; the intrinsics are scaled to match.
+    ///
+    /// # Panics
+    /// If the sizes differ or `factor` is 0 (programming errors, not bad input).
+    pub fn write_decimated_to(&self, depth: &mut DepthFrame, labels: &mut LabelImage, factor: u32) {
+        let (w, h) = (self.width / factor, self.height / factor);
+        assert_eq!((depth.width(), depth.height()), (w, h));
+        assert_eq!((labels.width(), labels.height()), (w, h));
+        let (f, sw) = (factor as usize, self.width as usize);
+        let rows = depth
             .depth_mut()
-            .iter_mut()
-            .zip(&self.depth)
-            .zip(labels.labels_mut().iter_mut().zip(&self.labels))
-        {
-            *o = depth_to_mm(z);
-            *lo = if *o == 0 { NO_DEPTH } else { l };
+            .chunks_exact_mut(w as usize)
+            .zip(labels.labels_mut().chunks_exact_mut(w as usize));
+        for (y, (drow, lrow)) in rows.enumerate() {
+            let src = y * f * sw;
+            for (x, (o, lo)) in drow.iter_mut().zip(lrow.iter_mut()).enumerate() {
+                let i = src + x * f;
+                *o = depth_to_mm(self.depth[i]);
+                *lo = if *o == 0 { NO_DEPTH } else { self.labels[i] };
+            }
         }
-        depth.intrinsics = self.intrinsics;
+        depth.intrinsics = if factor == 1 {
+            self.intrinsics
+        } else {
+            self.intrinsics.scaled(1.0 / factor as f32)
+        };
     }
 
     /// The buffers as a new frame and label image.

@@ -1,5 +1,7 @@
 //! Sensor realism applied to a clean render: depth noise, quantisation, dropout at depth
-//! discontinuities and small holes. Every effect is optional.
+//! discontinuities, small holes and a structured-light projector's shadows. Every effect is
+//! optional; [`SensorParams::default`], [`SensorParams::kinect_v1`] and
+//! [`SensorParams::sr305`] are the cameras of ICVL, NYU and the SR305 recordings.
 //!
 //! The effects act on the renderer's f32 depth (mm) and labels in place; a pixel that loses its
 //! reading gets depth `INFINITY` (written as 0) and label [`NO_DEPTH`].
@@ -49,6 +51,19 @@ pub struct Holes {
     pub max_radius_px: f32,
 }
 
+/// The shadow of a structured-light projector beside the camera: a surface point whose ray to
+/// the projector is blocked by a nearer surface gets no pattern, hence no depth. With the
+/// projector on the image's left (`projector_x_mm < 0`), the shadow is a band on the right of
+/// every nearer object, `f·|b|·(1/z_near − 1/z_far)` pixels wide.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProjectorShadow {
+    /// The projector's x in the camera frame (mm; x grows to the image's right). A Kinect v1's
+    /// projector is 75 mm from its depth camera; on the real NYU frame the shadows lie on the
+    /// right of the hand and arm (597 of 711 gaps between surfaces > 50 mm apart), 68 mm wide
+    /// by their median width, so NYU's is at −75.
+    pub projector_x_mm: f32,
+}
+
 /// Unchecked sensor parameters; [`check`](SensorParams::check) them before use.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SensorParams {
@@ -64,6 +79,9 @@ pub struct SensorParams {
     pub edge_dropout: Option<EdgeDropout>,
     /// Holes, or `None`.
     pub holes: Option<Holes>,
+    /// A structured-light projector's shadows, or `None` (time of flight).
+    #[serde(default)]
+    pub shadow: Option<ProjectorShadow>,
 }
 
 impl Default for SensorParams {
@@ -88,6 +106,7 @@ impl Default for SensorParams {
                 min_radius_px: 1.0,
                 max_radius_px: 3.0,
             }),
+            shadow: None,
         }
     }
 }
@@ -100,7 +119,65 @@ impl SensorParams {
             quantisation: None,
             edge_dropout: None,
             holes: None,
+            shadow: None,
             ..SensorParams::default()
+        }
+    }
+
+    /// A Kinect v1 as NYU recorded with (structured light, 640 × 480): the projector's shadow
+    /// beside every depth edge, disparity steps of 1/8 pixel (2.8 mm at 1 m, growing with
+    /// depth squared: the real NYU frame's readings step by 3 mm near 1 m and by 10 mm near
+    /// 1.85 m), little noise beyond them, few holes, readings from 0.5 m.
+    pub fn kinect_v1() -> Self {
+        SensorParams {
+            min_range_mm: 500.0,
+            max_range_mm: 2000.0,
+            noise: Some(DepthNoise {
+                sigma_mm: 0.5,
+                sigma_at_1m_mm: 1.4,
+            }),
+            quantisation: Some(Quantisation { step_at_1m_mm: 2.8 }),
+            edge_dropout: Some(EdgeDropout {
+                threshold_mm: 15.0,
+                probability: 0.3,
+                width_px: 1,
+            }),
+            holes: Some(Holes {
+                mean_count: 1.0,
+                min_radius_px: 1.0,
+                max_radius_px: 3.0,
+            }),
+            shadow: Some(ProjectorShadow {
+                projector_x_mm: -75.0,
+            }),
+        }
+    }
+
+    /// An Intel RealSense SR305 (coded light, 640 × 480, 0.2–1.5 m) as in the Ondris
+    /// recordings: ragged silhouettes two pixels wide and more holes than ICVL's camera. No
+    /// projector shadow: on the recordings' frames the gaps beside depth edges lie on either
+    /// side (120–178 with the nearer surface on the left against 25–265 on the right), so
+    /// neither a side nor a baseline can be read off them.
+    pub fn sr305() -> Self {
+        SensorParams {
+            min_range_mm: 200.0,
+            max_range_mm: 1500.0,
+            noise: Some(DepthNoise {
+                sigma_mm: 1.0,
+                sigma_at_1m_mm: 4.0,
+            }),
+            quantisation: None,
+            edge_dropout: Some(EdgeDropout {
+                threshold_mm: 15.0,
+                probability: 0.6,
+                width_px: 2,
+            }),
+            holes: Some(Holes {
+                mean_count: 4.0,
+                min_radius_px: 1.0,
+                max_radius_px: 4.0,
+            }),
+            shadow: None,
         }
     }
 
@@ -165,6 +242,14 @@ impl SensorParams {
                 ));
             }
         }
+        if let Some(sh) = &self.shadow
+            && !(sh.projector_x_mm.is_finite() && sh.projector_x_mm.abs() <= 1000.0)
+        {
+            return Err(Error::param(
+                "shadow.projector_x_mm",
+                format!("{} must be finite, within ±1000 mm", sh.projector_x_mm),
+            ));
+        }
         Ok(ValidSensorParams(self))
     }
 }
@@ -186,6 +271,7 @@ pub struct Sensor {
     config: ValidSensorParams,
     edge: Vec<u8>,
     edge_next: Vec<u8>,
+    shadowed: Vec<bool>,
 }
 
 impl Sensor {
@@ -195,6 +281,7 @@ impl Sensor {
             config,
             edge: Vec::new(),
             edge_next: Vec::new(),
+            shadowed: Vec::new(),
         }
     }
 
@@ -204,20 +291,28 @@ impl Sensor {
     }
 
     /// Degrades a clean render in place: `depth` (mm, `INFINITY` = none) and `labels`, row-major
-    /// with `width` columns. All randomness comes from `rng`, in a fixed pixel order.
+    /// with `width` columns, seen with a horizontal focal length of `focal_px` pixels (which
+    /// sizes the projector's shadows). All randomness comes from `rng`, in a fixed pixel order.
     pub fn apply(
         &mut self,
         depth: &mut [f32],
         labels: &mut [u8],
         width: usize,
+        focal_px: f32,
         rng: &mut impl RngCore,
     ) {
         let p = self.config.0;
         debug_assert_eq!(depth.len(), labels.len());
         let height = depth.len() / width.max(1);
-        // Discontinuities are a property of the true surface: find them before noise.
+        // Shadows and discontinuities are properties of the true surface: find them before
+        // noise, and the edges before the shadows make new ones.
         if let Some(e) = p.edge_dropout {
             self.mark_edges(depth, width, height, e);
+        }
+        if let Some(sh) = p.shadow {
+            self.cast_shadow(depth, width, focal_px, sh);
+        }
+        if let Some(e) = p.edge_dropout {
             for (z, &edge) in depth.iter_mut().zip(&self.edge) {
                 if edge != 0 && rng.random::<f32>() < e.probability {
                     *z = f32::INFINITY;
@@ -247,6 +342,42 @@ impl Sensor {
         for (z, l) in depth.iter().zip(labels.iter_mut()) {
             if !z.is_finite() {
                 *l = NO_DEPTH;
+            }
+        }
+    }
+
+    /// Removes the readings the projector cannot light. In the projector's image a point at
+    /// pixel `u` and depth `z` lies at `u − f·b/z`; walking a row from the projector's side,
+    /// a point whose projector coordinate falls behind the farthest one reached so far is
+    /// hidden from the projector by a nearer surface already passed (the ordering constraint of
+    /// a rectified pair), so it is dark.
+    fn cast_shadow(&mut self, depth: &mut [f32], w: usize, focal_px: f32, sh: ProjectorShadow) {
+        let shift = focal_px * sh.projector_x_mm;
+        // Walking away from the projector, `side * u_projector` must keep growing.
+        let side = if sh.projector_x_mm < 0.0 { 1.0 } else { -1.0 };
+        // Half a pixel of slack: a sloped surface's rounding must not shadow itself.
+        const SLACK_PX: f32 = 0.5;
+        self.shadowed.clear();
+        self.shadowed.resize(depth.len(), false);
+        for (row, dark) in depth.chunks_exact(w).zip(self.shadowed.chunks_exact_mut(w)) {
+            let mut reach = f32::NEG_INFINITY;
+            for k in 0..w {
+                let u = if side > 0.0 { k } else { w - 1 - k };
+                let z = row[u];
+                if !z.is_finite() {
+                    continue;
+                }
+                let q = side * (u as f32 - shift / z);
+                if q < reach - SLACK_PX {
+                    dark[u] = true;
+                } else {
+                    reach = reach.max(q);
+                }
+            }
+        }
+        for (z, &dark) in depth.iter_mut().zip(&self.shadowed) {
+            if dark {
+                *z = f32::INFINITY;
             }
         }
     }
@@ -406,7 +537,7 @@ mod tests {
         let sd_at = |z: f32, s: &mut Sensor, rng: &mut Pcg64Mcg| {
             let mut d = vec![z; 20_000];
             let mut l = vec![1u8; 20_000];
-            s.apply(&mut d, &mut l, 200, rng);
+            s.apply(&mut d, &mut l, 200, 240.0, rng);
             (d.iter().map(|v| (v - z) * (v - z)).sum::<f32>() / d.len() as f32).sqrt()
         };
         let near = sd_at(500.0, &mut s, &mut rng);
@@ -428,7 +559,7 @@ mod tests {
         };
         let mut s = Sensor::new(params.check().unwrap());
         let (mut d, mut l) = scene();
-        s.apply(&mut d, &mut l, 40, &mut Pcg64Mcg::seed_from_u64(3));
+        s.apply(&mut d, &mut l, 40, 240.0, &mut Pcg64Mcg::seed_from_u64(3));
         // The square's border (36 px) and the wall's ring around it (40 px) go, nothing else.
         let lost: Vec<usize> = (0..d.len()).filter(|&i| !d[i].is_finite()).collect();
         assert_eq!(lost.len(), 36 + 40);
@@ -451,7 +582,13 @@ mod tests {
         let mut any = false;
         for seed in 0..20 {
             let (mut d, mut l) = scene();
-            s.apply(&mut d, &mut l, 40, &mut Pcg64Mcg::seed_from_u64(seed));
+            s.apply(
+                &mut d,
+                &mut l,
+                40,
+                240.0,
+                &mut Pcg64Mcg::seed_from_u64(seed),
+            );
             for y in 0..30 {
                 for x in 0..40 {
                     let i = y * 40 + x;
@@ -466,6 +603,96 @@ mod tests {
             assert!((d[0] - 156.0 * 5.12).abs() < 1e-2, "{}", d[0]);
         }
         assert!(any, "20 frames with 4 holes on average made none");
+    }
+
+    /// Only the shadow: a clean sensor with a projector at `x_mm`.
+    fn shadow_only(x_mm: f32) -> Sensor {
+        let params = SensorParams {
+            shadow: Some(ProjectorShadow {
+                projector_x_mm: x_mm,
+            }),
+            ..SensorParams::clean()
+        };
+        Sensor::new(params.check().unwrap())
+    }
+
+    /// Columns of row 15 without a reading.
+    fn dark_columns(d: &[f32]) -> Vec<usize> {
+        (0..40).filter(|&x| !d[15 * 40 + x].is_finite()).collect()
+    }
+
+    #[test]
+    fn the_projector_shadow_falls_on_the_side_away_from_the_projector() {
+        // Square at 400 mm over the wall at 800, f = 240 px, |b| = 75 mm: the shadow is
+        // 240 * 75 * (1/400 - 1/800) = 22.5 px wide in theory, cut at the image's edge.
+        let width = |x_mm: f32| {
+            let (mut d, mut l) = scene();
+            shadow_only(x_mm).apply(&mut d, &mut l, 40, 240.0, &mut Pcg64Mcg::seed_from_u64(1));
+            // The square itself is always lit.
+            assert!((15..25).all(|x| d[15 * 40 + x] == 400.0), "{x_mm}");
+            assert!(
+                d[0].is_finite() && d[5 * 40 + 20].is_finite(),
+                "rows above stay lit"
+            );
+            assert!(
+                l.iter()
+                    .zip(&d)
+                    .all(|(&l, z)| z.is_finite() || l == NO_DEPTH)
+            );
+            dark_columns(&d)
+        };
+        // Projector on the left: dark from the square's right edge to the image's (15 px).
+        assert_eq!(width(-75.0), (25..40).collect::<Vec<_>>());
+        // On the right: dark on the square's left, as far as the wall is (15 px).
+        assert_eq!(width(75.0), (0..15).collect::<Vec<_>>());
+        // A narrower baseline, a narrower band: 240 * 20 * (1/400 - 1/800) = 6 px, less the
+        // half pixel of slack (the wall's pixel 30 meets the square's last in the projector).
+        assert_eq!(width(-20.0), (25..30).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_sloped_surface_does_not_shadow_itself() {
+        // One plane receding from 400 to 478 mm across the image (about 50 degrees to the
+        // image plane), nothing in front of it: both the camera and the projector see its
+        // front. (At 10 mm a pixel it would turn its back to a projector 75 mm away, and be
+        // dark, as on a real Kinect.)
+        let (w, h) = (40, 30);
+        let mut d: Vec<f32> = (0..w * h).map(|i| 400.0 + 2.0 * (i % w) as f32).collect();
+        let mut l = vec![1u8; w * h];
+        for x_mm in [-75.0, 75.0] {
+            let mut dd = d.clone();
+            shadow_only(x_mm).apply(&mut dd, &mut l, w, 240.0, &mut Pcg64Mcg::seed_from_u64(1));
+            assert!(dd.iter().all(|z| z.is_finite()), "{x_mm}");
+        }
+        d.reverse();
+        shadow_only(-75.0).apply(&mut d, &mut l, w, 240.0, &mut Pcg64Mcg::seed_from_u64(1));
+        assert!(d.iter().all(|z| z.is_finite()));
+    }
+
+    #[test]
+    fn the_presets_are_valid_and_only_the_kinect_casts_shadows() {
+        for p in [
+            SensorParams::default(),
+            SensorParams::kinect_v1(),
+            SensorParams::sr305(),
+            SensorParams::clean(),
+        ] {
+            assert!(p.check().is_ok(), "{p:?}");
+        }
+        assert!(SensorParams::kinect_v1().shadow.is_some());
+        assert!(SensorParams::default().shadow.is_none() && SensorParams::sr305().shadow.is_none());
+        let p = SensorParams {
+            shadow: Some(ProjectorShadow {
+                projector_x_mm: f32::NAN,
+            }),
+            ..SensorParams::default()
+        };
+        assert!(
+            p.check()
+                .unwrap_err()
+                .to_string()
+                .contains("projector_x_mm")
+        );
     }
 
     #[test]
@@ -486,7 +713,7 @@ mod tests {
         let mut s = Sensor::new(SensorParams::default().check().unwrap());
         let run = |s: &mut Sensor| {
             let (mut d, mut l) = scene();
-            s.apply(&mut d, &mut l, 40, &mut Pcg64Mcg::seed_from_u64(9));
+            s.apply(&mut d, &mut l, 40, 240.0, &mut Pcg64Mcg::seed_from_u64(9));
             (d, l)
         };
         let a = run(&mut s);

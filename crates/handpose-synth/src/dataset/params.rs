@@ -200,6 +200,16 @@ pub struct SynthParams {
     pub scene: SceneParams,
     /// Sensor realism.
     pub sensor: SensorParams,
+    /// The sensor works at this many times the written frames' resolution (1–4), and each
+    /// written pixel is every `render_scale`-th of its (as `DepthFrame::downsampled` halves a
+    /// real frame): a Kinect v1 computes 640 × 480 depth, which NYU's pipeline halves, so
+    /// its shadows and edges are a 640 × 480 sensor's. 1 renders at the written size.
+    #[serde(default = "one")]
+    pub render_scale: u32,
+}
+
+fn one() -> u32 {
+    1
 }
 
 impl SynthParams {
@@ -217,7 +227,56 @@ impl SynthParams {
             shape: ShapeParams::default(),
             scene: SceneParams::default(),
             sensor: SensorParams::default(),
+            render_scale: 1,
         }
+    }
+
+    /// NYU-like data: a Kinect v1 ([`SensorParams::kinect_v1`]) at 640 × 480 through NYU's
+    /// intrinsics (y down, so a right hand stays a right hand), written at 320 × 240; palms
+    /// 650–1050 mm away, as NYU's test hands are.
+    pub fn nyu(seed: u64, sequences: usize, frames: usize) -> Self {
+        Self::camera(
+            seed,
+            sequences,
+            frames,
+            Intrinsics::NYU,
+            SensorParams::kinect_v1(),
+            (650.0, 1050.0),
+        )
+    }
+
+    /// Data like the Ondris SR305 recordings: [`SensorParams::sr305`] at 640 × 480 through
+    /// the SR305's intrinsics, written at 320 × 240; palms 300–600 mm away.
+    pub fn sr305(seed: u64, sequences: usize, frames: usize) -> Self {
+        Self::camera(
+            seed,
+            sequences,
+            frames,
+            Intrinsics::SR305,
+            SensorParams::sr305(),
+            (300.0, 600.0),
+        )
+    }
+
+    /// A 640 × 480 camera with `intrinsics` and `sensor`, written at half its resolution.
+    fn camera(
+        seed: u64,
+        sequences: usize,
+        frames: usize,
+        intrinsics: Intrinsics,
+        sensor: SensorParams,
+        depth_range_mm: (f32, f32),
+    ) -> Self {
+        let mut p = Self::icvl(seed, sequences, frames);
+        p.intrinsics = Intrinsics {
+            y_axis: handpose_depth::YAxis::Down,
+            ..intrinsics
+        }
+        .scaled(0.5);
+        p.sensor = sensor;
+        p.render_scale = 2;
+        p.pose.depth_range_mm = depth_range_mm;
+        p
     }
 
     /// The same at another image size, with ICVL's intrinsics scaled to it (by width).
@@ -258,6 +317,12 @@ impl SynthParams {
         let k = &self.intrinsics;
         if ![k.fx, k.fy, k.cx, k.cy].iter().all(|v| v.is_finite()) || k.fx <= 0.0 || k.fy <= 0.0 {
             return Err(Error::param("intrinsics", format!("{k:?} is not a camera")));
+        }
+        if !(1..=4).contains(&self.render_scale) {
+            return Err(Error::param(
+                "render_scale",
+                format!("{} must be 1..=4", self.render_scale),
+            ));
         }
         let pose = self.pose.check()?;
         self.shape.check()?;
