@@ -14,6 +14,10 @@ pub enum RecipeArg {
     Default,
     /// The CI regression's small forest (`cargo xtask demo --quick`).
     Ci,
+    /// The default forest's recipe on NYU-like data (a Kinect v1's structured light).
+    Nyu,
+    /// The default forest's recipe on SR305-like data (coded light).
+    Sr305,
 }
 
 impl RecipeArg {
@@ -31,6 +35,8 @@ impl RecipeArg {
         match self {
             RecipeArg::Default => Recipe::default_forest(),
             RecipeArg::Ci => ExperimentSpec::ci().recipe("ci"),
+            RecipeArg::Nyu => Recipe::nyu_forest(),
+            RecipeArg::Sr305 => Recipe::sr305_forest(),
         }
     }
 }

@@ -14,6 +14,7 @@ mod inspect;
 mod label;
 mod longrun;
 mod nnlabel;
+mod nyu_frame;
 mod open_palm;
 mod rerun_logger;
 mod score;
@@ -50,6 +51,8 @@ enum Command {
     Fuzz(fuzz::Args),
     /// Print a frame's size, valid pixels, depth range and intrinsics.
     Inspect(inspect::Args),
+    /// Issue 14's real NYU check: the forest's labels of the fit's voxels, the joints' error.
+    NyuFrame(nyu_frame::Args),
     /// Issue 12's real open-palm check: fitted digits inside the hand mask, and straight.
     OpenPalm(open_palm::Args),
     /// Track a camera or a recording: JSON lines, overlays, recording; Ctrl-C stops cleanly.
@@ -84,6 +87,7 @@ fn main() -> std::process::ExitCode {
         Command::Fuzz(a) => fuzz::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Nnlabel(a) => nnlabel::run(a),
+        Command::NyuFrame(a) => nyu_frame::run(a),
         Command::OpenPalm(a) => open_palm::run(a),
         Command::Track(a) => track::run(a),
         Command::Train(a) => train::run(a),

@@ -6,6 +6,7 @@ use crate::{Event, Result};
 use handpose_depth::seed::hash_bytes;
 use handpose_forest::{Forest, ForestParams, TrainProgress, TrainStats, ValidForestParams};
 use handpose_synth::dataset::{SynthParams, ValidSynthParams};
+use handpose_synth::sampler::PoseParams;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -108,6 +109,40 @@ impl Recipe {
             // 99 s of CPU, 0.66 GB peak memory.
             measured_seconds: Some(209.0),
         }
+    }
+
+    /// The default forest's recipe with the data of another camera
+    /// ([`SynthParams::nyu`], [`SynthParams::sr305`], …: its intrinsics, sensor model and
+    /// working distances; the same poses, hands, scenes and forest), named `name`.
+    pub fn camera_forest(name: &str, camera: SynthParams) -> Recipe {
+        let default = Recipe::default_forest();
+        let synth = SynthParams {
+            pose: PoseParams {
+                depth_range_mm: camera.pose.depth_range_mm,
+                ..default.synth.pose
+            },
+            ..camera
+        };
+        Recipe {
+            name: name.into(),
+            synth,
+            measured_seconds: None,
+            ..default
+        }
+    }
+
+    /// The default forest's recipe for a Kinect v1 as NYU's (structured light, halved 640 ×
+    /// 480 frames, palms 650–1050 mm away).
+    pub fn nyu_forest() -> Recipe {
+        let d = Recipe::default_forest().synth;
+        Recipe::camera_forest("nyu", SynthParams::nyu(d.seed, d.sequences, d.frames))
+    }
+
+    /// The default forest's recipe for the SR305 (coded light, halved 640 × 480 frames, palms
+    /// 300–600 mm away).
+    pub fn sr305_forest() -> Recipe {
+        let d = Recipe::default_forest().synth;
+        Recipe::camera_forest("sr305", SynthParams::sr305(d.seed, d.sequences, d.frames))
     }
 
     /// Six ICVL-like frames and one tree of depth 6, trained in well under a second: for

@@ -11,6 +11,7 @@
 //! - [`confusion`]: per-pixel accuracy of forest labels, per bone and between parts.
 //! - [`published`]: the published ICVL results and where ICVL's test sequences sit in them.
 //! - [`open_palm`]: whether a hand held open is fitted open (issue 12's real SR305 check).
+//! - [`nyu_frame`]: the real NYU frame: the forest's labels per voxel, the joints' error.
 //! - [`overlay`]: pictures of a tracked frame (depth | labels | fitted model).
 
 pub mod confusion;
@@ -20,6 +21,7 @@ pub mod fit_figures;
 pub mod icvl_layout;
 pub mod mask_recall;
 pub mod masking;
+pub mod nyu_frame;
 pub mod open_palm;
 pub mod overlay;
 pub mod perturb;

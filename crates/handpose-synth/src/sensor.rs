@@ -80,7 +80,9 @@ pub struct SensorParams {
     /// Holes, or `None`.
     pub holes: Option<Holes>,
     /// A structured-light projector's shadows, or `None` (time of flight).
-    #[serde(default)]
+    // Left out when `None`, so that parameters written before it keep their bytes (and the
+    // forest cache its keys).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shadow: Option<ProjectorShadow>,
 }
 

@@ -204,12 +204,18 @@ pub struct SynthParams {
     /// written pixel is every `render_scale`-th of its (as `DepthFrame::downsampled` halves a
     /// real frame): a Kinect v1 computes 640 × 480 depth, which NYU's pipeline halves, so
     /// its shadows and edges are a 640 × 480 sensor's. 1 renders at the written size.
-    #[serde(default = "one")]
+    // Left out at 1 so that every dataset and forest recipe written before it keeps its bytes
+    // (and the forest cache its keys).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
     pub render_scale: u32,
 }
 
 fn one() -> u32 {
     1
+}
+
+fn is_one(v: &u32) -> bool {
+    *v == 1
 }
 
 impl SynthParams {
@@ -255,6 +261,20 @@ impl SynthParams {
             Intrinsics::SR305,
             SensorParams::sr305(),
             (300.0, 600.0),
+        )
+    }
+
+    /// Data like BigHand2.2M / HANDS2017's (an SR300, the SR305's coded-light predecessor):
+    /// [`SensorParams::sr305`] at 640 × 480 through BigHand's intrinsics, written at 320 × 240;
+    /// palms 450–900 mm away (the shared BigHand frame's hand and arm span 561–1030 mm).
+    pub fn bighand(seed: u64, sequences: usize, frames: usize) -> Self {
+        Self::camera(
+            seed,
+            sequences,
+            frames,
+            Intrinsics::BIGHAND,
+            SensorParams::sr305(),
+            (450.0, 900.0),
         )
     }
 
@@ -362,5 +382,31 @@ mod tests {
         assert!(SynthParams::icvl(0, 0, 5).check().is_err());
         assert!(SynthParams::icvl(0, 1, 5).with_size(8, 8).check().is_err());
         assert!(SynthParams::icvl(0, 1, 10_000).check().is_err());
+        let mut p = SynthParams::nyu(0, 1, 5);
+        p.render_scale = 5;
+        assert!(p.check().unwrap_err().to_string().contains("render_scale"));
+    }
+
+    /// The forest cache keys a recipe by its parameters' JSON: the camera presets' fields must
+    /// not change the JSON of parameters that do not use them (a first version did, and every
+    /// cached forest went stale).
+    #[test]
+    fn parameters_without_a_camera_model_serialise_as_before_and_presets_round_trip() {
+        let icvl = serde_json::to_string(&SynthParams::icvl(1, 200, 30)).unwrap();
+        assert!(!icvl.contains("render_scale") && !icvl.contains("shadow"), "{icvl}");
+        for p in [
+            SynthParams::nyu(1, 2, 3),
+            SynthParams::sr305(1, 2, 3),
+            SynthParams::bighand(1, 2, 3),
+        ] {
+            let text = serde_json::to_string(&p).unwrap();
+            assert!(text.contains("\"render_scale\":2"), "{text}");
+            let back: SynthParams = serde_json::from_str(&text).unwrap();
+            assert_eq!(back, p);
+            assert!(p.check().is_ok());
+        }
+        let old: SynthParams = serde_json::from_str(&icvl).unwrap();
+        assert_eq!(old.render_scale, 1);
+        assert_eq!(old.sensor.shadow, None);
     }
 }

@@ -1,0 +1,139 @@
+//! `cargo xtask nyu-frame --forest FILE`: issue 14's check on the real NYU frame (Kinect v1):
+//! the forest's labels of the voxels the fit is given against the nearest-bone labelling of the
+//! frame's 14 annotated joints, per bone and between parts, and the tracker's mean joint error.
+
+use crate::cli::MethodArg;
+use anyhow::{Context, Result, bail};
+use handpose::forest::Forest;
+use handpose_experiment::confusion::{PARTS, class_names};
+use handpose_experiment::nyu_frame::{
+    GOAL_ACCURACY, GOAL_JOINT_ERROR_MM, NyuFrame, NyuFrameReport, run_nyu_frame,
+};
+use handpose_experiment::{Confusion, TrackerSetup};
+use std::path::PathBuf;
+
+/// Arguments of `nyu-frame`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The forest (from `cargo xtask train` or `cargo xtask demo`).
+    #[arg(long)]
+    pub forest: PathBuf,
+    /// The estimator.
+    #[arg(long, value_enum, default_value = "refined")]
+    pub method: MethodArg,
+    /// Frames the still frame is tracked for before it is measured.
+    #[arg(long, default_value_t = 10)]
+    pub frames: usize,
+    /// The shared data folder (holds nyu/frames and nyu/groundtruth); by default
+    /// `HANDPOSE_DATA`, else `shared/data` beside the checkout.
+    #[arg(long, default_value_os_t = handpose_experiment::testdata::default_data_dir())]
+    pub data: PathBuf,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `nyu-frame`.
+pub fn run(args: Args) -> Result<()> {
+    let (method, oracle) = args.method.estimator();
+    if oracle || args.frames == 0 {
+        bail!(
+            "--method {} --frames {}: the real frame has no label image, so refined, combined or \
+             forest, for at least one frame",
+            args.method.name(),
+            args.frames
+        );
+    }
+    let frame = NyuFrame::load(&args.data)
+        .with_context(|| format!("reading the NYU frame in {}", args.data.display()))?;
+    let forest =
+        Forest::load(&args.forest).with_context(|| format!("loading {}", args.forest.display()))?;
+    let r = run_nyu_frame(&TrackerSetup::new(forest), method, &frame, args.frames)?;
+    if args.json {
+        println!("{}", to_json(&args, &r));
+    } else {
+        print_report(&args, &r);
+    }
+    Ok(())
+}
+
+fn per_bone(c: &Confusion) -> serde_json::Map<String, serde_json::Value> {
+    let names = class_names(c.classes());
+    (0..c.classes().min(17))
+        .filter(|&b| c.row(b) > 0)
+        .map(|b| (names[b].clone(), c.recall(b).into()))
+        .collect()
+}
+
+fn to_json(args: &Args, r: &NyuFrameReport) -> serde_json::Value {
+    let parts = r.voxels.parts();
+    serde_json::json!({
+        "forest": args.forest,
+        "method": args.method.name(),
+        "frames": args.frames,
+        "voxels": r.voxels.pixels(),
+        "voxel_accuracy": r.voxels.overall(),
+        "voxel_mean_bone_accuracy": r.voxels.mean_recall(0..17),
+        "voxel_per_bone_accuracy": per_bone(&r.voxels),
+        "part_confusion": {
+            "parts": PARTS,
+            "counts": parts.iter().take(PARTS.len()).map(|row| row.to_vec()).collect::<Vec<_>>(),
+        },
+        "mean_joint_error_mm": r.mean_joint_error_mm(),
+        "joint_errors_mm": r.joint_errors_mm,
+        "goal": {
+            "voxel_accuracy": GOAL_ACCURACY,
+            "mean_joint_error_mm": GOAL_JOINT_ERROR_MM,
+            "met": r.meets_goal(),
+        },
+    })
+}
+
+fn print_report(args: &Args, r: &NyuFrameReport) {
+    let c = &r.voxels;
+    println!(
+        "NYU frame 1 (halved to 320 x 240), {} after {} frames, forest {}",
+        args.method.name(),
+        args.frames,
+        args.forest.display()
+    );
+    println!(
+        "voxels right: {:.1} % of {} (goal >= {:.0} %), mean over bones {:.1} %",
+        100.0 * c.overall(),
+        c.pixels(),
+        100.0 * GOAL_ACCURACY,
+        100.0 * c.mean_recall(0..17).unwrap_or(0.0)
+    );
+    let names = class_names(c.classes());
+    let bones: Vec<String> = (0..c.classes().min(17))
+        .filter(|&b| c.row(b) > 0)
+        .map(|b| format!("{} {:.0}", names[b], 100.0 * c.recall(b)))
+        .collect();
+    println!("per bone (%): {}", bones.join(", "));
+    let parts = c.parts();
+    print!("{:>8}", "");
+    for p in PARTS {
+        print!(" {p:>7}");
+    }
+    println!("   (% of the true part's voxels)");
+    for (t, row) in parts.iter().take(PARTS.len()).enumerate() {
+        let n: u64 = row.iter().sum();
+        if n == 0 {
+            continue;
+        }
+        print!("{:>8}", PARTS[t]);
+        for v in row.iter().take(PARTS.len()) {
+            print!(" {:>7.1}", 100.0 * *v as f64 / n as f64);
+        }
+        println!();
+    }
+    match &r.joint_errors_mm {
+        None => println!("no hand found"),
+        Some(e) => println!(
+            "mean joint error {:.1} mm over {} joints (goal <= {GOAL_JOINT_ERROR_MM:.0}), worst {:.1}",
+            r.mean_joint_error_mm().unwrap_or(f32::NAN),
+            e.len(),
+            e.iter().cloned().fold(0.0, f32::max)
+        ),
+    }
+}
