@@ -5,11 +5,13 @@
 use crate::cli::MethodArg;
 use anyhow::{Context, Result, bail};
 use handpose::forest::Forest;
+use handpose::synth::vis::{depth_to_rgb, hand_depth_range, labels_to_rgb};
 use handpose_experiment::confusion::{PARTS, class_names};
 use handpose_experiment::nyu_frame::{
     GOAL_ACCURACY, GOAL_JOINT_ERROR_MM, NyuFrame, NyuFrameReport, run_nyu_frame,
 };
 use handpose_experiment::{Confusion, TrackerSetup};
+use image::RgbImage;
 use std::path::PathBuf;
 
 /// Arguments of `nyu-frame`.
@@ -31,6 +33,10 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also draw the hand here (PNG, enlarged 3x): depth | the forest's labels of the fit's
+    /// voxels | the nearest-bone labelling they are scored against.
+    #[arg(long)]
+    pub picture: Option<PathBuf>,
 }
 
 /// Runs `nyu-frame`.
@@ -49,12 +55,53 @@ pub fn run(args: Args) -> Result<()> {
     let forest =
         Forest::load(&args.forest).with_context(|| format!("loading {}", args.forest.display()))?;
     let r = run_nyu_frame(&TrackerSetup::new(forest), method, &frame, args.frames)?;
+    if let Some(path) = &args.picture {
+        picture(&frame, &r)
+            .save(path)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
     if args.json {
         println!("{}", to_json(&args, &r));
     } else {
         print_report(&args, &r);
     }
     Ok(())
+}
+
+/// The three panels, cropped to the labelled hand with a margin.
+fn picture(f: &NyuFrame, r: &NyuFrameReport) -> RgbImage {
+    let (w, h) = (f.labels.width(), f.labels.height());
+    let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+    for (i, _) in f
+        .labels
+        .labels()
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| **l < 17)
+    {
+        let (x, y) = (i as u32 % w, i as u32 / w);
+        (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+    }
+    let m = 8;
+    let (x0, y0) = (x0.saturating_sub(m), y0.saturating_sub(m));
+    let (cw, ch) = (
+        ((x1 + m).min(w - 1) - x0).max(1),
+        ((y1 + m).min(h - 1) - y0).max(1),
+    );
+    let (near, far) = hand_depth_range(&f.depth, &f.labels).unwrap_or((600.0, 1000.0));
+    let panels = [
+        depth_to_rgb(&f.depth, near, far),
+        labels_to_rgb(&r.voxel_labels, None),
+        labels_to_rgb(&f.labels, None),
+    ];
+    let s = 3;
+    let mut out = RgbImage::new(3 * cw * s + 2 * s, ch * s);
+    for (k, p) in panels.iter().enumerate() {
+        let c = image::imageops::crop_imm(p, x0, y0, cw, ch).to_image();
+        let c = image::imageops::resize(&c, cw * s, ch * s, image::imageops::FilterType::Nearest);
+        image::imageops::replace(&mut out, &c, (k as u32 * (cw * s + s)) as i64, 0);
+    }
+    out
 }
 
 fn per_bone(c: &Confusion) -> serde_json::Map<String, serde_json::Value> {

@@ -54,7 +54,8 @@ impl NyuFrame {
                 path: truth_path,
                 message: "no ground-truth line".into(),
             })?;
-        let (labels, _) = label_nyu_frame(&full, &first.joints, &handpose_model::HandModel::mean())?;
+        let (labels, _) =
+            label_nyu_frame(&full, &first.joints, &handpose_model::HandModel::mean())?;
         let down = Intrinsics {
             y_axis: YAxis::Down,
             ..k
@@ -76,7 +77,9 @@ fn decimate(l: &LabelImage, f: u32) -> LabelImage {
     let mut out = LabelImage::filled(w, h, LabelImage::NONE);
     for y in 0..h {
         for x in 0..w {
-            let v = l.get((x * f) as i32, (y * f) as i32).unwrap_or(LabelImage::NONE);
+            let v = l
+                .get((x * f) as i32, (y * f) as i32)
+                .unwrap_or(LabelImage::NONE);
             out.labels_mut()[(y * w + x) as usize] = v;
         }
     }
@@ -93,6 +96,9 @@ pub struct NyuFrameReport {
     pub voxels: Confusion,
     /// Distance of each of NYU's 14 joints from the truth, mm, or `None` if no hand was found.
     pub joint_errors_mm: Option<Vec<f32>>,
+    /// The forest's label of each voxel at the pixel it projects to (for pictures; the frame's
+    /// size, [`LabelImage::NONE`] elsewhere).
+    pub voxel_labels: LabelImage,
 }
 
 impl NyuFrameReport {
@@ -129,7 +135,18 @@ pub fn run_nyu_frame(
         hand = tracker.track(&frame.depth)?;
     }
     let mut voxels = Confusion::new(Bone::COUNT + 1);
+    let k = &frame.depth.intrinsics;
+    let mut voxel_labels =
+        LabelImage::filled(frame.depth.width(), frame.depth.height(), LabelImage::NONE);
     let joint_errors_mm = (hand.status != Status::NoHand).then(|| {
+        let w = voxel_labels.width() as i32;
+        for (p, &l) in tracker.last_points().iter().zip(tracker.last_labels()) {
+            let uv = k.project(p);
+            let (x, y) = (uv.x.round() as i32, uv.y.round() as i32);
+            if voxel_labels.get(x, y).is_some() {
+                voxel_labels.labels_mut()[(y * w + x) as usize] = l;
+            }
+        }
         voxels.add_voxels(
             tracker.last_points(),
             tracker.last_labels(),
@@ -148,5 +165,6 @@ pub fn run_nyu_frame(
         method,
         voxels,
         joint_errors_mm,
+        voxel_labels,
     })
 }

@@ -393,7 +393,10 @@ mod tests {
     #[test]
     fn parameters_without_a_camera_model_serialise_as_before_and_presets_round_trip() {
         let icvl = serde_json::to_string(&SynthParams::icvl(1, 200, 30)).unwrap();
-        assert!(!icvl.contains("render_scale") && !icvl.contains("shadow"), "{icvl}");
+        assert!(
+            !icvl.contains("render_scale") && !icvl.contains("shadow"),
+            "{icvl}"
+        );
         for p in [
             SynthParams::nyu(1, 2, 3),
             SynthParams::sr305(1, 2, 3),
