@@ -122,6 +122,8 @@ fn to_json(args: &Args, r: &NyuFrameReport) -> serde_json::Value {
         "voxel_accuracy": r.voxels.overall(),
         "voxel_mean_bone_accuracy": r.voxels.mean_recall(0..17),
         "voxel_per_bone_accuracy": per_bone(&r.voxels),
+        "fitted_accuracy": r.fitted.overall(),
+        "fitted_mean_bone_accuracy": r.fitted.mean_recall(0..17),
         "part_confusion": {
             "parts": PARTS,
             "counts": parts.iter().take(PARTS.len()).map(|row| row.to_vec()).collect::<Vec<_>>(),
@@ -150,6 +152,12 @@ fn print_report(args: &Args, r: &NyuFrameReport) {
         c.pixels(),
         100.0 * GOAL_ACCURACY,
         100.0 * c.mean_recall(0..17).unwrap_or(0.0)
+    );
+    println!(
+        "the same voxels labelled by the fitted hand's nearest bone: {:.1} % right, mean over \
+         bones {:.1} % (what a forest as good as the fit's geometry would score)",
+        100.0 * r.fitted.overall(),
+        100.0 * r.fitted.mean_recall(0..17).unwrap_or(0.0)
     );
     let names = class_names(c.classes());
     let bones: Vec<String> = (0..c.classes().min(17))

@@ -15,7 +15,7 @@ use handpose_depth::io::read_nyu_png;
 use handpose_depth::labels::read_joint_file;
 use handpose_depth::{Dataset, DepthFrame, Intrinsics, LabelImage, YAxis};
 use handpose_model::Bone;
-use handpose_synth::nearest::label_nyu_frame;
+use handpose_synth::nearest::{NearestParams, Skeleton, label_by_nearest_bone, label_nyu_frame};
 use handpose_track::{Method, Status};
 use nalgebra::Point3;
 use std::path::Path;
@@ -96,6 +96,11 @@ pub struct NyuFrameReport {
     pub voxels: Confusion,
     /// Distance of each of NYU's 14 joints from the truth, mm, or `None` if no hand was found.
     pub joint_errors_mm: Option<Vec<f32>>,
+    /// The same voxels labelled by the fitted hand instead of the forest: the bone nearest to
+    /// each, the bones placed from the fit's own 14 NYU joints as the truth's are from the
+    /// annotation. It says how much of the forest's shortfall the labelling's convention (not
+    /// the forest) explains: a forest as good as the fit's geometry would score this.
+    pub fitted: Confusion,
     /// The forest's label of each voxel at the pixel it projects to (for pictures; the frame's
     /// size, [`LabelImage::NONE`] elsewhere).
     pub voxel_labels: LabelImage,
@@ -135,10 +140,11 @@ pub fn run_nyu_frame(
         hand = tracker.track(&frame.depth)?;
     }
     let mut voxels = Confusion::new(Bone::COUNT + 1);
+    let mut fitted = Confusion::new(Bone::COUNT + 1);
     let k = &frame.depth.intrinsics;
     let mut voxel_labels =
         LabelImage::filled(frame.depth.width(), frame.depth.height(), LabelImage::NONE);
-    let joint_errors_mm = (hand.status != Status::NoHand).then(|| {
+    let joints = (hand.status != Status::NoHand).then(|| {
         let w = voxel_labels.width() as i32;
         for (p, &l) in tracker.last_points().iter().zip(tracker.last_labels()) {
             let uv = k.project(p);
@@ -156,7 +162,24 @@ pub fn run_nyu_frame(
         tracker
             .model()
             .benchmark_joints(&hand.bone_poses, Dataset::Nyu)
+    });
+    if let Some(joints) = &joints {
+        let skeleton = Skeleton::from_nyu(joints, tracker.model())?;
+        let cfg = NearestParams::default().check()?;
+        let own = label_by_nearest_bone(&frame.depth, &skeleton, None, &cfg)?;
+        let labels: Vec<u8> = tracker
+            .last_points()
             .iter()
+            .map(|p| {
+                let uv = k.project(p);
+                own.get(uv.x.round() as i32, uv.y.round() as i32)
+                    .unwrap_or(LabelImage::NONE)
+            })
+            .collect();
+        fitted.add_voxels(tracker.last_points(), &labels, &frame.labels, k);
+    }
+    let joint_errors_mm = joints.map(|j| {
+        j.iter()
             .zip(&frame.joints)
             .map(|(a, b)| (a - b).norm())
             .collect()
@@ -164,6 +187,7 @@ pub fn run_nyu_frame(
     Ok(NyuFrameReport {
         method,
         voxels,
+        fitted,
         joint_errors_mm,
         voxel_labels,
     })

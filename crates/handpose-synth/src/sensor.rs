@@ -64,6 +64,20 @@ pub struct ProjectorShadow {
     pub projector_x_mm: f32,
 }
 
+/// The nearer surface spreading over the farther one at depth edges, as a stereo matcher's
+/// correlation window does (a Kinect v1 matches 9 × 9 blocks at 640 × 480): a pixel within
+/// `radius_px` (a square window) of a surface more than `threshold_mm` nearer than it reads
+/// that surface's depth, and shows it (its label). On the real NYU frame the fingers measure
+/// 20–24 mm across between tip and PIP (rows through the annotated joints), where the mean
+/// hand's are 14–17 mm: about 2 pixels too many on each side at 640 × 480.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EdgeFattening {
+    /// How far the nearer surface spreads, pixels.
+    pub radius_px: u32,
+    /// A neighbour this much nearer (mm) is another surface.
+    pub threshold_mm: f32,
+}
+
 /// Unchecked sensor parameters; [`check`](SensorParams::check) them before use.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SensorParams {
@@ -84,6 +98,9 @@ pub struct SensorParams {
     // forest cache its keys).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shadow: Option<ProjectorShadow>,
+    /// The nearer surface spreading over depth edges, or `None`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fattening: Option<EdgeFattening>,
 }
 
 impl Default for SensorParams {
@@ -109,6 +126,7 @@ impl Default for SensorParams {
                 max_radius_px: 3.0,
             }),
             shadow: None,
+            fattening: None,
         }
     }
 }
@@ -122,6 +140,7 @@ impl SensorParams {
             edge_dropout: None,
             holes: None,
             shadow: None,
+            fattening: None,
             ..SensorParams::default()
         }
     }
@@ -152,6 +171,10 @@ impl SensorParams {
             shadow: Some(ProjectorShadow {
                 projector_x_mm: -75.0,
             }),
+            fattening: Some(EdgeFattening {
+                radius_px: 2,
+                threshold_mm: 15.0,
+            }),
         }
     }
 
@@ -180,6 +203,7 @@ impl SensorParams {
                 max_radius_px: 4.0,
             }),
             shadow: None,
+            fattening: None,
         }
     }
 
@@ -252,6 +276,15 @@ impl SensorParams {
                 format!("{} must be finite, within ±1000 mm", sh.projector_x_mm),
             ));
         }
+        if let Some(f) = &self.fattening {
+            finite_nonneg("fattening.threshold_mm", f.threshold_mm)?;
+            if f.radius_px > 8 {
+                return Err(Error::param(
+                    "fattening.radius_px",
+                    format!("{} must be 0..=8", f.radius_px),
+                ));
+            }
+        }
         Ok(ValidSensorParams(self))
     }
 }
@@ -274,6 +307,7 @@ pub struct Sensor {
     edge: Vec<u8>,
     edge_next: Vec<u8>,
     shadowed: Vec<bool>,
+    spread: Vec<(f32, u8)>,
 }
 
 impl Sensor {
@@ -284,6 +318,7 @@ impl Sensor {
             edge: Vec::new(),
             edge_next: Vec::new(),
             shadowed: Vec::new(),
+            spread: Vec::new(),
         }
     }
 
@@ -313,6 +348,9 @@ impl Sensor {
         }
         if let Some(sh) = p.shadow {
             self.cast_shadow(depth, width, focal_px, sh);
+        }
+        if let Some(f) = p.fattening {
+            self.fatten(depth, labels, width, f);
         }
         if let Some(e) = p.edge_dropout {
             for (z, &edge) in depth.iter_mut().zip(&self.edge) {
@@ -380,6 +418,50 @@ impl Sensor {
         for (z, &dark) in depth.iter_mut().zip(&self.shadowed) {
             if dark {
                 *z = f32::INFINITY;
+            }
+        }
+    }
+
+    /// A square window's nearer surface, as two passes (rows, then columns): a pixel takes the
+    /// depth and label of the nearest pixel within the radius that is the near side of a jump
+    /// of more than the threshold along the line (so a steep but unbroken surface keeps its
+    /// depths) and is more than the threshold nearer than it.
+    fn fatten(&mut self, depth: &mut [f32], labels: &mut [u8], w: usize, f: EdgeFattening) {
+        let h = depth.len() / w.max(1);
+        let (r, t) = (f.radius_px as usize, f.threshold_mm);
+        for (step, count, lines, stride) in [(1, w, h, w), (w, h, w, 1)] {
+            // `lines` lines of `count` pixels `step` apart, their starts `stride` apart.
+            self.spread.clear();
+            self.spread
+                .extend(depth.iter().zip(labels.iter()).map(|(&z, &l)| (z, l)));
+            let z =
+                |spread: &[(f32, u8)], line: usize, k: usize| spread[line * stride + k * step].0;
+            for line in 0..lines {
+                for k in 0..count {
+                    let zi = z(&self.spread, line, k);
+                    // A pixel without a reading stays without: the shadow has no pattern for
+                    // the matcher to spread.
+                    if !zi.is_finite() {
+                        continue;
+                    }
+                    let mut best: Option<(f32, u8)> = None;
+                    for j in k.saturating_sub(r)..=(k + r).min(count - 1) {
+                        let zj = z(&self.spread, line, j);
+                        let jump = |n: usize| {
+                            let zn = z(&self.spread, line, n);
+                            zn.is_finite() && zn > zj + t
+                        };
+                        let near_side = (j > 0 && jump(j - 1)) || (j + 1 < count && jump(j + 1));
+                        if near_side && zj + t < zi && best.is_none_or(|b| zj < b.0) {
+                            best = Some(self.spread[line * stride + j * step]);
+                        }
+                    }
+                    if let Some((zb, lb)) = best {
+                        let i = line * stride + k * step;
+                        depth[i] = zb;
+                        labels[i] = lb;
+                    }
+                }
             }
         }
     }
@@ -669,6 +751,37 @@ mod tests {
         d.reverse();
         shadow_only(-75.0).apply(&mut d, &mut l, w, 240.0, &mut Pcg64Mcg::seed_from_u64(1));
         assert!(d.iter().all(|z| z.is_finite()));
+    }
+
+    #[test]
+    fn the_nearer_surface_spreads_over_the_farther_by_the_radius() {
+        let params = SensorParams {
+            fattening: Some(EdgeFattening {
+                radius_px: 2,
+                threshold_mm: 15.0,
+            }),
+            ..SensorParams::clean()
+        };
+        let mut s = Sensor::new(params.check().unwrap());
+        let (mut d, mut l) = scene();
+        s.apply(&mut d, &mut l, 40, 240.0, &mut Pcg64Mcg::seed_from_u64(1));
+        // The 10 x 10 square grows to 14 x 14 (a square window), labels and all.
+        let grown: Vec<usize> = (0..d.len()).filter(|&i| d[i] == 400.0).collect();
+        assert_eq!(grown.len(), 14 * 14);
+        for &i in &grown {
+            let (x, y) = (i % 40, i / 40);
+            assert!((13..27).contains(&x) && (8..22).contains(&y), "{x},{y}");
+            assert_eq!(l[i], 1);
+        }
+        assert!(d.iter().all(|&z| z == 400.0 || z == 800.0));
+        // A steep but unbroken slope (10 mm a pixel, under the threshold) is left alone.
+        let mut d: Vec<f32> = (0..40 * 30)
+            .map(|i| 400.0 + 10.0 * (i % 40) as f32)
+            .collect();
+        let before = d.clone();
+        let mut l = vec![1u8; d.len()];
+        s.apply(&mut d, &mut l, 40, 240.0, &mut Pcg64Mcg::seed_from_u64(1));
+        assert_eq!(d, before);
     }
 
     #[test]
