@@ -308,6 +308,7 @@ pub struct Sensor {
     edge_next: Vec<u8>,
     shadowed: Vec<bool>,
     spread: Vec<(f32, u8)>,
+    near: Vec<usize>,
 }
 
 impl Sensor {
@@ -319,6 +320,7 @@ impl Sensor {
             edge_next: Vec::new(),
             shadowed: Vec::new(),
             spread: Vec::new(),
+            near: Vec::new(),
         }
     }
 
@@ -434,32 +436,38 @@ impl Sensor {
             self.spread.clear();
             self.spread
                 .extend(depth.iter().zip(labels.iter()).map(|(&z, &l)| (z, l)));
-            let z =
-                |spread: &[(f32, u8)], line: usize, k: usize| spread[line * stride + k * step].0;
+            let at = |line: usize, k: usize| line * stride + k * step;
             for line in 0..lines {
+                // The near sides of the line's jumps; most lines have a handful.
+                self.near.clear();
+                let zs = |k: usize| self.spread[at(line, k)].0;
                 for k in 0..count {
-                    let zi = z(&self.spread, line, k);
+                    let (zk, far) = (zs(k), |n: usize| zs(n).is_finite() && zs(n) > zs(k) + t);
+                    if zk.is_finite() && ((k > 0 && far(k - 1)) || (k + 1 < count && far(k + 1))) {
+                        self.near.push(k);
+                    }
+                }
+                let mut first = 0;
+                for k in 0..count {
+                    while first < self.near.len() && self.near[first] + r < k {
+                        first += 1;
+                    }
+                    let zi = zs(k);
                     // A pixel without a reading stays without: the shadow has no pattern for
                     // the matcher to spread.
                     if !zi.is_finite() {
                         continue;
                     }
                     let mut best: Option<(f32, u8)> = None;
-                    for j in k.saturating_sub(r)..=(k + r).min(count - 1) {
-                        let zj = z(&self.spread, line, j);
-                        let jump = |n: usize| {
-                            let zn = z(&self.spread, line, n);
-                            zn.is_finite() && zn > zj + t
-                        };
-                        let near_side = (j > 0 && jump(j - 1)) || (j + 1 < count && jump(j + 1));
-                        if near_side && zj + t < zi && best.is_none_or(|b| zj < b.0) {
-                            best = Some(self.spread[line * stride + j * step]);
+                    for &j in self.near[first..].iter().take_while(|&&j| j <= k + r) {
+                        let c = self.spread[at(line, j)];
+                        if c.0 + t < zi && best.is_none_or(|b| c.0 < b.0) {
+                            best = Some(c);
                         }
                     }
                     if let Some((zb, lb)) = best {
-                        let i = line * stride + k * step;
-                        depth[i] = zb;
-                        labels[i] = lb;
+                        depth[at(line, k)] = zb;
+                        labels[at(line, k)] = lb;
                     }
                 }
             }
