@@ -2,6 +2,7 @@
 
 use handpose::depth::Intrinsics;
 use handpose::track::Method;
+use std::path::PathBuf;
 
 /// Camera presets for `--camera`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -82,4 +83,15 @@ impl From<MethodArg> for Method {
             MethodArg::OracleCombined => Method::Combined,
         }
     }
+}
+
+/// `--forest FILE --method M`: what the commands that track real frames with a forest take.
+#[derive(clap::Args)]
+pub struct ForestMethod {
+    /// The forest (from `cargo xtask train` or `cargo xtask demo`).
+    #[arg(long)]
+    pub forest: PathBuf,
+    /// The estimator.
+    #[arg(long, value_enum, default_value = "refined")]
+    pub method: MethodArg,
 }

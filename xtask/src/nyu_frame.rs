@@ -2,7 +2,7 @@
 //! the forest's labels of the voxels the fit is given against the nearest-bone labelling of the
 //! frame's 14 annotated joints, per bone and between parts, and the tracker's mean joint error.
 
-use crate::cli::MethodArg;
+use crate::cli::ForestMethod;
 use anyhow::{Context, Result, bail};
 use handpose::forest::Forest;
 use handpose::synth::vis::{depth_to_rgb, hand_depth_range, labels_to_rgb};
@@ -17,12 +17,9 @@ use std::path::PathBuf;
 /// Arguments of `nyu-frame`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The forest (from `cargo xtask train` or `cargo xtask demo`).
-    #[arg(long)]
-    pub forest: PathBuf,
-    /// The estimator.
-    #[arg(long, value_enum, default_value = "refined")]
-    pub method: MethodArg,
+    /// The forest and the estimator.
+    #[command(flatten)]
+    pub run: ForestMethod,
     /// Frames the still frame is tracked for before it is measured.
     #[arg(long, default_value_t = 10)]
     pub frames: usize,
@@ -41,19 +38,19 @@ pub struct Args {
 
 /// Runs `nyu-frame`.
 pub fn run(args: Args) -> Result<()> {
-    let (method, oracle) = args.method.estimator();
+    let (method, oracle) = args.run.method.estimator();
     if oracle || args.frames == 0 {
         bail!(
             "--method {} --frames {}: the real frame has no label image, so refined, combined or \
              forest, for at least one frame",
-            args.method.name(),
+            args.run.method.name(),
             args.frames
         );
     }
     let frame = NyuFrame::load(&args.data)
         .with_context(|| format!("reading the NYU frame in {}", args.data.display()))?;
-    let forest =
-        Forest::load(&args.forest).with_context(|| format!("loading {}", args.forest.display()))?;
+    let forest = Forest::load(&args.run.forest)
+        .with_context(|| format!("loading {}", args.run.forest.display()))?;
     let r = run_nyu_frame(&TrackerSetup::new(forest), method, &frame, args.frames)?;
     if let Some(path) = &args.picture {
         picture(&frame, &r)
@@ -115,8 +112,8 @@ fn per_bone(c: &Confusion) -> serde_json::Map<String, serde_json::Value> {
 fn to_json(args: &Args, r: &NyuFrameReport) -> serde_json::Value {
     let parts = r.voxels.parts();
     serde_json::json!({
-        "forest": args.forest,
-        "method": args.method.name(),
+        "forest": args.run.forest,
+        "method": args.run.method.name(),
         "frames": args.frames,
         "voxels": r.voxels.pixels(),
         "voxel_accuracy": r.voxels.overall(),
@@ -142,9 +139,9 @@ fn print_report(args: &Args, r: &NyuFrameReport) {
     let c = &r.voxels;
     println!(
         "NYU frame 1 (halved to 320 x 240), {} after {} frames, forest {}",
-        args.method.name(),
+        args.run.method.name(),
         args.frames,
-        args.forest.display()
+        args.run.forest.display()
     );
     println!(
         "voxels right: {:.1} % of {} (goal >= {:.0} %), mean over bones {:.1} %",

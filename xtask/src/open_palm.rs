@@ -3,7 +3,7 @@
 //! per frame, the share of the fitted digits' visible surface inside the hand mask and each
 //! digit's summed flexion, then the two criteria over the sequence.
 
-use crate::cli::{Camera, MethodArg};
+use crate::cli::{Camera, ForestMethod};
 use anyhow::{Context, Result, bail};
 use handpose::depth::io::DepthUnit;
 use handpose::forest::Forest;
@@ -18,12 +18,9 @@ use std::path::PathBuf;
 /// Arguments of `open-palm`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The forest (from `cargo xtask train` or `cargo xtask demo`).
-    #[arg(long)]
-    pub forest: PathBuf,
-    /// The estimator.
-    #[arg(long, value_enum, default_value = "refined")]
-    pub method: MethodArg,
+    /// The forest and the estimator.
+    #[command(flatten)]
+    pub run: ForestMethod,
     /// The frames: numbered depth PNGs (30.png, 50.png, ...), tracked in numerical order.
     #[arg(long, default_value_os_t = handpose_experiment::testdata::default_data_dir().join(SR305_OPEN_PALM))]
     pub dir: PathBuf,
@@ -43,11 +40,11 @@ pub struct Args {
 
 /// Runs `open-palm`.
 pub fn run(args: Args) -> Result<()> {
-    let (method, oracle) = args.method.estimator();
+    let (method, oracle) = args.run.method.estimator();
     if oracle {
         bail!(
             "--method {}: these frames have no label images; use refined or combined",
-            args.method.name()
+            args.run.method.name()
         );
     }
     let unit = match (args.depth_unit, args.camera) {
@@ -57,8 +54,8 @@ pub fn run(args: Args) -> Result<()> {
     };
     let frames = numbered_frames(&args.dir, &args.camera.intrinsics(), unit)
         .with_context(|| format!("reading the frames of {}", args.dir.display()))?;
-    let forest =
-        Forest::load(&args.forest).with_context(|| format!("loading {}", args.forest.display()))?;
+    let forest = Forest::load(&args.run.forest)
+        .with_context(|| format!("loading {}", args.run.forest.display()))?;
     let report = run_open_palm(&TrackerSetup::new(forest), method, &frames, args.spacing_mm)?;
     if args.json {
         println!("{}", to_json(&args, &report));
@@ -96,7 +93,7 @@ fn to_json(args: &Args, r: &OpenPalmReport) -> serde_json::Value {
         .collect();
     serde_json::json!({
         "dir": args.dir,
-        "method": args.method.name(),
+        "method": args.run.method.name(),
         "spacing_mm": args.spacing_mm,
         "frames": frames,
         "inside_fraction": r.inside_fraction(),
@@ -116,7 +113,7 @@ fn print_table(args: &Args, r: &OpenPalmReport) {
          flexion per digit (degrees)",
         args.dir.display(),
         r.frames.len(),
-        args.method.name()
+        args.run.method.name()
     );
     println!(
         "{:>6} {:>11} {:>8}  {:>6} {:>6} {:>6} {:>6} {:>6}",

@@ -216,6 +216,16 @@ impl SensorParams {
                 Err(Error::param(name, format!("{v} must be finite and >= 0")))
             }
         };
+        let within = |name: &'static str, v: u32, range: std::ops::RangeInclusive<u32>| {
+            if range.contains(&v) {
+                Ok(())
+            } else {
+                Err(Error::param(
+                    name,
+                    format!("{v} must be {}..={}", range.start(), range.end()),
+                ))
+            }
+        };
         finite_nonneg("min_range_mm", self.min_range_mm)?;
         finite_nonneg("max_range_mm", self.max_range_mm)?;
         if self.max_range_mm <= self.min_range_mm {
@@ -242,12 +252,7 @@ impl SensorParams {
                     format!("{} must be in [0, 1]", e.probability),
                 ));
             }
-            if e.width_px == 0 || e.width_px > 8 {
-                return Err(Error::param(
-                    "edge_dropout.width_px",
-                    format!("{} must be 1..=8", e.width_px),
-                ));
-            }
+            within("edge_dropout.width_px", e.width_px, 1..=8)?;
         }
         if let Some(h) = &self.holes {
             finite_nonneg("holes.mean_count", h.mean_count)?;
@@ -278,12 +283,7 @@ impl SensorParams {
         }
         if let Some(f) = &self.fattening {
             finite_nonneg("fattening.threshold_mm", f.threshold_mm)?;
-            if f.radius_px > 8 {
-                return Err(Error::param(
-                    "fattening.radius_px",
-                    format!("{} must be 0..=8", f.radius_px),
-                ));
-            }
+            within("fattening.radius_px", f.radius_px, 0..=8)?;
         }
         Ok(ValidSensorParams(self))
     }
