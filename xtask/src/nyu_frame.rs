@@ -30,6 +30,11 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also track the frame's synthetic twin (the fitted hand at the fitted pose, rendered
+    /// through the Kinect v1 model) and score the forest on it the same way: a forest that
+    /// labels the twin well and the real frame badly fails on appearance, not on the pose.
+    #[arg(long)]
+    pub twin: bool,
     /// Also draw the hand here (PNG, enlarged 3x): depth | the forest's labels of the fit's
     /// voxels | the nearest-bone labelling they are scored against.
     #[arg(long)]
@@ -51,7 +56,33 @@ pub fn run(args: Args) -> Result<()> {
         .with_context(|| format!("reading the NYU frame in {}", args.data.display()))?;
     let forest = Forest::load(&args.run.forest)
         .with_context(|| format!("loading {}", args.run.forest.display()))?;
-    let r = run_nyu_frame(&TrackerSetup::new(forest), method, &frame, args.frames)?;
+    let forest = std::sync::Arc::new(forest);
+    let r = run_nyu_frame(
+        &TrackerSetup::new(forest.clone()),
+        method,
+        &frame,
+        args.frames,
+    )?;
+    if args.twin {
+        let Some((model, poses)) = &r.fitted_hand else {
+            bail!("no hand was found in the real frame, so it has no twin");
+        };
+        let twin = frame.synthetic_twin(model, poses, 1)?;
+        let t = run_nyu_frame(
+            &TrackerSetup::new(forest.clone()),
+            method,
+            &twin,
+            args.frames,
+        )?;
+        println!(
+            "synthetic twin: {:.1} % of {} voxels right, mean over bones {:.1} %, mean joint \
+             error {:.1} mm (against the twin's own joints)",
+            100.0 * t.voxels.overall(),
+            t.voxels.pixels(),
+            100.0 * t.voxels.mean_recall(0..17).unwrap_or(0.0),
+            t.mean_joint_error_mm().unwrap_or(f32::NAN)
+        );
+    }
     if let Some(path) = &args.picture {
         picture(&frame, &r)
             .save(path)

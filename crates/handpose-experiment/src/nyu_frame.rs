@@ -15,9 +15,13 @@ use handpose_depth::io::read_nyu_png;
 use handpose_depth::labels::read_joint_file;
 use handpose_depth::{Dataset, DepthFrame, Intrinsics, LabelImage, YAxis};
 use handpose_model::Bone;
+use handpose_synth::HandRenderer;
 use handpose_synth::nearest::{NearestParams, Skeleton, label_by_nearest_bone, label_nyu_frame};
+use handpose_synth::sensor::{Sensor, SensorParams};
 use handpose_track::{Method, Status};
 use nalgebra::Point3;
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
 use std::path::Path;
 
 /// The frame, in the data folder.
@@ -86,6 +90,40 @@ fn decimate(l: &LabelImage, f: u32) -> LabelImage {
     out
 }
 
+impl NyuFrame {
+    /// The frame's synthetic twin: `model` at `bone_poses` (camera frame, y down) rendered
+    /// through NYU's camera at 640 × 480 with the Kinect v1 model
+    /// ([`SensorParams::kinect_v1`], no background), halved, with its rendered labels and
+    /// `model`'s NYU joints. It has the real frame's pose and hand; what differs is only how
+    /// a rendered hand looks, so a forest that labels the twin much better than the real frame
+    /// fails on appearance, not on the pose.
+    pub fn synthetic_twin(
+        &self,
+        model: &handpose_model::HandModel,
+        bone_poses: &[nalgebra::Isometry3<f32>; 17],
+        seed: u64,
+    ) -> Result<NyuFrame> {
+        let k = self.depth.intrinsics.scaled(2.0);
+        let (w, h) = (self.depth.width() * 2, self.depth.height() * 2);
+        let mut r = HandRenderer::new(model, k, w, h)?.with_arm(model, 200.0)?;
+        let sensor = SensorParams::kinect_v1();
+        r.render_bone_poses(bone_poses, None, sensor.max_range_mm * 1.1);
+        let mut s = Sensor::new(sensor.check()?);
+        let (d, l, width) = r.renderer_mut().buffers_mut();
+        s.apply(d, l, width, k.fx, &mut Pcg64Mcg::seed_from_u64(seed));
+        let mut depth = DepthFrame::empty(self.depth.width(), self.depth.height(), k);
+        let mut labels =
+            LabelImage::filled(self.depth.width(), self.depth.height(), LabelImage::NONE);
+        r.renderer().write_decimated_to(&mut depth, &mut labels, 2);
+        depth.intrinsics = self.depth.intrinsics;
+        Ok(NyuFrame {
+            depth,
+            labels,
+            joints: model.benchmark_joints(bone_poses, Dataset::Nyu),
+        })
+    }
+}
+
 /// What one run on the frame measured.
 #[derive(Clone, Debug)]
 pub struct NyuFrameReport {
@@ -104,6 +142,8 @@ pub struct NyuFrameReport {
     /// The forest's label of each voxel at the pixel it projects to (for pictures; the frame's
     /// size, [`LabelImage::NONE`] elsewhere).
     pub voxel_labels: LabelImage,
+    /// The fitted hand and its bone poses (camera frame), if a hand was found.
+    pub fitted_hand: Option<(handpose_model::HandModel, [nalgebra::Isometry3<f32>; 17])>,
 }
 
 impl NyuFrameReport {
@@ -190,5 +230,7 @@ pub fn run_nyu_frame(
         fitted,
         joint_errors_mm,
         voxel_labels,
+        fitted_hand: (hand.status != Status::NoHand)
+            .then(|| (tracker.model().clone(), hand.bone_poses)),
     })
 }

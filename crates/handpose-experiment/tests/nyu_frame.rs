@@ -67,6 +67,9 @@ fn the_real_nyu_frame_is_labelled_and_fitted_no_worse_than_measured() {
             r.voxels.pixels(),
             100.0 * min_accuracy
         );
+        if method == Method::Refined {
+            twin_lines_up(&setup, &frame, &r);
+        }
         if accuracy < min_accuracy {
             failures.push(format!("{}: accuracy {accuracy:.3}", method.name()));
         }
@@ -75,4 +78,35 @@ fn the_real_nyu_frame_is_labelled_and_fitted_no_worse_than_measured() {
         }
     }
     assert!(failures.is_empty(), "{failures:?}");
+}
+
+/// The synthetic twin of the refined fit: the real frame's size and camera, the fitted hand
+/// rendered where it was fitted (its joints within 30 mm of the real ones, as the fit's are),
+/// labelled wherever it has depth, and tracked as closely as a rendered frame is: measured
+/// 2026-12-24 with the `ci` forest, 22.0 % of its voxels right and 5.6 mm mean joint error
+/// against its own joints (bound 9 mm).
+fn twin_lines_up(
+    setup: &TrackerSetup,
+    frame: &NyuFrame,
+    r: &handpose_experiment::nyu_frame::NyuFrameReport,
+) {
+    let (model, poses) = r.fitted_hand.as_ref().expect("the fit found the hand");
+    let twin = frame.synthetic_twin(model, poses, 1).unwrap();
+    assert_eq!((twin.depth.width(), twin.depth.height()), (320, 240));
+    assert_eq!(twin.depth.intrinsics, frame.depth.intrinsics);
+    let hand = twin.labels.labels().iter().filter(|&&l| l < 17).count();
+    assert!(hand > 500, "{hand} labelled twin pixels");
+    for (&z, &l) in twin.depth.depth().iter().zip(twin.labels.labels()) {
+        assert_eq!(z == 0, l == handpose_synth::NO_DEPTH);
+    }
+    for (a, b) in twin.joints.iter().zip(&frame.joints) {
+        assert!((a - b).norm() < 60.0, "{a:?} against {b:?}");
+    }
+    let t = run_nyu_frame(setup, Method::Refined, &twin, 10).unwrap();
+    let e = t.mean_joint_error_mm().unwrap();
+    eprintln!(
+        "synthetic twin: {:.1} % of voxels right, mean joint error {e:.1} mm",
+        100.0 * t.voxels.overall()
+    );
+    assert!(e < 9.0, "the twin is tracked to {e:.1} mm");
 }
