@@ -36,7 +36,8 @@ pub struct Args {
     #[arg(long)]
     pub twin: bool,
     /// Also draw the hand here (PNG, enlarged 3x): depth | the forest's labels of the fit's
-    /// voxels | the nearest-bone labelling they are scored against.
+    /// voxels | the nearest-bone labelling they are scored against; with `--twin`, the twin's
+    /// beside it (`NAME.twin.png`, its rendered labels on the right).
     #[arg(long)]
     pub picture: Option<PathBuf>,
 }
@@ -82,6 +83,12 @@ pub fn run(args: Args) -> Result<()> {
             100.0 * t.voxels.mean_recall(0..17).unwrap_or(0.0),
             t.mean_joint_error_mm().unwrap_or(f32::NAN)
         );
+        if let Some(path) = &args.picture {
+            let twin_path = path.with_extension("twin.png");
+            picture(&twin, &t)
+                .save(&twin_path)
+                .with_context(|| format!("writing {}", twin_path.display()))?;
+        }
     }
     if let Some(path) = &args.picture {
         picture(&frame, &r)

@@ -66,8 +66,10 @@ pub struct ProjectorShadow {
 
 /// The nearer surface spreading over the farther one at depth edges, as a stereo matcher's
 /// correlation window does (a Kinect v1 matches 9 × 9 blocks at 640 × 480): a pixel within
-/// `radius_px` (a square window) of a surface more than `threshold_mm` nearer than it reads
-/// that surface's depth, and shows it (its label). On the real NYU frame the fingers measure
+/// `radius_px` (a square window) of a surface more than `threshold_mm` nearer than it, or
+/// without a reading of its own because nothing is behind it (no pattern there but the near
+/// surface's), reads that surface's depth, and shows it (its label). The projector's shadow
+/// stays dark. On the real NYU frame the fingers measure
 /// 20–24 mm across between tip and PIP (rows through the annotated joints), where the mean
 /// hand's are 14–17 mm: about 2 pixels too many on each side at 640 × 480.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -426,8 +428,9 @@ impl Sensor {
 
     /// A square window's nearer surface, as two passes (rows, then columns): a pixel takes the
     /// depth and label of the nearest pixel within the radius that is the near side of a jump
-    /// of more than the threshold along the line (so a steep but unbroken surface keeps its
-    /// depths) and is more than the threshold nearer than it.
+    /// of more than the threshold along the line, or of an edge against no reading (so a steep
+    /// but unbroken surface keeps its depths), and is more than the threshold nearer than it
+    /// (any reading is nearer than none).
     fn fatten(&mut self, depth: &mut [f32], labels: &mut [u8], w: usize, f: EdgeFattening) {
         let h = depth.len() / w.max(1);
         let (r, t) = (f.radius_px as usize, f.threshold_mm);
@@ -442,7 +445,10 @@ impl Sensor {
                 self.near.clear();
                 let zs = |k: usize| self.spread[at(line, k)].0;
                 for k in 0..count {
-                    let (zk, far) = (zs(k), |n: usize| zs(n).is_finite() && zs(n) > zs(k) + t);
+                    // A neighbour without a reading (nothing there, or the projector's
+                    // shadow) is farther too: it has no pattern of its own, so a window there
+                    // matches the near surface's.
+                    let (zk, far) = (zs(k), |n: usize| zs(n) > zs(k) + t);
                     if zk.is_finite() && ((k > 0 && far(k - 1)) || (k + 1 < count && far(k + 1))) {
                         self.near.push(k);
                     }
@@ -453,9 +459,9 @@ impl Sensor {
                         first += 1;
                     }
                     let zi = zs(k);
-                    // A pixel without a reading stays without: the shadow has no pattern for
-                    // the matcher to spread.
-                    if !zi.is_finite() {
+                    // The projector's shadow stays dark: on the real NYU frame the shadows
+                    // are as wide as the geometry makes them, less about a pixel.
+                    if self.shadowed.get(at(line, k)).copied().unwrap_or(false) {
                         continue;
                     }
                     let mut best: Option<(f32, u8)> = None;
@@ -782,6 +788,15 @@ mod tests {
             assert_eq!(l[i], 1);
         }
         assert!(d.iter().all(|&z| z == 400.0 || z == 800.0));
+        // With nothing behind it (no reading) it grows the same: there is no pattern there
+        // but its own.
+        let (mut d, mut l) = scene();
+        d.iter_mut()
+            .filter(|z| **z == 800.0)
+            .for_each(|z| *z = f32::INFINITY);
+        s.apply(&mut d, &mut l, 40, 240.0, &mut Pcg64Mcg::seed_from_u64(1));
+        assert_eq!(d.iter().filter(|z| z.is_finite()).count(), 14 * 14);
+        assert!(d.iter().all(|&z| z == 400.0 || z.is_infinite()));
         // A steep but unbroken slope (10 mm a pixel, under the threshold) is left alone.
         let mut d: Vec<f32> = (0..40 * 30)
             .map(|i| 400.0 + 10.0 * (i % 40) as f32)
