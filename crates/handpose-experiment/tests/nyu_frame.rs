@@ -83,8 +83,9 @@ fn the_real_nyu_frame_is_labelled_and_fitted_no_worse_than_measured() {
 /// The synthetic twin of the refined fit: the real frame's size and camera, the fitted hand
 /// rendered where it was fitted (its joints within 30 mm of the real ones, as the fit's are),
 /// labelled wherever it has depth, and tracked as closely as a rendered frame is: measured
-/// 2026-12-24 with the `ci` forest, 22.0 % of its voxels right and 5.6 mm mean joint error
-/// against its own joints (bound 9 mm).
+/// 2026-12-24 with the `ci` forest, 17.3 % of its voxels right and 1.7 mm mean joint error
+/// against its own joints (5.6 mm before the Kinect model's fattening spread over pixels with
+/// nothing behind them; bound 9 mm, which holds both).
 fn twin_lines_up(
     setup: &TrackerSetup,
     frame: &NyuFrame,
