@@ -57,24 +57,14 @@ pub fn run(args: Args) -> Result<()> {
         .with_context(|| format!("reading the NYU frame in {}", args.data.display()))?;
     let forest = Forest::load(&args.run.forest)
         .with_context(|| format!("loading {}", args.run.forest.display()))?;
-    let forest = std::sync::Arc::new(forest);
-    let r = run_nyu_frame(
-        &TrackerSetup::new(forest.clone()),
-        method,
-        &frame,
-        args.frames,
-    )?;
+    let setup = TrackerSetup::new(forest);
+    let r = run_nyu_frame(&setup, method, &frame, args.frames)?;
     if args.twin {
         let Some((model, poses)) = &r.fitted_hand else {
             bail!("no hand was found in the real frame, so it has no twin");
         };
         let twin = frame.synthetic_twin(model, poses, 1)?;
-        let t = run_nyu_frame(
-            &TrackerSetup::new(forest.clone()),
-            method,
-            &twin,
-            args.frames,
-        )?;
+        let t = run_nyu_frame(&setup, method, &twin, args.frames)?;
         println!(
             "synthetic twin: {:.1} % of {} voxels right, mean over bones {:.1} %, mean joint \
              error {:.1} mm (against the twin's own joints)",
