@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 
 mod bench;
 mod cli;
+mod context;
 mod demo;
 mod eval;
 mod faults;
@@ -39,6 +40,8 @@ struct Cli {
 enum Command {
     /// Per-stage and whole-pipeline throughput on a fixed synthetic sequence.
     Bench(bench::Args),
+    /// Train the auto-context stage that relabels a forest's voxels from the labels around them.
+    Context(context::Args),
     /// The whole method in a few minutes: data, forest, tracking, report.
     Demo(demo::Args),
     /// Label annotated real depth by the nearest bone (the paper's labelling), for training.
@@ -81,6 +84,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(a) => bench::run(a),
+        Command::Context(a) => context::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Forests(a) => forests::run(a),
         Command::ForestJoin(a) => forest_join::run(a),

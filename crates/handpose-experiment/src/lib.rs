@@ -8,6 +8,7 @@
 //! - [`fit_figures`]: the fit alone: errors on seen and hidden bones, time quantiles.
 //! - [`perturb`]: frames to converge from a perturbed start.
 //! - [`faults`]: the tracker on sequences with a fault, against their fault-free twins.
+//! - [`context_stage`]: the auto-context stage's training data: the forest's own output.
 //! - [`confusion`]: per-pixel accuracy of forest labels, per bone and between parts.
 //! - [`published`]: the published ICVL results and where ICVL's test sequences sit in them.
 //! - [`open_palm`]: whether a hand held open is fitted open (issue 12's real SR305 check).
@@ -15,6 +16,7 @@
 //! - [`overlay`]: pictures of a tracked frame (depth | labels | fitted model).
 
 pub mod confusion;
+pub mod context_stage;
 mod error;
 pub mod faults;
 pub mod fit_figures;

@@ -10,7 +10,7 @@ use crate::perturb::{Convergence, PerturbSpec, perturb_sequence};
 use crate::{Confusion, Error, MaskRecall, Result};
 use handpose_depth::{Dataset, DepthFrame, Intrinsics, JointFrame, LabelImage, LabelledFrame};
 use handpose_eval::{FrameRange, JointFormat, JointSequence, Scored, score_sequences};
-use handpose_forest::Forest;
+use handpose_forest::{ContextForest, Forest};
 use handpose_model::{Bone, HandModel};
 use handpose_synth::dataset::SynthFrame;
 use handpose_track::{Method, Status, TrackedHand, Tracker, TrackerParams};
@@ -67,6 +67,8 @@ pub struct TrackerSetup {
     pub oracle: bool,
     /// Also measure frames to converge from perturbed starts ([`crate::perturb`]).
     pub perturb: Option<PerturbSpec>,
+    /// An auto-context stage that relabels the forest's voxels (`None`: the forest's labels).
+    pub context: Option<Arc<ContextForest>>,
 }
 
 impl TrackerSetup {
@@ -78,17 +80,16 @@ impl TrackerSetup {
             params: TrackerParams::default(),
             oracle: false,
             perturb: None,
+            context: None,
         }
     }
 
     /// A fresh tracker running `method`.
     pub fn tracker(&self, method: Method) -> Result<Tracker> {
         let params = self.params.clone().with_method(method).check()?;
-        Ok(Tracker::new(
-            self.forest.clone(),
-            self.model.clone(),
-            params,
-        )?)
+        let mut tracker = Tracker::new(self.forest.clone(), self.model.clone(), params)?;
+        tracker.set_context(self.context.clone());
+        Ok(tracker)
     }
 }
 

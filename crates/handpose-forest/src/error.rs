@@ -123,6 +123,31 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A frame given to the auto-context stage's samples whose lengths disagree.
+    #[error(
+        "auto-context frame {frame}: {points} points, {values} distribution values and {labels} labels (expected {classes} values and one label a point)"
+    )]
+    ContextFrame {
+        /// The frame's position among those added.
+        frame: usize,
+        /// Points given.
+        points: usize,
+        /// Distribution values given.
+        values: usize,
+        /// Labels given.
+        labels: usize,
+        /// Classes of a distribution.
+        classes: usize,
+    },
+    /// The auto-context stage was asked to train on no sample.
+    #[error("no auto-context sample in {frames} frames: no voxel had a true bone")]
+    NoContextSamples {
+        /// Frames added.
+        frames: usize,
+    },
+    /// Invalid auto-context parameters.
+    #[error("invalid auto-context parameters")]
+    ContextParams(#[from] crate::context::ContextParamsError),
     /// Encoding the forest failed.
     #[error("encoding the forest: {0}")]
     Encode(String),

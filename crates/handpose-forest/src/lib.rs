@@ -12,6 +12,8 @@
 //!   to a callback ([`TrainProgress`]); the library draws nothing.
 //! - Inference: [`Forest::predict_pixels`] (Eq. 2, the averaged distributions),
 //!   [`Forest::label_frame`] (Eq. 3, argmax).
+//! - A second, auto-context stage over the voxels ([`ContextForest`]): trees whose features
+//!   read the first forest's distributions at 3-D offsets, trained on its output.
 //! - Model files ([`Forest::save`], [`Forest::load`]): a versioned header and flat trees.
 //!
 //! ```
@@ -21,6 +23,7 @@
 //! ```
 
 mod checkpoint;
+mod context;
 mod data;
 mod error;
 mod feature;
@@ -31,6 +34,10 @@ mod train;
 mod tree;
 mod walk;
 
+pub use context::{
+    CONTEXT_MAGIC, ContextCells, ContextForest, ContextNode, ContextParams, ContextParamsError,
+    ContextSamples, ContextScratch, ContextTree, ValidContextParams,
+};
 pub use data::{TrainingImage, TrainingSet};
 pub use error::{Error, ParamsError, Result};
 pub use feature::{BACKGROUND_MM, Offsets};

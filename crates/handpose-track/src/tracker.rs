@@ -13,7 +13,7 @@ use handpose_fit::refine::size_search::SizeSearch;
 use handpose_fit::{
     BODIES, Binding, FitResidual, Fitter, HandSpec, HandWorld, ValidFitParams, WorldParams,
 };
-use handpose_forest::Forest;
+use handpose_forest::{ContextForest, ContextScratch, Forest};
 use handpose_model::{Bone, HandModel};
 use handpose_voxel::{ExtractorParams, HandExtractor, Hint, NeighbourVote, Rejection};
 use nalgebra::{Isometry3, Point3};
@@ -49,6 +49,9 @@ pub struct Tracker {
     dist: Vec<f32>,
     /// Smooths the forest's distributions over neighbouring voxels.
     vote: NeighbourVote,
+    /// The auto-context stage that relabels the voxels from the forest's labels around them.
+    context: Option<Arc<ContextForest>>,
+    context_scratch: ContextScratch,
     points: Vec<Point3<f32>>,
     labels: Vec<u8>,
     weights: Vec<f32>,
@@ -125,6 +128,8 @@ impl Tracker {
             extractor,
             dist: Vec::new(),
             vote: NeighbourVote::new(),
+            context: None,
+            context_scratch: ContextScratch::default(),
             points: Vec::new(),
             labels: Vec::new(),
             weights: Vec::new(),
@@ -215,6 +220,19 @@ impl Tracker {
     /// The forest, if the tracker has one.
     pub fn forest(&self) -> Option<&Forest> {
         self.forest.as_deref()
+    }
+
+    /// Gives the tracker an auto-context stage (or takes it away): from the next frame, the
+    /// forest's distributions of the voxels are replaced by the stage's, before any vote.
+    pub fn set_context(&mut self, stage: Option<Arc<ContextForest>>) {
+        self.context = stage;
+    }
+
+    /// The last frame's per-voxel class distributions as the fit was given them (after the
+    /// auto-context stage and the vote, if any), the forest's number of classes a voxel;
+    /// empty or stale after frames labelled by [`Tracker::track_labelled`].
+    pub fn last_distributions(&self) -> &[f32] {
+        &self.dist
     }
 
     /// Labels of the last frame's voxels (bone, or 255 for none), in voxel order.
@@ -310,6 +328,8 @@ impl Tracker {
             extractor,
             dist,
             vote,
+            context,
+            context_scratch,
             points,
             labels,
             weights,
@@ -342,6 +362,9 @@ impl Tracker {
                 let c = forest.num_classes();
                 dist.resize(hand.pixels.len() * c, 0.0);
                 forest.predict_pixels(hand.masked_depth, hand.pixels, dist);
+                if let Some(stage) = context {
+                    stage.refine(hand.points, dist, context_scratch);
+                }
                 vote.smooth(hand.points, dist, c, vote_mm);
                 for d in dist.chunks_exact(c) {
                     // The runner-up bone, when the forest is nearly as sure of it: the refined

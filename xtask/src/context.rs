@@ -1,0 +1,105 @@
+//! `cargo xtask context`: trains the auto-context stage for a forest on frames it was not
+//! trained on (the default forest's kind of data, another seed).
+
+use anyhow::{Context, Result};
+use handpose::cache::Recipe;
+use handpose::forest::{ContextParams, Forest};
+use handpose_experiment::TrackerSetup;
+use handpose_experiment::context_stage::train_synthetic_context;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `context`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The first-stage forest whose output the stage learns to relabel.
+    #[arg(long)]
+    pub forest: PathBuf,
+    /// Where to write the stage.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Seed of the rendered training frames: use one the forest was not trained on (the
+    /// default forest's is 1), or the stage learns the forest's confidence on frames it knows.
+    #[arg(long, default_value_t = 2)]
+    pub data_seed: u64,
+    /// Rendered sequences (each a new hand, scene and motion), as the default forest's.
+    #[arg(long, default_value_t = 200)]
+    pub seqs: usize,
+    /// Frames per sequence.
+    #[arg(long, default_value_t = 30)]
+    pub frames: usize,
+    /// Trees of the stage.
+    #[arg(long, default_value_t = ContextParams::default().trees)]
+    pub trees: usize,
+    /// The stage's deepest split.
+    #[arg(long, default_value_t = ContextParams::default().max_depth)]
+    pub max_depth: usize,
+    /// Probe offsets drawn for the stage.
+    #[arg(long, default_value_t = ContextParams::default().offsets)]
+    pub offsets: usize,
+    /// Radius (mm) of the ball the offsets are drawn in.
+    #[arg(long, default_value_t = ContextParams::default().radius_mm)]
+    pub radius: f32,
+    /// Cells (mm) the forest's labels are pooled into.
+    #[arg(long, default_value_t = ContextParams::default().cell_mm)]
+    pub cell: f32,
+    /// (offset, channel) pairs tried at each split.
+    #[arg(long, default_value_t = ContextParams::default().candidates)]
+    pub candidates: usize,
+    /// Voxels drawn from each frame.
+    #[arg(long, default_value_t = ContextParams::default().samples_per_frame)]
+    pub samples_per_frame: usize,
+    /// Count every voxel alike instead of balancing the bones.
+    #[arg(long)]
+    pub no_balance: bool,
+    /// Offsets fixed in the camera's frame instead of turned with the hand's in-plane axis.
+    #[arg(long)]
+    pub no_orient: bool,
+    /// The stage's own seed (offsets, samples, candidates).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// Runs `context`.
+pub fn run(a: Args) -> Result<()> {
+    let forest =
+        Forest::load(&a.forest).with_context(|| format!("loading {}", a.forest.display()))?;
+    let params = ContextParams {
+        trees: a.trees,
+        max_depth: a.max_depth,
+        offsets: a.offsets,
+        radius_mm: a.radius,
+        cell_mm: a.cell,
+        candidates: a.candidates,
+        samples_per_frame: a.samples_per_frame,
+        min_samples_leaf: ContextParams::default().min_samples_leaf,
+        balance: !a.no_balance,
+        orient: !a.no_orient,
+        seed: a.seed,
+    }
+    .check()?;
+    let mut synth = Recipe::default_forest().synth;
+    synth.seed = a.data_seed;
+    synth.sequences = a.seqs;
+    synth.frames = a.frames;
+    let synth = synth.check()?;
+    let setup = TrackerSetup::new(forest);
+    let start = Instant::now();
+    let stage = train_synthetic_context(&setup, &synth, &params, &mut |done, n| {
+        eprint!("\rsequences {done}/{n}");
+    })?;
+    eprintln!();
+    stage
+        .save(&a.out)
+        .with_context(|| format!("writing {}", a.out.display()))?;
+    println!(
+        "trained the auto-context stage on {} voxels of {} frames: {} trees, {} nodes, {:.1} s; wrote {}",
+        stage.samples,
+        stage.frames,
+        stage.trees.len(),
+        stage.num_nodes(),
+        start.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    Ok(())
+}
