@@ -18,6 +18,10 @@ pub struct Args {
     /// The forest to run; without it a `ci` forest is trained first (about half a minute).
     #[arg(long)]
     pub forest: Option<PathBuf>,
+    /// An auto-context stage (`cargo xtask context`) run after the forest (repeated: in
+    /// turn); its time counts in the forest's stage.
+    #[arg(long)]
+    pub context: Vec<PathBuf>,
     /// Frames of the fixed synthetic sequence.
     #[arg(long, default_value_t = 300)]
     pub frames: usize,
@@ -82,6 +86,7 @@ pub fn run(args: Args) -> Result<()> {
         }
     };
     let forest = Arc::new(forest);
+    let context = crate::context::load_stages(&args.context)?;
     let frames = synthetic_sequence(&spec.test_config()?, 0)?;
     let (method, oracle) = args.method.estimator();
     if oracle {
@@ -94,6 +99,7 @@ pub fn run(args: Args) -> Result<()> {
     let single = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     let one = single.install(|| -> Result<Pass> {
         let mut tracker = Tracker::new(forest.clone(), model.clone(), params.clone())?;
+        tracker.set_context(context.clone());
         one_pass(&mut tracker, &frames)?;
         one_pass(&mut tracker, &frames)
     })?;
@@ -106,6 +112,7 @@ pub fn run(args: Args) -> Result<()> {
         .par_chunks(chunk.max(1))
         .map(|c| -> Result<()> {
             let mut tracker = Tracker::new(forest.clone(), model.clone(), params.clone())?;
+            tracker.set_context(context.clone());
             one_pass(&mut tracker, c).map(|_| ())
         })
         .collect::<Result<Vec<()>>>()?;

@@ -3,10 +3,11 @@
 
 use anyhow::{Context, Result};
 use handpose::cache::Recipe;
-use handpose::forest::{ContextParams, Forest};
+use handpose::forest::{ContextForest, ContextParams, Forest};
 use handpose_experiment::TrackerSetup;
 use handpose_experiment::context_stage::train_synthetic_context;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Arguments of `context`.
@@ -18,6 +19,10 @@ pub struct Args {
     /// Where to write the stage.
     #[arg(long)]
     pub out: PathBuf,
+    /// Stages that run before this one (repeat in order): the new stage learns to relabel
+    /// their output, as the next iteration of auto-context.
+    #[arg(long)]
+    pub after: Vec<PathBuf>,
     /// Seed of the rendered training frames: use one the forest was not trained on (the
     /// default forest's is 1), or the stage learns the forest's confidence on frames it knows.
     #[arg(long, default_value_t = 2)]
@@ -60,6 +65,18 @@ pub struct Args {
     pub seed: u64,
 }
 
+/// Loads auto-context stages, in order.
+pub fn load_stages(paths: &[PathBuf]) -> Result<Vec<Arc<ContextForest>>> {
+    paths
+        .iter()
+        .map(|p| {
+            Ok(Arc::new(
+                ContextForest::load(p).with_context(|| format!("loading {}", p.display()))?,
+            ))
+        })
+        .collect()
+}
+
 /// Runs `context`.
 pub fn run(a: Args) -> Result<()> {
     let forest =
@@ -83,7 +100,8 @@ pub fn run(a: Args) -> Result<()> {
     synth.sequences = a.seqs;
     synth.frames = a.frames;
     let synth = synth.check()?;
-    let setup = TrackerSetup::new(forest);
+    let mut setup = TrackerSetup::new(forest);
+    setup.context = load_stages(&a.after)?;
     let start = Instant::now();
     let stage = train_synthetic_context(&setup, &synth, &params, &mut |done, n| {
         eprint!("\rsequences {done}/{n}");

@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use handpose::depth::labels::{JointFrame, write_joint_file};
 use handpose::depth::{Dataset, IcvlSequence, Intrinsics, LabelledSource};
 use handpose::eval::{FrameRange, JointFormat, JointSequence, Scored, plot};
-use handpose::forest::{ContextForest, Forest};
+use handpose::forest::Forest;
 use handpose::model::{Bone, HandDimensions};
 use handpose::synth::dataset::Manifest;
 use handpose::track::Method;
@@ -17,7 +17,6 @@ use handpose_experiment::{MethodRun, PerturbSpec, TrackerSetup, run_method};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 /// Arguments of `eval`.
 #[derive(clap::Args)]
@@ -81,9 +80,9 @@ pub struct Args {
     #[arg(long, default_value_t = 0.0)]
     pub label_vote: f32,
     /// An auto-context stage (`cargo xtask context`) that relabels the forest's voxels from
-    /// the labels around them, before any vote.
+    /// the labels around them, before any vote; repeated, the stages run in turn.
     #[arg(long)]
-    pub context: Option<PathBuf>,
+    pub context: Vec<PathBuf>,
 }
 
 /// One method's run (its score and what the tracker did) and where its predictions went.
@@ -121,11 +120,7 @@ pub fn run(args: Args) -> Result<()> {
     );
     setup.perturb = args.perturb.then(PerturbSpec::default);
     setup.params.label_vote_mm = args.label_vote;
-    if let Some(c) = &args.context {
-        setup.context = Some(Arc::new(
-            ContextForest::load(c).with_context(|| format!("loading {}", c.display()))?,
-        ));
-    }
+    setup.context = crate::context::load_stages(&args.context)?;
     let fixed_scale = args
         .hand_scale
         .or(args.hand_length.map(|l| l / HandDimensions::MEAN.length));

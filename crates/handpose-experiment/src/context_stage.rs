@@ -1,6 +1,7 @@
-//! Training data for the auto-context stage ([`handpose_forest::ContextForest`]): the first
-//! forest's distributions of the voxels of rendered frames it was not trained on, with the
-//! voxels' true bones from the frames' label images.
+//! Training data for an auto-context stage ([`handpose_forest::ContextForest`]): the
+//! distributions that the forest and the stages before this one give the voxels of rendered
+//! frames none of them was trained on, with the voxels' true bones from the frames' label
+//! images.
 
 use crate::Result;
 use crate::run::{TestFrame, TrackerSetup, track_frame};
@@ -27,20 +28,16 @@ pub fn point_truth(points: &[Point3<f32>], truth: &LabelImage, k: &Intrinsics) -
         .collect()
 }
 
-/// Tracks `frames` (one sequence) with `setup`'s forest alone (no auto-context stage, no
-/// vote: the stage is trained on the forest's own output) and keeps each labelled frame's
-/// voxels.
+/// Tracks `frames` (one sequence) with `setup`'s forest and its auto-context stages (the ones
+/// before the stage to train), without the vote (the stage sees what it will be given), and
+/// keeps each labelled frame's voxels.
 fn sequence_samples<F: TestFrame>(
     setup: &TrackerSetup,
     frames: impl IntoIterator<Item = F>,
 ) -> Result<Vec<FrameSamples>> {
-    let plain = TrackerSetup {
-        context: None,
-        ..setup.clone()
-    };
-    let mut params = plain.clone();
-    params.params.label_vote_mm = 0.0;
-    let mut tracker = params.tracker(Method::ForestOnly)?;
+    let mut setup = setup.clone();
+    setup.params.label_vote_mm = 0.0;
+    let mut tracker = setup.tracker(Method::ForestOnly)?;
     let mut out = Vec::new();
     for frame in frames {
         let hand = track_frame(&mut tracker, false, &frame)?;
@@ -89,7 +86,8 @@ pub fn add_synthetic_context_samples(
     Ok(())
 }
 
-/// Trains an auto-context stage for `setup`'s forest on the rendered sequences of `synth`.
+/// Trains an auto-context stage to follow `setup`'s forest and stages, on the rendered
+/// sequences of `synth`.
 pub fn train_synthetic_context(
     setup: &TrackerSetup,
     synth: &ValidSynthParams,

@@ -67,8 +67,9 @@ pub struct TrackerSetup {
     pub oracle: bool,
     /// Also measure frames to converge from perturbed starts ([`crate::perturb`]).
     pub perturb: Option<PerturbSpec>,
-    /// An auto-context stage that relabels the forest's voxels (`None`: the forest's labels).
-    pub context: Option<Arc<ContextForest>>,
+    /// Auto-context stages that relabel the forest's voxels in turn (none: the forest's
+    /// labels).
+    pub context: Vec<Arc<ContextForest>>,
 }
 
 impl TrackerSetup {
@@ -80,7 +81,7 @@ impl TrackerSetup {
             params: TrackerParams::default(),
             oracle: false,
             perturb: None,
-            context: None,
+            context: Vec::new(),
         }
     }
 

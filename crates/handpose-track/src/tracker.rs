@@ -49,8 +49,8 @@ pub struct Tracker {
     dist: Vec<f32>,
     /// Smooths the forest's distributions over neighbouring voxels.
     vote: NeighbourVote,
-    /// The auto-context stage that relabels the voxels from the forest's labels around them.
-    context: Option<Arc<ContextForest>>,
+    /// The auto-context stages that relabel the voxels from the labels around them, in turn.
+    context: Vec<Arc<ContextForest>>,
     context_scratch: ContextScratch,
     points: Vec<Point3<f32>>,
     labels: Vec<u8>,
@@ -128,7 +128,7 @@ impl Tracker {
             extractor,
             dist: Vec::new(),
             vote: NeighbourVote::new(),
-            context: None,
+            context: Vec::new(),
             context_scratch: ContextScratch::default(),
             points: Vec::new(),
             labels: Vec::new(),
@@ -222,10 +222,11 @@ impl Tracker {
         self.forest.as_deref()
     }
 
-    /// Gives the tracker an auto-context stage (or takes it away): from the next frame, the
-    /// forest's distributions of the voxels are replaced by the stage's, before any vote.
-    pub fn set_context(&mut self, stage: Option<Arc<ContextForest>>) {
-        self.context = stage;
+    /// Gives the tracker auto-context stages (none: the forest's labels): from the next
+    /// frame, the forest's distributions of the voxels are replaced by the first stage's, those
+    /// by the next stage's, and so on, before any vote.
+    pub fn set_context(&mut self, stages: Vec<Arc<ContextForest>>) {
+        self.context = stages;
     }
 
     /// The last frame's per-voxel class distributions as the fit was given them (after the
@@ -362,7 +363,7 @@ impl Tracker {
                 let c = forest.num_classes();
                 dist.resize(hand.pixels.len() * c, 0.0);
                 forest.predict_pixels(hand.masked_depth, hand.pixels, dist);
-                if let Some(stage) = context {
+                for stage in context.iter() {
                     stage.refine(hand.points, dist, context_scratch);
                 }
                 vote.smooth(hand.points, dist, c, vote_mm);
