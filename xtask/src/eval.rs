@@ -349,6 +349,12 @@ fn fit_alone(run: &MethodRun) -> Vec<(&'static str, serde_json::Value)> {
             }),
         ),
         (
+            "voxel_part_counts",
+            run.voxel_labels.as_ref().map_or(Value::Null, |c| {
+                Value::from(c.parts().iter().map(|r| r.to_vec()).collect::<Vec<_>>())
+            }),
+        ),
+        (
             "hand_pixels_kept",
             opt(run.mask_recall.as_ref().and_then(|m| m.mean())),
         ),
