@@ -18,10 +18,11 @@ pub struct Args {
     /// The forest to run; without it a `ci` forest is trained first (about half a minute).
     #[arg(long)]
     pub forest: Option<PathBuf>,
-    /// An auto-context stage (`cargo xtask context`) run after the forest (repeated: in
-    /// turn); its time counts in the forest's stage.
+    /// An auto-context chain (`cargo xtask context`) that relabels the forest's voxels from
+    /// the labels around them, stage after stage, before any vote (its time counts in
+    /// the forest's stage).
     #[arg(long)]
-    pub context: Vec<PathBuf>,
+    pub context: Option<PathBuf>,
     /// Frames of the fixed synthetic sequence.
     #[arg(long, default_value_t = 300)]
     pub frames: usize,
@@ -86,7 +87,7 @@ pub fn run(args: Args) -> Result<()> {
         }
     };
     let forest = Arc::new(forest);
-    let context = crate::context::load_stages(&args.context)?;
+    let context = crate::context::load_chain(args.context.as_deref())?;
     let frames = synthetic_sequence(&spec.test_config()?, 0)?;
     let (method, oracle) = args.method.estimator();
     if oracle {

@@ -3,10 +3,10 @@
 
 use anyhow::{Context, Result};
 use handpose::cache::Recipe;
-use handpose::forest::{ContextForest, ContextParams, Forest};
+use handpose::forest::{ContextChain, ContextParams, Forest};
 use handpose_experiment::TrackerSetup;
-use handpose_experiment::context_stage::train_synthetic_context;
-use std::path::PathBuf;
+use handpose_experiment::context_stage::train_synthetic_chain;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -16,13 +16,16 @@ pub struct Args {
     /// The first-stage forest whose output the stage learns to relabel.
     #[arg(long)]
     pub forest: PathBuf,
-    /// Where to write the stage.
+    /// Where to write the chain: the `--after` chain's stages, then the new ones.
     #[arg(long)]
     pub out: PathBuf,
-    /// Stages that run before this one (repeat in order): the new stage learns to relabel
-    /// their output, as the next iteration of auto-context.
+    /// Stages to train, each on the output of the forest and the stages before it (Tu's
+    /// iterations), stage `i` on frames of data seed `--data-seed + i`.
+    #[arg(long, default_value_t = 1)]
+    pub stages: usize,
+    /// A chain to extend: its stages run first and the new ones learn to relabel their output.
     #[arg(long)]
-    pub after: Vec<PathBuf>,
+    pub after: Option<PathBuf>,
     /// Seed of the rendered training frames: use one the forest was not trained on (the
     /// default forest's is 1), or the stage learns the forest's confidence on frames it knows.
     #[arg(long, default_value_t = 2)]
@@ -65,16 +68,14 @@ pub struct Args {
     pub seed: u64,
 }
 
-/// Loads auto-context stages, in order.
-pub fn load_stages(paths: &[PathBuf]) -> Result<Vec<Arc<ContextForest>>> {
-    paths
-        .iter()
-        .map(|p| {
-            Ok(Arc::new(
-                ContextForest::load(p).with_context(|| format!("loading {}", p.display()))?,
-            ))
-        })
-        .collect()
+/// Loads an auto-context chain, if a file is given.
+pub fn load_chain(path: Option<&Path>) -> Result<Option<Arc<ContextChain>>> {
+    path.map(|p| {
+        Ok(Arc::new(
+            ContextChain::load(p).with_context(|| format!("loading {}", p.display()))?,
+        ))
+    })
+    .transpose()
 }
 
 /// Runs `context`.
@@ -101,23 +102,34 @@ pub fn run(a: Args) -> Result<()> {
     synth.frames = a.frames;
     let synth = synth.check()?;
     let mut setup = TrackerSetup::new(forest);
-    setup.context = load_stages(&a.after)?;
+    setup.context = load_chain(a.after.as_deref())?;
+    let before = setup.context.as_ref().map_or(0, |c| c.len());
     let start = Instant::now();
-    let stage = train_synthetic_context(&setup, &synth, &params, &mut |done, n| {
-        eprint!("\rsequences {done}/{n}");
+    let chain = train_synthetic_chain(&setup, &synth, &params, a.stages, &mut |i, done, n| {
+        eprint!("\rstage {}: sequences {done}/{n}", before + i + 1);
+        if done == n {
+            eprintln!();
+        }
     })?;
-    eprintln!();
-    stage
+    chain
         .save(&a.out)
         .with_context(|| format!("writing {}", a.out.display()))?;
+    for (i, stage) in chain.stages.iter().enumerate().skip(before) {
+        println!(
+            "stage {}: {} voxels of {} frames, {} trees, {} nodes",
+            i + 1,
+            stage.samples,
+            stage.frames,
+            stage.trees.len(),
+            stage.num_nodes()
+        );
+    }
     println!(
-        "trained the auto-context stage on {} voxels of {} frames: {} trees, {} nodes, {:.1} s; wrote {}",
-        stage.samples,
-        stage.frames,
-        stage.trees.len(),
-        stage.num_nodes(),
+        "trained {} auto-context stage(s) in {:.1} s; wrote {} ({} stages)",
+        a.stages,
         start.elapsed().as_secs_f64(),
-        a.out.display()
+        a.out.display(),
+        chain.len()
     );
     Ok(())
 }

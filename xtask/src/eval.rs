@@ -79,10 +79,10 @@ pub struct Args {
     /// (mm) before its label is read (0: off, the default; see `TrackerParams::label_vote_mm`).
     #[arg(long, default_value_t = 0.0)]
     pub label_vote: f32,
-    /// An auto-context stage (`cargo xtask context`) that relabels the forest's voxels from
-    /// the labels around them, before any vote; repeated, the stages run in turn.
+    /// An auto-context chain (`cargo xtask context`) that relabels the forest's voxels from
+    /// the labels around them, stage after stage, before any vote.
     #[arg(long)]
-    pub context: Vec<PathBuf>,
+    pub context: Option<PathBuf>,
 }
 
 /// One method's run (its score and what the tracker did) and where its predictions went.
@@ -120,7 +120,7 @@ pub fn run(args: Args) -> Result<()> {
     );
     setup.perturb = args.perturb.then(PerturbSpec::default);
     setup.params.label_vote_mm = args.label_vote;
-    setup.context = crate::context::load_stages(&args.context)?;
+    setup.context = crate::context::load_chain(args.context.as_deref())?;
     let fixed_scale = args
         .hand_scale
         .or(args.hand_length.map(|l| l / HandDimensions::MEAN.length));

@@ -6,11 +6,12 @@
 use crate::Result;
 use crate::run::{TestFrame, TrackerSetup, track_frame};
 use handpose_depth::{Intrinsics, LabelImage};
-use handpose_forest::{ContextForest, ContextSamples, ValidContextParams};
+use handpose_forest::{ContextChain, ContextForest, ContextSamples, ValidContextParams};
 use handpose_synth::dataset::ValidSynthParams;
 use handpose_track::{Method, Status};
 use nalgebra::Point3;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// One tracked frame's voxels, their distributions and their true bones.
 type FrameSamples = (Vec<Point3<f32>>, Vec<f32>, Vec<u8>);
@@ -84,6 +85,38 @@ pub fn add_synthetic_context_samples(
         start = end;
     }
     Ok(())
+}
+
+/// Trains `stages` auto-context stages in turn after `setup`'s forest and chain: stage `i`
+/// on the rendered sequences of `synth` with its seed raised by `i` (frames no stage nor the
+/// forest saw, if the forest's seed is below `synth`'s) and the stage seed raised by `i`.
+/// Returns `setup`'s chain with the new stages after it.
+pub fn train_synthetic_chain(
+    setup: &TrackerSetup,
+    synth: &ValidSynthParams,
+    params: &ValidContextParams,
+    stages: usize,
+    progress: &mut dyn FnMut(usize, usize, usize),
+) -> Result<ContextChain> {
+    let mut setup = setup.clone();
+    let mut chain = setup.context.as_deref().cloned().unwrap_or_default();
+    for i in 0..stages {
+        let mut s = synth.params().clone();
+        s.seed = s.seed.wrapping_add(i as u64);
+        let p = params.get().clone();
+        let seed = p.seed.wrapping_add(i as u64);
+        let stage = train_synthetic_context(
+            &setup,
+            &s.check()?,
+            &p.with_seed(seed)
+                .check()
+                .map_err(handpose_forest::Error::from)?,
+            &mut |done, n| progress(i, done, n),
+        )?;
+        chain.stages.push(stage);
+        setup.context = Some(Arc::new(chain.clone()));
+    }
+    Ok(chain)
 }
 
 /// Trains an auto-context stage to follow `setup`'s forest and stages, on the rendered

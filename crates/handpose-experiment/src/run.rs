@@ -10,7 +10,7 @@ use crate::perturb::{Convergence, PerturbSpec, perturb_sequence};
 use crate::{Confusion, Error, MaskRecall, Result};
 use handpose_depth::{Dataset, DepthFrame, Intrinsics, JointFrame, LabelImage, LabelledFrame};
 use handpose_eval::{FrameRange, JointFormat, JointSequence, Scored, score_sequences};
-use handpose_forest::{ContextForest, Forest};
+use handpose_forest::{ContextChain, Forest};
 use handpose_model::{Bone, HandModel};
 use handpose_synth::dataset::SynthFrame;
 use handpose_track::{Method, Status, TrackedHand, Tracker, TrackerParams};
@@ -69,7 +69,7 @@ pub struct TrackerSetup {
     pub perturb: Option<PerturbSpec>,
     /// Auto-context stages that relabel the forest's voxels in turn (none: the forest's
     /// labels).
-    pub context: Vec<Arc<ContextForest>>,
+    pub context: Option<Arc<ContextChain>>,
 }
 
 impl TrackerSetup {
@@ -81,7 +81,7 @@ impl TrackerSetup {
             params: TrackerParams::default(),
             oracle: false,
             perturb: None,
-            context: Vec::new(),
+            context: None,
         }
     }
 

@@ -4,7 +4,7 @@
 
 use handpose_experiment::context_stage::train_synthetic_context;
 use handpose_experiment::{Confusion, ExperimentSpec, TrackerSetup, synthetic_sequences};
-use handpose_forest::ContextParams;
+use handpose_forest::{ContextChain, ContextParams};
 use handpose_model::Bone;
 use handpose_track::{Method, Status};
 use std::sync::Arc;
@@ -45,7 +45,7 @@ fn the_stage_labels_held_out_voxels_better_than_the_forest_alone() {
     let stage =
         train_synthetic_context(&setup, &synth.check().unwrap(), &params, &mut |_, _| {}).unwrap();
     let before = voxel_labels(&setup, &spec);
-    setup.context = vec![Arc::new(stage)];
+    setup.context = Some(Arc::new(ContextChain::one(stage)));
     let after = voxel_labels(&setup, &spec);
     let bones = |c: &Confusion| c.mean_recall(0..Bone::COUNT).unwrap();
     let digits = |c: &Confusion| {

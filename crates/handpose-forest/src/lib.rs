@@ -35,8 +35,8 @@ mod tree;
 mod walk;
 
 pub use context::{
-    CONTEXT_MAGIC, ContextCells, ContextForest, ContextNode, ContextParams, ContextParamsError,
-    ContextSamples, ContextScratch, ContextTree, ValidContextParams,
+    CONTEXT_MAGIC, ContextCells, ContextChain, ContextForest, ContextNode, ContextParams,
+    ContextParamsError, ContextSamples, ContextScratch, ContextTree, ValidContextParams,
 };
 pub use data::{TrainingImage, TrainingSet};
 pub use error::{Error, ParamsError, Result};

@@ -1,7 +1,7 @@
 //! The auto-context stage: it learns what the first stage's labels around a voxel say about
 //! the voxel, is deterministic, and its files fail loudly.
 
-use handpose_forest::{ContextForest, ContextParams, ContextSamples, Error};
+use handpose_forest::{ContextChain, ContextForest, ContextParams, ContextSamples, Error};
 use nalgebra::Point3;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -105,8 +105,20 @@ fn the_same_seed_trains_the_same_stage_and_a_file_round_trips() {
     assert_ne!(a, trained(4));
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("stage.ctx");
-    a.save(&path).unwrap();
-    assert_eq!(ContextForest::load(&path).unwrap(), a);
+    let chain = ContextChain {
+        stages: vec![a.clone(), trained(4)],
+    };
+    chain.save(&path).unwrap();
+    assert_eq!(ContextChain::load(&path).unwrap(), chain);
+    // Two stages in turn are the second applied to the first's output.
+    let mut rng = Pcg64Mcg::seed_from_u64(5);
+    let (p, d, _) = scene(&mut rng, 1.0, 0.0, 0.0);
+    let (mut one, mut two) = (d.clone(), d);
+    let mut scratch = Default::default();
+    chain.refine(&p, &mut two, &mut scratch);
+    a.refine(&p, &mut one, &mut scratch);
+    chain.stages[1].refine(&p, &mut one, &mut scratch);
+    assert_eq!(one, two);
 }
 
 #[test]
@@ -114,19 +126,19 @@ fn bad_files_and_frames_give_typed_errors() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.ctx");
     std::fs::write(&path, b"HPFOREST\x01\0\0\0").unwrap();
-    let e = ContextForest::load(&path).unwrap_err();
+    let e = ContextChain::load(&path).unwrap_err();
     assert!(matches!(e, Error::Corrupt { .. }), "{e:?}");
     assert!(e.to_string().contains("bad.ctx"), "{e}");
     let mut bytes = Vec::new();
-    trained(1).save(&path).unwrap();
+    ContextChain::one(trained(1)).save(&path).unwrap();
     bytes.extend(std::fs::read(&path).unwrap());
     bytes.truncate(bytes.len() / 2);
     std::fs::write(&path, &bytes).unwrap();
     assert!(matches!(
-        ContextForest::load(&path).unwrap_err(),
+        ContextChain::load(&path).unwrap_err(),
         Error::Corrupt { .. }
     ));
-    let e = ContextForest::load(&dir.path().join("missing.ctx")).unwrap_err();
+    let e = ContextChain::load(&dir.path().join("missing.ctx")).unwrap_err();
     assert!(matches!(e, Error::Io { .. }), "{e:?}");
 
     let params = ContextParams::default().check().unwrap();

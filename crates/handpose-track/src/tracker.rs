@@ -13,7 +13,7 @@ use handpose_fit::refine::size_search::SizeSearch;
 use handpose_fit::{
     BODIES, Binding, FitResidual, Fitter, HandSpec, HandWorld, ValidFitParams, WorldParams,
 };
-use handpose_forest::{ContextForest, ContextScratch, Forest};
+use handpose_forest::{ContextChain, ContextScratch, Forest};
 use handpose_model::{Bone, HandModel};
 use handpose_voxel::{ExtractorParams, HandExtractor, Hint, NeighbourVote, Rejection};
 use nalgebra::{Isometry3, Point3};
@@ -50,7 +50,7 @@ pub struct Tracker {
     /// Smooths the forest's distributions over neighbouring voxels.
     vote: NeighbourVote,
     /// The auto-context stages that relabel the voxels from the labels around them, in turn.
-    context: Vec<Arc<ContextForest>>,
+    context: Option<Arc<ContextChain>>,
     context_scratch: ContextScratch,
     points: Vec<Point3<f32>>,
     labels: Vec<u8>,
@@ -128,7 +128,7 @@ impl Tracker {
             extractor,
             dist: Vec::new(),
             vote: NeighbourVote::new(),
-            context: Vec::new(),
+            context: None,
             context_scratch: ContextScratch::default(),
             points: Vec::new(),
             labels: Vec::new(),
@@ -225,7 +225,7 @@ impl Tracker {
     /// Gives the tracker auto-context stages (none: the forest's labels): from the next
     /// frame, the forest's distributions of the voxels are replaced by the first stage's, those
     /// by the next stage's, and so on, before any vote.
-    pub fn set_context(&mut self, stages: Vec<Arc<ContextForest>>) {
+    pub fn set_context(&mut self, stages: Option<Arc<ContextChain>>) {
         self.context = stages;
     }
 
@@ -363,8 +363,8 @@ impl Tracker {
                 let c = forest.num_classes();
                 dist.resize(hand.pixels.len() * c, 0.0);
                 forest.predict_pixels(hand.masked_depth, hand.pixels, dist);
-                for stage in context.iter() {
-                    stage.refine(hand.points, dist, context_scratch);
+                if let Some(chain) = context {
+                    chain.refine(hand.points, dist, context_scratch);
                 }
                 vote.smooth(hand.points, dist, c, vote_mm);
                 for d in dist.chunks_exact(c) {

@@ -1,7 +1,7 @@
-//! The auto-context stage's files: the magic bytes `HPCONTXT`, a little-endian `u32` format
-//! version, then the [`ContextForest`] in MessagePack.
+//! Auto-context files: the magic bytes `HPCONTXT`, a little-endian `u32` format version, then
+//! the [`ContextChain`] (one or more stages) in MessagePack.
 
-use super::ContextForest;
+use super::{ContextChain, ContextForest};
 use crate::error::{Error, Result};
 use crate::tree::LEAF;
 use std::path::Path;
@@ -10,11 +10,12 @@ use std::path::Path;
 pub const CONTEXT_MAGIC: &[u8; 8] = b"HPCONTXT";
 const CONTEXT_VERSION: u32 = 1;
 
-impl ContextForest {
-    /// Writes the stage to `path` (through a temporary file renamed over it, so a failed
+impl ContextChain {
+    /// Writes the chain to `path` (through a temporary file renamed over it, so a failed
     /// write leaves what was there).
     pub fn save(&self, path: &Path) -> Result<()> {
-        let mut out = Vec::with_capacity(16 + self.num_nodes() * 16);
+        let nodes: usize = self.stages.iter().map(ContextForest::num_nodes).sum();
+        let mut out = Vec::with_capacity(16 + nodes * 16);
         out.extend_from_slice(CONTEXT_MAGIC);
         out.extend_from_slice(&CONTEXT_VERSION.to_le_bytes());
         rmp_serde::encode::write(&mut out, self).map_err(|e| Error::Encode(e.to_string()))?;
@@ -27,8 +28,8 @@ impl ContextForest {
         std::fs::rename(&tmp, path).map_err(io)
     }
 
-    /// Reads a stage written by [`ContextForest::save`].
-    pub fn load(path: &Path) -> Result<ContextForest> {
+    /// Reads a chain written by [`ContextChain::save`].
+    pub fn load(path: &Path) -> Result<ContextChain> {
         let bytes = std::fs::read(path).map_err(|source| Error::Io {
             path: path.into(),
             source,
@@ -50,12 +51,24 @@ impl ContextForest {
                 supported: CONTEXT_VERSION,
             });
         }
-        let stage: ContextForest =
+        let chain: ContextChain =
             rmp_serde::from_slice(&bytes[12..]).map_err(|e| corrupt(e.to_string()))?;
-        stage.validate().map_err(corrupt)?;
-        Ok(stage)
+        for (i, stage) in chain.stages.iter().enumerate() {
+            stage
+                .validate()
+                .map_err(|m| corrupt(format!("stage {i}: {m}")))?;
+            if stage.classes != chain.stages[0].classes {
+                return Err(corrupt(format!(
+                    "stage {i} has {} classes, stage 0 {}",
+                    stage.classes, chain.stages[0].classes
+                )));
+            }
+        }
+        Ok(chain)
     }
+}
 
+impl ContextForest {
     /// Checks that every node points inside its tree and every read inside the features, so
     /// that [`ContextForest::refine`] cannot index out of bounds on a loaded stage.
     fn validate(&self) -> std::result::Result<(), String> {

@@ -31,11 +31,13 @@
 //! ```
 
 mod cells;
+mod chain;
 mod file;
 mod params;
 mod train;
 
 pub use cells::ContextCells;
+pub use chain::ContextChain;
 pub use file::CONTEXT_MAGIC;
 pub use params::{ContextParams, ContextParamsError, ValidContextParams};
 pub use train::ContextSamples;
