@@ -6,6 +6,7 @@ use handpose::cache::Recipe;
 use handpose::forest::{ContextChain, ContextParams, Forest};
 use handpose_experiment::TrackerSetup;
 use handpose_experiment::context_stage::train_synthetic_chain;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -105,10 +106,18 @@ pub fn run(a: Args) -> Result<()> {
     setup.context = load_chain(a.after.as_deref())?;
     let before = setup.context.as_ref().map_or(0, |c| c.len());
     let start = Instant::now();
+    // One line a stage when stderr is a log file, a counter when it is a terminal.
+    let tty = std::io::stderr().is_terminal();
     let chain = train_synthetic_chain(&setup, &synth, &params, a.stages, &mut |i, done, n| {
-        eprint!("\rstage {}: sequences {done}/{n}", before + i + 1);
+        if tty {
+            eprint!("\rstage {}: sequences {done}/{n}", before + i + 1);
+        }
         if done == n {
-            eprintln!();
+            if tty {
+                eprintln!();
+            } else {
+                eprintln!("stage {}: {n} sequences tracked", before + i + 1);
+            }
         }
     })?;
     chain

@@ -47,6 +47,10 @@ pub struct Args {
     /// use on a machine trains (minutes, once) and caches (`cargo xtask forests` lists it).
     #[arg(long)]
     pub forest: Option<PathBuf>,
+    /// An auto-context chain (`cargo xtask context`, trained on this forest's output) that
+    /// relabels the forest's voxels before the fit.
+    #[arg(long)]
+    pub context: Option<PathBuf>,
     /// A hand model file (JSON or MessagePack); the mean hand if not given.
     #[arg(long)]
     pub model: Option<PathBuf>,
@@ -209,6 +213,9 @@ pub fn run(args: Args) -> Result<()> {
     let mut builder = Pipeline::builder().method(args.method.into());
     if let Some(f) = &args.forest {
         builder = builder.forest_file(f);
+    }
+    if let Some(c) = &args.context {
+        builder = builder.context_file(c);
     }
     if let Some(m) = &args.model {
         builder = builder.model_file(m);

@@ -4,7 +4,7 @@
 use crate::Result;
 use handpose_cache::DefaultForest;
 use handpose_depth::{DepthFrame, DepthSource};
-use handpose_forest::Forest;
+use handpose_forest::{ContextChain, Forest};
 use handpose_model::HandModel;
 use handpose_track::{Method, TrackedHand, Tracker, TrackerParams};
 use std::path::{Path, PathBuf};
@@ -35,6 +35,7 @@ pub struct PipelineBuilder {
     params: Option<TrackerParams>,
     method: Option<Method>,
     hand_scale: Option<f32>,
+    context: Option<PathBuf>,
 }
 
 #[derive(Clone, Debug)]
@@ -53,6 +54,15 @@ impl PipelineBuilder {
     /// The forest file (`.forest`, written by `cargo xtask train` or [`Forest::save`]).
     pub fn forest_file(mut self, path: impl AsRef<Path>) -> Self {
         self.forest = Some(ForestChoice::File(path.as_ref().to_owned()));
+        self
+    }
+
+    /// An auto-context chain (`.ctx`, written by `cargo xtask context` or
+    /// [`ContextChain::save`](handpose_forest::ContextChain::save)) that relabels the forest's
+    /// voxels from the labels around them before the fit (docs/forest.md, "Auto-context
+    /// stages"). It must have been trained on the forest's output.
+    pub fn context_file(mut self, path: impl AsRef<Path>) -> Self {
+        self.context = Some(path.as_ref().to_owned());
         self
     }
 
@@ -124,7 +134,10 @@ impl PipelineBuilder {
         if let Some(s) = self.hand_scale {
             params.hand_scale = s;
         }
-        let tracker = Tracker::new(forest, model, params.check()?)?;
+        let mut tracker = Tracker::new(forest, model, params.check()?)?;
+        if let Some(p) = self.context {
+            tracker.set_context(Some(Arc::new(ContextChain::load(&p)?)));
+        }
         Ok(Pipeline { tracker })
     }
 }
