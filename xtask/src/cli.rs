@@ -1,7 +1,9 @@
 //! Command-line vocabulary shared by several commands.
 
 use handpose::depth::Intrinsics;
+use handpose::forest::Forest;
 use handpose::track::Method;
+use handpose_experiment::TrackerSetup;
 use std::path::PathBuf;
 
 /// Camera presets for `--camera`.
@@ -85,7 +87,8 @@ impl From<MethodArg> for Method {
     }
 }
 
-/// `--forest FILE --method M`: what the commands that track real frames with a forest take.
+/// `--forest FILE --method M [--context FILE]`: what the commands that track real frames with
+/// a forest take.
 #[derive(clap::Args)]
 pub struct ForestMethod {
     /// The forest (from `cargo xtask train` or `cargo xtask demo`).
@@ -94,4 +97,19 @@ pub struct ForestMethod {
     /// The estimator.
     #[arg(long, value_enum, default_value = "refined")]
     pub method: MethodArg,
+    /// An auto-context chain (`cargo xtask context`, trained on this forest's output).
+    #[arg(long)]
+    pub context: Option<PathBuf>,
+}
+
+impl ForestMethod {
+    /// The tracker setup: the forest and its chain, loaded.
+    pub fn setup(&self) -> anyhow::Result<TrackerSetup> {
+        use anyhow::Context as _;
+        let forest = Forest::load(&self.forest)
+            .with_context(|| format!("loading {}", self.forest.display()))?;
+        let mut setup = TrackerSetup::new(forest);
+        setup.context = crate::context::load_chain(self.context.as_deref())?;
+        Ok(setup)
+    }
 }

@@ -4,13 +4,12 @@
 
 use crate::cli::ForestMethod;
 use anyhow::{Context, Result, bail};
-use handpose::forest::Forest;
 use handpose::synth::vis::{depth_to_rgb, hand_depth_range, labels_to_rgb};
+use handpose_experiment::Confusion;
 use handpose_experiment::confusion::{PARTS, class_names};
 use handpose_experiment::nyu_frame::{
     GOAL_ACCURACY, GOAL_JOINT_ERROR_MM, NyuFrame, NyuFrameReport, run_nyu_frame,
 };
-use handpose_experiment::{Confusion, TrackerSetup};
 use image::RgbImage;
 use std::path::PathBuf;
 
@@ -55,9 +54,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let frame = NyuFrame::load(&args.data)
         .with_context(|| format!("reading the NYU frame in {}", args.data.display()))?;
-    let forest = Forest::load(&args.run.forest)
-        .with_context(|| format!("loading {}", args.run.forest.display()))?;
-    let setup = TrackerSetup::new(forest);
+    let setup = args.run.setup()?;
     let r = run_nyu_frame(&setup, method, &frame, args.frames)?;
     if args.twin {
         let Some((model, poses)) = &r.fitted_hand else {

@@ -6,9 +6,7 @@
 use crate::cli::{Camera, ForestMethod};
 use anyhow::{Context, Result, bail};
 use handpose::depth::io::DepthUnit;
-use handpose::forest::Forest;
 use handpose::track::Status;
-use handpose_experiment::TrackerSetup;
 use handpose_experiment::open_palm::{
     DEFAULT_SPACING_MM, GOAL_FLEXION_DEG, GOAL_INSIDE_FRACTION, GOAL_STRAIGHT_FRAMES,
     OpenPalmReport, PalmFrame, SR305_OPEN_PALM, numbered_frames, run_open_palm,
@@ -54,9 +52,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     let frames = numbered_frames(&args.dir, &args.camera.intrinsics(), unit)
         .with_context(|| format!("reading the frames of {}", args.dir.display()))?;
-    let forest = Forest::load(&args.run.forest)
-        .with_context(|| format!("loading {}", args.run.forest.display()))?;
-    let report = run_open_palm(&TrackerSetup::new(forest), method, &frames, args.spacing_mm)?;
+    let report = run_open_palm(&args.run.setup()?, method, &frames, args.spacing_mm)?;
     if args.json {
         println!("{}", to_json(&args, &report));
     } else {
