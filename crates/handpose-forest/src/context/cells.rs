@@ -29,11 +29,21 @@ fn fullness(points: u32) -> u8 {
 /// No cell at this grid position.
 const EMPTY: u32 = u32::MAX;
 
+/// `v.floor() as i32`, exactly, without the call into the software `floorf` this workspace's
+/// maths links (it was an eighth of the stage's time).
+#[inline(always)]
+fn floor_i32(v: f32) -> i32 {
+    let t = v as i32;
+    t.saturating_sub((v < t as f32) as i32)
+}
+
 /// The cells of one frame: a dense index over the cloud's box (grown by the probes' reach),
 /// and each occupied cell's quantised channels.
 #[derive(Clone, Debug, Default)]
 pub struct ContextCells {
     cell_mm: f32,
+    /// `1 / cell_mm`.
+    inv: f32,
     origin: [i32; 3],
     dims: [i32; 3],
     /// Grid position → occupied cell, or [`EMPTY`].
@@ -56,12 +66,8 @@ impl ContextCells {
 
     #[inline(always)]
     fn cell_of(&self, x: f32, y: f32, z: f32) -> [i32; 3] {
-        let inv = 1.0 / self.cell_mm;
-        [
-            (x * inv).floor() as i32,
-            (y * inv).floor() as i32,
-            (z * inv).floor() as i32,
-        ]
+        let inv = self.inv;
+        [floor_i32(x * inv), floor_i32(y * inv), floor_i32(z * inv)]
     }
 
     #[inline(always)]
@@ -96,6 +102,7 @@ impl ContextCells {
         self.counts.clear();
         self.bytes.clear();
         self.cell_mm = cell_mm;
+        self.inv = 1.0 / cell_mm;
         self.channels = channels(classes);
         self.dims = [0; 3];
         if points.is_empty()
@@ -206,6 +213,16 @@ mod tests {
         cells.build(&points[2..], &dist[4..], 2, 8.0, 40.0);
         assert_eq!(cells.read(&points[0], &here, 0), 0);
         assert_eq!(cells.read(&points[2], &here, 1), 255);
+    }
+
+    #[test]
+    fn the_fast_floor_is_floor() {
+        for v in [
+            0.0f32, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999, -2.999, 1e-8, -1e-8, 7.0, -7.0,
+            16_777_216.0, -16_777_216.0, 3e9, -3e9, f32::NAN, f32::INFINITY, f32::NEG_INFINITY,
+        ] {
+            assert_eq!(floor_i32(v), v.floor() as i32, "{v}");
+        }
     }
 
     #[test]
