@@ -210,31 +210,47 @@ impl ContextForest {
         out.clear();
         out.resize(dist.len(), 0.0);
         let w = 1.0 / self.trees.len() as f32;
-        for ((p, own), o) in points
-            .iter()
-            .zip(dist.chunks_exact(c))
-            .zip(out.chunks_exact_mut(c))
+        // Eight voxels walk each tree together: their node and cell reads do not depend on
+        // one another, so the processor overlaps their cache misses instead of waiting for
+        // each (the stage was bound by them).
+        const LANES: usize = 8;
+        for ((ps, owns), outs) in points
+            .chunks(LANES)
+            .zip(dist.chunks(LANES * c))
+            .zip(out.chunks_mut(LANES * c))
         {
+            let m = ps.len();
             for tree in &self.trees {
-                let mut n = 0usize;
-                loop {
-                    let node = tree.nodes[n];
-                    if node.next & LEAF != 0 {
-                        let l = (node.next & !LEAF) as usize;
-                        for (o, &v) in o.iter_mut().zip(&tree.leaves[l * c..(l + 1) * c]) {
-                            *o += w * v;
+                let mut at = [0u32; LANES];
+                let mut done = [false; LANES];
+                let mut open = m;
+                while open > 0 {
+                    for l in 0..m {
+                        if done[l] {
+                            continue;
                         }
-                        break;
+                        let node = tree.nodes[at[l] as usize];
+                        if node.next & LEAF != 0 {
+                            let leaf = (node.next & !LEAF) as usize;
+                            let o = &mut outs[l * c..(l + 1) * c];
+                            for (o, &v) in o.iter_mut().zip(&tree.leaves[leaf * c..(leaf + 1) * c])
+                            {
+                                *o += w * v;
+                            }
+                            done[l] = true;
+                            open -= 1;
+                            continue;
+                        }
+                        let v = feature(
+                            cells,
+                            offsets,
+                            &ps[l],
+                            &owns[l * c..(l + 1) * c],
+                            node.offset as usize,
+                            node.channel as usize,
+                        );
+                        at[l] = node.next + (v >= node.threshold) as u32;
                     }
-                    let v = feature(
-                        cells,
-                        offsets,
-                        p,
-                        own,
-                        node.offset as usize,
-                        node.channel as usize,
-                    );
-                    n = node.next as usize + (v >= node.threshold) as usize;
                 }
             }
         }
