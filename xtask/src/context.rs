@@ -1,7 +1,7 @@
 //! `cargo xtask context`: trains the auto-context stage for a forest on frames it was not
 //! trained on (the default forest's kind of data, another seed).
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use handpose::cache::Recipe;
 use handpose::forest::{ContextChain, ContextParams, Forest};
 use handpose_experiment::TrackerSetup;
@@ -21,8 +21,10 @@ pub struct Args {
     #[arg(long)]
     pub out: PathBuf,
     /// Stages to train, each on the output of the forest and the stages before it (Tu's
-    /// iterations), stage `i` on frames of data seed `--data-seed + i`.
-    #[arg(long, default_value_t = 1)]
+    /// iterations), stage `i` on frames of data seed `--data-seed + i`. 4 by default: each
+    /// stage after the fourth gained under 1.3 points over bones and costs about 2 ms a frame
+    /// (docs/forest.md, "Auto-context stages").
+    #[arg(long, default_value_t = 4)]
     pub stages: usize,
     /// A chain to extend: its stages run first and the new ones learn to relabel their output.
     #[arg(long)]
@@ -81,6 +83,9 @@ pub fn load_chain(path: Option<&Path>) -> Result<Option<Arc<ContextChain>>> {
 
 /// Runs `context`.
 pub fn run(a: Args) -> Result<()> {
+    if a.stages == 0 {
+        bail!("--stages 0: nothing to train (at least 1)");
+    }
     let forest =
         Forest::load(&a.forest).with_context(|| format!("loading {}", a.forest.display()))?;
     let params = ContextParams {

@@ -123,6 +123,15 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// An auto-context file that is not one, is of another format version, or does not
+    /// decode or hold together.
+    #[error("{path}: not a usable auto-context file: {message}")]
+    CorruptContext {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A frame given to the auto-context stage's samples whose lengths disagree.
     #[error(
         "auto-context frame {frame}: {points} points, {values} distribution values and {labels} labels (expected {classes} values and one label a point)"

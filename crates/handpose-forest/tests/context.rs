@@ -127,8 +127,14 @@ fn bad_files_and_frames_give_typed_errors() {
     let path = dir.path().join("bad.ctx");
     std::fs::write(&path, b"HPFOREST\x01\0\0\0").unwrap();
     let e = ContextChain::load(&path).unwrap_err();
-    assert!(matches!(e, Error::Corrupt { .. }), "{e:?}");
+    assert!(matches!(e, Error::CorruptContext { .. }), "{e:?}");
     assert!(e.to_string().contains("bad.ctx"), "{e}");
+    assert!(e.to_string().contains("HPCONTXT"), "{e}");
+    let mut v2 = b"HPCONTXT".to_vec();
+    v2.extend(2u32.to_le_bytes());
+    std::fs::write(&path, &v2).unwrap();
+    let e = ContextChain::load(&path).unwrap_err();
+    assert!(e.to_string().contains("format version 2"), "{e}");
     let mut bytes = Vec::new();
     ContextChain::one(trained(1)).save(&path).unwrap();
     bytes.extend(std::fs::read(&path).unwrap());
@@ -136,8 +142,19 @@ fn bad_files_and_frames_give_typed_errors() {
     std::fs::write(&path, &bytes).unwrap();
     assert!(matches!(
         ContextChain::load(&path).unwrap_err(),
-        Error::Corrupt { .. }
+        Error::CorruptContext { .. }
     ));
+    // A node pointing outside its tree is refused at load, not found by `refine` later.
+    let mut bad = trained(1);
+    let split = bad.trees[0]
+        .nodes
+        .iter()
+        .position(|n| n.next & (1 << 31) == 0)
+        .unwrap();
+    bad.trees[0].nodes[split].next = 1 << 30;
+    ContextChain::one(bad).save(&path).unwrap();
+    let e = ContextChain::load(&path).unwrap_err();
+    assert!(e.to_string().contains("points outside the tree"), "{e}");
     let e = ContextChain::load(&dir.path().join("missing.ctx")).unwrap_err();
     assert!(matches!(e, Error::Io { .. }), "{e:?}");
 

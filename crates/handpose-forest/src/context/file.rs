@@ -34,22 +34,20 @@ impl ContextChain {
             path: path.into(),
             source,
         })?;
-        let corrupt = |message: String| Error::Corrupt {
+        let corrupt = |message: String| Error::CorruptContext {
             path: path.into(),
             message,
         };
         if bytes.len() < 12 || &bytes[..8] != CONTEXT_MAGIC {
             return Err(corrupt(
-                "not an auto-context stage (expected the magic bytes \"HPCONTXT\")".into(),
+                "it does not start with the magic bytes \"HPCONTXT\"".into(),
             ));
         }
         let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
         if version != CONTEXT_VERSION {
-            return Err(Error::UnsupportedVersion {
-                path: path.into(),
-                found: version,
-                supported: CONTEXT_VERSION,
-            });
+            return Err(corrupt(format!(
+                "format version {version}, this build reads version {CONTEXT_VERSION}"
+            )));
         }
         let chain: ContextChain =
             rmp_serde::from_slice(&bytes[12..]).map_err(|e| corrupt(e.to_string()))?;
