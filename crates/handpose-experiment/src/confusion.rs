@@ -59,8 +59,7 @@ impl Confusion {
     ) {
         let last = self.n - 1;
         for (p, &l) in points.iter().zip(labels) {
-            let uvd = k.xyz_to_uvd(p);
-            let Some(t) = truth.get(uvd.x.round() as i32, uvd.y.round() as i32) else {
+            let Some(t) = label_at_point(truth, k, p) else {
                 continue;
             };
             if (t as usize) < self.n {
@@ -123,6 +122,13 @@ impl Confusion {
         }
         parts
     }
+}
+
+/// The label at the pixel a point (mm, camera frame) projects to, `None` off the image: how a
+/// voxel is scored against a label image.
+pub fn label_at_point(truth: &LabelImage, k: &Intrinsics, p: &Point3<f32>) -> Option<u8> {
+    let uvd = k.xyz_to_uvd(p);
+    truth.get(uvd.x.round() as i32, uvd.y.round() as i32)
 }
 
 /// The class names of a forest with `n` classes: the bones' names, then `background`.

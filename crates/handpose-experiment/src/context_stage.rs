@@ -4,6 +4,7 @@
 //! images.
 
 use crate::Result;
+use crate::confusion::label_at_point;
 use crate::run::{TestFrame, TrackerSetup, track_frame};
 use handpose_depth::{Intrinsics, LabelImage};
 use handpose_forest::{ContextChain, ContextForest, ContextSamples, ValidContextParams};
@@ -20,12 +21,7 @@ type FrameSamples = (Vec<Point3<f32>>, Vec<f32>, Vec<u8>);
 pub fn point_truth(points: &[Point3<f32>], truth: &LabelImage, k: &Intrinsics) -> Vec<u8> {
     points
         .iter()
-        .map(|p| {
-            let uvd = k.xyz_to_uvd(p);
-            truth
-                .get(uvd.x.round() as i32, uvd.y.round() as i32)
-                .unwrap_or(LabelImage::NONE)
-        })
+        .map(|p| label_at_point(truth, k, p).unwrap_or(LabelImage::NONE))
         .collect()
 }
 

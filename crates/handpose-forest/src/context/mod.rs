@@ -81,7 +81,7 @@ pub struct ContextForest {
     pub trees: Vec<ContextTree>,
     /// The parameters it was trained with.
     pub params: ContextParams,
-    /// Training frames and samples.
+    /// Training frames.
     pub frames: usize,
     /// Training samples (voxels).
     pub samples: usize,

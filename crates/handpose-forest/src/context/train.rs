@@ -172,7 +172,7 @@ fn weighted_entropy(h: &[f64], total: f64) -> f64 {
 
 struct Grower<'a> {
     s: &'a ContextSamples,
-    weight: Vec<f32>,
+    weight: &'a [f32],
     params: &'a super::ContextParams,
     tree: usize,
     nodes: Vec<ContextNode>,
@@ -185,7 +185,7 @@ type Split = (f64, usize, u8);
 impl Grower<'_> {
     fn leaf(&mut self, idx: &[u32]) -> ContextNode {
         let c = self.s.classes;
-        let h = histogram(&self.s.labels, idx, &self.weight, c);
+        let h = histogram(&self.s.labels, idx, self.weight, c);
         let total: f64 = h.iter().sum();
         let index = self.leaves.len() / c;
         self.leaves.extend(
@@ -281,7 +281,7 @@ impl Grower<'_> {
     /// Grows the subtree of `idx` into node `at`.
     fn grow(&mut self, at: usize, idx: &mut [u32], depth: usize, path: u64) {
         let c = self.s.classes;
-        let parent = histogram(&self.s.labels, idx, &self.weight, c);
+        let parent = histogram(&self.s.labels, idx, self.weight, c);
         let pure = parent.iter().filter(|&&w| w > 0.0).count() <= 1;
         if depth >= self.params.max_depth || pure || idx.len() < 2 * self.params.min_samples_leaf {
             self.nodes[at] = self.leaf(idx);
@@ -358,7 +358,7 @@ impl ContextForest {
                     .collect();
                 let mut g = Grower {
                     s: samples,
-                    weight: weight.clone(),
+                    weight: &weight,
                     params: p,
                     tree,
                     nodes: vec![ContextNode {
