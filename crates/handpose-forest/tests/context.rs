@@ -88,12 +88,13 @@ fn the_stage_tells_the_base_from_the_tip_by_where_the_palm_is() {
         eprintln!("dir {dir}: {before:.3} -> {after:.3}");
         // The first stage is a coin toss on the finger; the palm 0-30 or 30-60 mm away tells
         // the two halves apart except within a cell of the boundary (measured: 0.48 / 0.53
-        // before, 0.90 / 0.97 after; bound 0.85).
+        // before, 0.900 / 0.867 after, the same with float and byte leaves; bound 0.85).
         assert!(before < 0.6, "first stage {before}");
         assert!(after > 0.85, "dir {dir}: {before} -> {after}");
+        // Byte leaves round each class's probability by at most 1/510.
         for dist in d.chunks_exact(3) {
             let s: f32 = dist.iter().sum();
-            assert!((s - 1.0).abs() < 1e-4, "{dist:?}");
+            assert!((s - 1.0).abs() <= 3.0 / 510.0 + 1e-5, "{dist:?}");
         }
     }
 }
@@ -130,11 +131,11 @@ fn bad_files_and_frames_give_typed_errors() {
     assert!(matches!(e, Error::CorruptContext { .. }), "{e:?}");
     assert!(e.to_string().contains("bad.ctx"), "{e}");
     assert!(e.to_string().contains("HPCONTXT"), "{e}");
-    let mut v2 = b"HPCONTXT".to_vec();
-    v2.extend(2u32.to_le_bytes());
-    std::fs::write(&path, &v2).unwrap();
+    let mut v3 = b"HPCONTXT".to_vec();
+    v3.extend(3u32.to_le_bytes());
+    std::fs::write(&path, &v3).unwrap();
     let e = ContextChain::load(&path).unwrap_err();
-    assert!(e.to_string().contains("format version 2"), "{e}");
+    assert!(e.to_string().contains("format version 3"), "{e}");
     let mut bytes = Vec::new();
     ContextChain::one(trained(1)).save(&path).unwrap();
     bytes.extend(std::fs::read(&path).unwrap());

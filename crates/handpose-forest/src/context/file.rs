@@ -1,14 +1,67 @@
 //! Auto-context files: the magic bytes `HPCONTXT`, a little-endian `u32` format version, then
 //! the [`ContextChain`] (one or more stages) in MessagePack.
+//!
+//! Version 2 holds the leaves' probabilities as bytes; version 1 (session 20's files) held
+//! them as floats, and is read by rounding them to the bytes version 2 would hold.
 
-use super::{ContextChain, ContextForest};
+use super::cells::quantise;
+use super::{ContextChain, ContextForest, ContextNode, ContextParams, ContextTree};
 use crate::error::{Error, Result};
 use crate::tree::LEAF;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The file's first bytes.
 pub const CONTEXT_MAGIC: &[u8; 8] = b"HPCONTXT";
-const CONTEXT_VERSION: u32 = 1;
+const CONTEXT_VERSION: u32 = 2;
+
+/// A version 1 chain: [`ContextChain`] with float leaves, field for field (MessagePack keeps
+/// the fields' order, not their names).
+#[derive(Serialize, Deserialize)]
+pub(crate) struct ChainV1 {
+    pub(crate) stages: Vec<StageV1>,
+}
+
+#[derive(Serialize, Deserialize)]
+pub(crate) struct StageV1 {
+    pub(crate) classes: usize,
+    pub(crate) offsets: Vec<[f32; 3]>,
+    pub(crate) trees: Vec<TreeV1>,
+    pub(crate) params: ContextParams,
+    pub(crate) frames: usize,
+    pub(crate) samples: usize,
+}
+
+#[derive(Serialize, Deserialize)]
+pub(crate) struct TreeV1 {
+    pub(crate) nodes: Vec<ContextNode>,
+    pub(crate) leaves: Vec<f32>,
+}
+
+impl From<ChainV1> for ContextChain {
+    fn from(v1: ChainV1) -> ContextChain {
+        let stages = v1
+            .stages
+            .into_iter()
+            .map(|s| ContextForest {
+                classes: s.classes,
+                offsets: s.offsets,
+                trees: s
+                    .trees
+                    .into_iter()
+                    .map(|t| ContextTree {
+                        nodes: t.nodes,
+                        leaves: t.leaves.into_iter().map(quantise).collect(),
+                    })
+                    .collect(),
+                params: s.params,
+                frames: s.frames,
+                samples: s.samples,
+            })
+            .collect();
+        ContextChain { stages }
+    }
+}
 
 impl ContextChain {
     /// Writes the chain to `path` (through a temporary file renamed over it, so a failed
@@ -44,13 +97,18 @@ impl ContextChain {
             ));
         }
         let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
-        if version != CONTEXT_VERSION {
-            return Err(corrupt(format!(
-                "format version {version}, this build reads version {CONTEXT_VERSION}"
-            )));
-        }
-        let chain: ContextChain =
-            rmp_serde::from_slice(&bytes[12..]).map_err(|e| corrupt(e.to_string()))?;
+        let body = &bytes[12..];
+        let chain: ContextChain = match version {
+            CONTEXT_VERSION => rmp_serde::from_slice(body).map_err(|e| corrupt(e.to_string()))?,
+            1 => rmp_serde::from_slice::<ChainV1>(body)
+                .map_err(|e| corrupt(e.to_string()))?
+                .into(),
+            _ => {
+                return Err(corrupt(format!(
+                    "format version {version}, this build reads versions 1 and {CONTEXT_VERSION}"
+                )));
+            }
+        };
         for (i, stage) in chain.stages.iter().enumerate() {
             stage
                 .validate()
@@ -102,5 +160,45 @@ impl ContextForest {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A version 1 file (float leaves) loads, its leaves rounded to the bytes a version 2
+    /// file holds; saved again it is version 2 and loads the same.
+    #[test]
+    fn a_version_1_file_loads_with_byte_leaves() {
+        let v1 = ChainV1 {
+            stages: vec![StageV1 {
+                classes: 2,
+                offsets: vec![[0.0; 3]],
+                trees: vec![TreeV1 {
+                    nodes: vec![ContextNode {
+                        offset: 0,
+                        channel: 0,
+                        threshold: 0,
+                        next: LEAF,
+                    }],
+                    leaves: vec![0.25, 0.75],
+                }],
+                params: ContextParams::default(),
+                frames: 1,
+                samples: 1,
+            }],
+        };
+        let mut bytes = CONTEXT_MAGIC.to_vec();
+        bytes.extend(1u32.to_le_bytes());
+        rmp_serde::encode::write(&mut bytes, &v1).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v1.ctx");
+        std::fs::write(&path, &bytes).unwrap();
+        let chain = ContextChain::load(&path).unwrap();
+        assert_eq!(chain.stages[0].trees[0].leaves, vec![64, 191]);
+        chain.save(&path).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap()[8], 2);
+        assert_eq!(ContextChain::load(&path).unwrap(), chain);
     }
 }

@@ -61,13 +61,16 @@ pub struct ContextNode {
     pub next: u32,
 }
 
-/// One tree: nodes, and the leaves' normalised distributions (`classes` values each).
+/// One tree: nodes, and the leaves' distributions (`classes` bytes each).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContextTree {
     /// Nodes; the root is 0.
     pub nodes: Vec<ContextNode>,
-    /// Leaf `i`'s distribution is `leaves[i * classes..(i + 1) * classes]`.
-    pub leaves: Vec<f32>,
+    /// Leaf `i`'s distribution is `leaves[i * classes..(i + 1) * classes]`, each class's
+    /// probability as a byte (p·255, rounded, as the cells quantise theirs): the trees read
+    /// bytes of the same kind, so nothing finer is lost, and the leaves take a quarter of
+    /// the floats' memory (docs/forest.md has the figures).
+    pub leaves: Vec<u8>,
 }
 
 /// The trained auto-context stage.
@@ -209,7 +212,8 @@ impl ContextForest {
         );
         out.clear();
         out.resize(dist.len(), 0.0);
-        let w = 1.0 / self.trees.len() as f32;
+        // The trees' mean, and a leaf's bytes back to probabilities.
+        let w = 1.0 / (self.trees.len() as f32 * 255.0);
         // Eight voxels walk each tree together: their node and cell reads do not depend on
         // one another, so the processor overlaps their cache misses instead of waiting for
         // each (the stage was bound by them).
@@ -235,7 +239,7 @@ impl ContextForest {
                             let o = &mut outs[l * c..(l + 1) * c];
                             for (o, &v) in o.iter_mut().zip(&tree.leaves[leaf * c..(leaf + 1) * c])
                             {
-                                *o += w * v;
+                                *o += w * v as f32;
                             }
                             done[l] = true;
                             open -= 1;

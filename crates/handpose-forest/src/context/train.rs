@@ -1,7 +1,7 @@
 //! Training the auto-context stage: voxels sampled from frames the first forest labelled, each
 //! with every (offset, channel) feature computed once, then trees grown depth-first over them.
 
-use super::cells::{ContextCells, channels};
+use super::cells::{ContextCells, channels, quantise};
 use super::{ContextForest, ContextNode, ContextTree, ValidContextParams, feature, frame_offsets};
 use crate::error::{Error, Result};
 use crate::tree::LEAF;
@@ -176,7 +176,7 @@ struct Grower<'a> {
     params: &'a super::ContextParams,
     tree: usize,
     nodes: Vec<ContextNode>,
-    leaves: Vec<f32>,
+    leaves: Vec<u8>,
 }
 
 /// The best split of a node: (gain, candidate feature, threshold).
@@ -190,7 +190,7 @@ impl Grower<'_> {
         let index = self.leaves.len() / c;
         self.leaves.extend(
             h.iter()
-                .map(|&w| if total > 0.0 { (w / total) as f32 } else { 0.0 }),
+                .map(|&w| quantise(if total > 0.0 { (w / total) as f32 } else { 0.0 })),
         );
         ContextNode {
             offset: 0,
