@@ -150,6 +150,8 @@ pub struct Refiner {
     counts: [usize; Bone::COUNT],
     /// Each point's correspondence at the last search.
     held: Vec<Held>,
+    /// Each matched point's distance from its bone at the last linearisation (mm).
+    residuals: Vec<f32>,
     /// Whether a poor tracked frame tries a fresh initialisation.
     recovering: bool,
     /// The data term's sums per bone.
@@ -199,6 +201,7 @@ impl Refiner {
             before: None,
             counts: [0; Bone::COUNT],
             held: Vec::new(),
+            residuals: Vec::new(),
             recovering: true,
             sums: BoneSums::default(),
             fit_energy: 0.0,
@@ -426,6 +429,10 @@ impl Refiner {
         }
         self.last_targets = self.targets;
         let mut report = self.solve(obs, self.params.iterations, None);
+        // The RMS of the points the track explains best: a frame only a few of whose points
+        // are far (one finger's labels gone wrong) is poor, and its own steps and the digits'
+        // flexions are tried, but it does not try replacing the whole track.
+        let core_rms = self.kept_rms(report.data_rms_mm);
         let typical = self.typical_rms.unwrap_or(report.data_rms_mm);
         let limit = self
             .params
@@ -458,7 +465,7 @@ impl Refiner {
         if report.data_rms_mm <= limit {
             self.typical_rms = Some(0.9 * typical + 0.1 * report.data_rms_mm);
         }
-        if poor && self.recovering {
+        if poor && self.recovering && core_rms > limit {
             let kept_before = Some(prev.clone());
             if let Some(fresh) = self.start(obs, self.params.recover_trial_iterations)
                 && fresh.fit_energy < self.params.recover_gain as f64 * tracked.0.fit_energy
@@ -472,6 +479,21 @@ impl Refiner {
         }
         self.before = Some(prev);
         report
+    }
+
+    /// The RMS distance of the `recover_keep` share of the last linearisation's points that
+    /// lie nearest their bones (`all`, the RMS of every point, when all are kept): what says
+    /// whether a poor tracked frame tries a fresh start.
+    fn kept_rms(&mut self, all: f32) -> f32 {
+        let keep = self.params.recover_keep;
+        let n = self.residuals.len();
+        let k = ((n as f32 * keep).ceil() as usize).min(n);
+        if keep >= 1.0 || k == 0 || k == n {
+            return all;
+        }
+        self.residuals.select_nth_unstable_by(k - 1, f32::total_cmp);
+        let sq: f64 = self.residuals[..k].iter().map(|&e| (e * e) as f64).sum();
+        (sq / k as f64).sqrt() as f32
     }
 
     /// Whether a digit's summed flexion differs from `prev`'s by more than `jump` (radians).
@@ -787,6 +809,7 @@ impl Refiner {
         // A copy (no heap in it), so that the correspondences' cache can be written below.
         let p = &self.params.clone();
         self.kin.update(&self.model, &self.layout, &self.current);
+        self.residuals.clear();
         self.ne.clear();
         self.sums.clear();
         self.bone_energy = [0.0; Bone::COUNT];
@@ -865,6 +888,7 @@ impl Refiner {
                 continue;
             };
             let e = -m.distance;
+            self.residuals.push(e.abs() * scale);
             sq += (e * e) as f64;
             n += 1;
             let robust = if e.abs() <= huber {

@@ -63,6 +63,9 @@ pub struct RefineParams {
     pub recover_rms_mm: f32,
     /// See `recover_rms_mm`.
     pub recover_ratio: f32,
+    /// A poor tracked frame (see `recover_rms_mm`) tries a fresh initialisation only when
+    /// this share of its points, those nearest their bones, is poor too (1: every point).
+    pub recover_keep: f32,
     /// A poorly fitted tracked frame (see `recover_rms_mm`) first takes this many more steps
     /// from where its steps left it, correspondences searched afresh; the fresh
     /// initialisation is still tried, and must then beat the longer track. 0: none.
@@ -184,6 +187,15 @@ impl Default for RefineParams {
             momentum: 0.0,
             recover_rms_mm: 3.0,
             recover_ratio: 1.8,
+            // 0.9: over the three held-out panels (120 sequences) with the demo's forest,
+            // 4.94 / 5.46 / 7.13 mm mean joint error, 94.1 / 94.1 / 94.2 % of frames within
+            // 40 mm, 0.23 / 0.40 / 0.32 re-initialisations per 100 frames (0.04 / 0.40 / 0.10
+            // on the sequences where the hand stays in view), against 4.88 / 5.35 / 7.19 mm,
+            // 94.7 / 94.5 / 93.8 %, 0.65 / 0.88 / 1.02 (0.40 / 0.53 / 1.18) with every point;
+            // 0.95: 4.93 / 5.46 / 7.23 mm, 0.33 / 0.48 / 0.40. Oracle labels 2.12 / 2.25 /
+            // 2.16 mm against 2.05 / 2.16 / 2.12. The same share deciding the extra steps and
+            // the digits' trial too: 4.97 / 5.56 / 7.53 mm. The SR305 open palm is unchanged.
+            recover_keep: 0.9,
             // Over 120 held-out sequences (seeds 31337, 4242, 777, 999, 2024 | 4711, 8080,
             // 1234, 5555 | 2468, 1357, 8642, 9753) with the demo's forest: 5.25 / 6.18 /
             // 7.53 mm mean joint error, 0.82 / 1.25 / 1.23 re-initialisations per 100 frames,
@@ -317,6 +329,12 @@ impl RefineParams {
             if !(x.is_finite() && x >= 0.0) {
                 return bad(name, format!("{x} is not a non-negative number"));
             }
+        }
+        if !(self.recover_keep > 0.0 && self.recover_keep <= 1.0) {
+            return bad(
+                "refine.recover_keep",
+                format!("{} is not a share in (0, 1]", self.recover_keep),
+            );
         }
         let (lo, hi) = self.scale_range;
         if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= 1.0 && hi >= 1.0) {

@@ -463,3 +463,32 @@ fn an_undone_step_restores_the_normal_equations_of_its_start() {
     let (_, rms) = fresh.linearise(&obs, true, None, true);
     assert_eq!(restored, summary(&mut fresh, rms));
 }
+
+/// Whether a poor frame tries a fresh start is decided on the points the track explains best:
+/// with one point in 15 pushed 20 mm towards the camera (as a finger's wrong labels leave
+/// points no bone explains), the RMS of every point says poor and that of the best nine
+/// tenths does not; keeping every point gives every point's RMS. Measured: 4.91 mm against
+/// 0.23 mm (bounds 3 and 1 mm).
+#[test]
+fn a_few_far_points_leave_the_core_rms_low() {
+    let model = HandModel::mean();
+    let pose = HandPose::facing_camera(Point3::new(0.0, 10.0, 400.0));
+    let mut seen = Rendered::new(&model, &pose, 2);
+    for p in seen.points.iter_mut().step_by(15) {
+        p.z -= 20.0;
+    }
+    let rms = |keep: f32| {
+        let params = RefineParams {
+            recover_keep: keep,
+            ..RefineParams::default()
+        };
+        let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
+        r.set_pose(&pose);
+        let all = r.evaluate(&seen.observation()).data_rms_mm;
+        (all, r.kept_rms(all))
+    };
+    let (all, core) = rms(0.9);
+    eprintln!("every point {all:.2} mm, the best nine tenths {core:.2} mm");
+    assert!(all > 3.0 && core < 1.0, "{all} {core}");
+    assert_eq!(rms(1.0), (all, all));
+}
