@@ -187,15 +187,14 @@ impl Default for RefineParams {
             momentum: 0.0,
             recover_rms_mm: 3.0,
             recover_ratio: 1.8,
-            // 0.9: over the three held-out panels (120 sequences) with the demo's forest,
-            // 4.94 / 5.46 / 7.13 mm mean joint error, 94.1 / 94.1 / 94.2 % of frames within
-            // 40 mm, 0.23 / 0.40 / 0.32 re-initialisations per 100 frames (0.04 / 0.40 / 0.10
-            // on the sequences where the hand stays in view), against 4.88 / 5.35 / 7.19 mm,
-            // 94.7 / 94.5 / 93.8 %, 0.65 / 0.88 / 1.02 (0.40 / 0.53 / 1.18) with every point;
-            // 0.95: 4.93 / 5.46 / 7.23 mm, 0.33 / 0.48 / 0.40. Oracle labels 2.12 / 2.25 /
-            // 2.16 mm against 2.05 / 2.16 / 2.12. The same share deciding the extra steps and
-            // the digits' trial too: 4.97 / 5.56 / 7.53 mm. The SR305 open palm is unchanged.
-            recover_keep: 0.9,
+            // 1 (every point): 0.9 over the three held-out panels (120 sequences) with the demo's
+            // forest gave 4.94 / 5.46 / 7.13 mm mean joint error, 0.23 / 0.40 / 0.32
+            // re-initialisations per 100 frames (0.04 / 0.40 / 0.10 where the hand stays in
+            // view), against 4.88 / 5.35 / 7.19 mm, 0.65 / 0.88 / 1.02 (0.40 / 0.53 / 1.18);
+            // but of 120 perturbed starts (`eval --perturb`, 20 sequences) 91 were back within
+            // 3 frames and 16 not at all, against 102 and 7 (0.95: 96 and 11). A fresh start
+            // is what brings a wrong track back.
+            recover_keep: 1.0,
             // Over 120 held-out sequences (seeds 31337, 4242, 777, 999, 2024 | 4711, 8080,
             // 1234, 5555 | 2468, 1357, 8642, 9753) with the demo's forest: 5.25 / 6.18 /
             // 7.53 mm mean joint error, 0.82 / 1.25 / 1.23 re-initialisations per 100 frames,
