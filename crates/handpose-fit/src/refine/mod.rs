@@ -150,7 +150,8 @@ pub struct Refiner {
     counts: [usize; Bone::COUNT],
     /// Each point's correspondence at the last search.
     held: Vec<Held>,
-    /// Each matched point's distance from its bone at the last linearisation (mm).
+    /// Each matched point's distance from its bone at the last linearisation (mm), kept only
+    /// when `recover_keep` needs them.
     residuals: Vec<f32>,
     /// Whether a poor tracked frame tries a fresh initialisation.
     recovering: bool,
@@ -888,7 +889,9 @@ impl Refiner {
                 continue;
             };
             let e = -m.distance;
-            self.residuals.push(e.abs() * scale);
+            if p.recover_keep < 1.0 {
+                self.residuals.push(e.abs() * scale);
+            }
             sq += (e * e) as f64;
             n += 1;
             let robust = if e.abs() <= huber {

@@ -18,24 +18,24 @@ const CONTEXT_VERSION: u32 = 2;
 /// A version 1 chain: [`ContextChain`] with float leaves, field for field (MessagePack keeps
 /// the fields' order, not their names).
 #[derive(Serialize, Deserialize)]
-pub(crate) struct ChainV1 {
-    pub(crate) stages: Vec<StageV1>,
+struct ChainV1 {
+    stages: Vec<StageV1>,
 }
 
 #[derive(Serialize, Deserialize)]
-pub(crate) struct StageV1 {
-    pub(crate) classes: usize,
-    pub(crate) offsets: Vec<[f32; 3]>,
-    pub(crate) trees: Vec<TreeV1>,
-    pub(crate) params: ContextParams,
-    pub(crate) frames: usize,
-    pub(crate) samples: usize,
+struct StageV1 {
+    classes: usize,
+    offsets: Vec<[f32; 3]>,
+    trees: Vec<TreeV1>,
+    params: ContextParams,
+    frames: usize,
+    samples: usize,
 }
 
 #[derive(Serialize, Deserialize)]
-pub(crate) struct TreeV1 {
-    pub(crate) nodes: Vec<ContextNode>,
-    pub(crate) leaves: Vec<f32>,
+struct TreeV1 {
+    nodes: Vec<ContextNode>,
+    leaves: Vec<f32>,
 }
 
 impl From<ChainV1> for ContextChain {
