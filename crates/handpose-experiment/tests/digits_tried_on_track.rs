@@ -6,10 +6,10 @@
 //! `cargo xtask synth --seqs 10 --frames 150 --seed 4242 --icvl-poses`, sequence 3 (held-out
 //! panel A of docs/results.md), its first 60 frames with perfect labels.
 //!
-//! With `RefineParams::recover_keep` 0.9 (opt-in since session 21: a poor frame tries a
-//! fresh start only when the best nine tenths of its points are poor too) this sequence keeps
-//! its track even without the digits' trial, which is checked too; the trial's own effect is
-//! measured with every point deciding, the default.
+//! With `RefineParams::recover_keep` 0.9 (a poor frame tries a fresh start only when the
+//! best nine tenths of its points are poor too; the default is 0.95 since session 22)
+//! this sequence keeps its track even without the digits' trial, which is checked too; the
+//! trial's own effect is measured with every point deciding (`recover_keep` 1).
 
 mod common;
 

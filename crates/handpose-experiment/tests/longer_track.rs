@@ -6,10 +6,10 @@
 //! panel B of docs/results.md), its first 20 frames with perfect labels: a fast hand whose
 //! tracked frames fell short of it every few frames, and a fresh start won each time.
 //!
-//! With `RefineParams::recover_keep` 0.9 (opt-in since session 21: a poor frame tries a
-//! fresh start only when the best nine tenths of its points are poor too) this sequence keeps
-//! its track even without the extra steps, which is checked too; their own effect is measured
-//! with every point deciding, the default.
+//! With `RefineParams::recover_keep` 0.9 (a poor frame tries a fresh start only when the
+//! best nine tenths of its points are poor too; the default is 0.95 since session 22)
+//! this sequence keeps its track even without the extra steps, which is checked too; their
+//! own effect is measured with every point deciding (`recover_keep` 1).
 
 mod common;
 

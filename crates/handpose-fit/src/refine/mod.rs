@@ -163,6 +163,9 @@ pub struct Refiner {
     bone_energy: [f64; Bone::COUNT],
     /// Running mean of the tracked frames' data RMS (mm), `None` until one is tracked.
     typical_rms: Option<f32>,
+    /// Whether the last frame was tracked (not initialised) and fitted well: only then are
+    /// its angles what `recover_replace` places afresh.
+    fitted: bool,
 }
 
 impl Refiner {
@@ -208,6 +211,7 @@ impl Refiner {
             fit_energy: 0.0,
             bone_energy: [0.0; Bone::COUNT],
             typical_rms: None,
+            fitted: false,
             model,
             params: params.0,
             layout,
@@ -302,7 +306,8 @@ impl Refiner {
     /// Replaces the tracked pose by `pose` (of the model at the current scale, clamped into
     /// the limits) as though the last frame had ended there: the next [`Refiner::track`]
     /// refines from it, without momentum, where after [`Refiner::set_pose`] it would
-    /// initialise afresh. For measuring how the tracking recovers from a wrong start.
+    /// initialise afresh. For measuring how the tracking recovers from a wrong start; whether
+    /// the last frame fitted well (which `recover_replace` asks) is kept.
     pub fn set_tracked_pose(&mut self, pose: &HandPose) {
         self.set_pose(pose);
         self.previous = Some(self.current.clone());
@@ -331,6 +336,7 @@ impl Refiner {
     pub fn reset(&mut self, scale: f32) {
         self.set_scale(scale);
         self.typical_rms = None;
+        self.fitted = false;
     }
 
     /// Finds the hand from nothing: each starting shape (flat, half closed, fist) is placed
@@ -343,6 +349,7 @@ impl Refiner {
 
     /// [`Refiner::initialise`] with each starting shape taking `trial` steps.
     fn start(&mut self, obs: &Observation<'_>, trial: usize) -> Option<RefineReport> {
+        self.fitted = false;
         self.targets = self.placement.label_centroids(
             obs.points,
             obs.labels,
@@ -446,6 +453,33 @@ impl Refiner {
             // often reach it, and a fresh start then replaces the track less often.
             report = self.try_better(&prev, report, |r| Some(r.solve(obs, extra, None)));
         }
+        let fitted_before = std::mem::take(&mut self.fitted);
+        // The track's fit before its palm was placed afresh, if it was: the fresh start
+        // must beat that track by `recover_gain`, and the placed one, itself a jump, only
+        // by being better.
+        let mut unplaced_fit = None;
+        if poor && self.recovering && self.params.recover_replace && fitted_before {
+            let before = report;
+            // A palm that slipped off the hand (a fast move, a frame of bad labels) leaves
+            // the fingers' angles right but no step from where it lies reaches the hand: the
+            // last frame's articulation is placed afresh on the labels' centroids instead.
+            // Itself a jump, it must win by as much as a fresh start must.
+            let steps = self.params.iterations + extra;
+            let gain = self.params.recover_gain as f64;
+            report = self.try_better_by(&prev, report, gain, |r| {
+                let scale = prev.scale();
+                let shrunk = r.targets.map(|t| t.map(|(c, w)| (c / scale, w)));
+                let placed = r
+                    .placement
+                    .place_shape(&r.model, &shrunk, &prev.to_pose())?;
+                r.current = prev.clone();
+                r.current.root = placed.root;
+                Some(r.solve(obs, steps, None))
+            });
+            if report.energy < before.energy {
+                unplaced_fit = Some(before.fit_energy);
+            }
+        }
         if poor && self.recovering && self.params.recover_digits {
             // A digit fitted curled where the camera sees it straight (or the reverse) is out
             // of any step's reach; the fresh start below tries the digits' flexions too, and
@@ -468,17 +502,24 @@ impl Refiner {
         }
         if poor && self.recovering && core_rms > limit {
             let kept_before = Some(prev.clone());
+            let gain = self.params.recover_gain as f64;
+            let bar = match unplaced_fit {
+                Some(unplaced) => (gain * unplaced).min(tracked.0.fit_energy),
+                None => gain * tracked.0.fit_energy,
+            };
             if let Some(fresh) = self.start(obs, self.params.recover_trial_iterations)
-                && fresh.fit_energy < self.params.recover_gain as f64 * tracked.0.fit_energy
+                && fresh.fit_energy < bar
             {
                 return fresh;
             }
             self.current = tracked.1.clone();
             self.previous = Some(tracked.1);
             self.before = kept_before;
+            self.fitted = tracked.0.data_rms_mm <= limit;
             return tracked.0;
         }
         self.before = Some(prev);
+        self.fitted = report.data_rms_mm <= limit;
         report
     }
 
@@ -536,10 +577,22 @@ impl Refiner {
         report: RefineReport,
         attempt: impl FnOnce(&mut Refiner) -> Option<RefineReport>,
     ) -> RefineReport {
+        self.try_better_by(prev, report, 1.0, attempt)
+    }
+
+    /// [`Refiner::try_better`] keeping what `attempt` reached only if its energy is below
+    /// `gain` times `report`'s.
+    fn try_better_by(
+        &mut self,
+        prev: &PoseParams,
+        report: RefineReport,
+        gain: f64,
+        attempt: impl FnOnce(&mut Refiner) -> Option<RefineReport>,
+    ) -> RefineReport {
         let start = self.current.clone();
         self.previous = Some(prev.clone());
         match attempt(self) {
-            Some(tried) if tried.energy < report.energy => tried,
+            Some(tried) if tried.energy < gain * report.energy => tried,
             _ => {
                 self.current = start;
                 self.previous = Some(self.current.clone());

@@ -74,6 +74,12 @@ pub struct RefineParams {
     /// on its track, as a fresh start does (`digit_starts`), before the fresh start is
     /// tried: the fresh start must then beat a track that had the same trial.
     pub recover_digits: bool,
+    /// A poorly fitted tracked frame (see `recover_rms_mm`) after a well fitted one also
+    /// tries the last frame's angles with the palm placed afresh on the labels' centroids, as
+    /// a fresh start places its shapes. That is a jump too: it replaces the track only with
+    /// an energy `recover_gain` times the track's, and a fresh start tried after it must
+    /// then beat it (by any margin) as well as the track before it (by `recover_gain`).
+    pub recover_replace: bool,
     /// A tracked frame in which a digit's summed flexion changed by more than this (degrees)
     /// from the last frame's also tries the digits' flexions (`digit_starts`' trial) and keeps
     /// the better: a finger that closes or opens that far in a frame has as often been pulled
@@ -187,14 +193,17 @@ impl Default for RefineParams {
             momentum: 0.0,
             recover_rms_mm: 3.0,
             recover_ratio: 1.8,
-            // 1 (every point): 0.9 over the three held-out panels (120 sequences) with the demo's
-            // forest gave 4.94 / 5.46 / 7.13 mm mean joint error, 0.23 / 0.40 / 0.32
-            // re-initialisations per 100 frames (0.04 / 0.40 / 0.10 where the hand stays in
-            // view), against 4.88 / 5.35 / 7.19 mm, 0.65 / 0.88 / 1.02 (0.40 / 0.53 / 1.18);
-            // but of 120 perturbed starts (`eval --perturb`, 20 sequences) 91 were back within
-            // 3 frames and 16 not at all, against 102 and 7 (0.95: 96 and 11). A fresh start
-            // is what brings a wrong track back.
-            recover_keep: 1.0,
+            // 0.95, with `recover_replace` (session 22), over the three held-out panels (120
+            // sequences) with the demo's forest: 4.92 / 5.48 / 7.12 mm mean joint error,
+            // 0.32 / 0.38 / 0.43 re-initialisations per 100 frames (0.09 / 0.40 / 0.31 where
+            // the hand stays in view); of 120 perturbed starts (`eval --perturb`, 20 sequences)
+            // 108 back within 3 frames, 5 not at all. 1: 4.88 / 5.37 / 7.07 mm, 0.62 / 0.85 /
+            // 0.95 (0.31 / 0.47 / 0.97), 110 and 3; 0.9: 4.93 / 5.48 / 7.32 mm, 0.22 / 0.35 /
+            // 0.30 (0.00 / 0.33 / 0.10), 108 and 6. Before either (every point, no placing
+            // afresh): 4.88 / 5.35 / 7.19 mm, 0.65 / 0.88 / 1.02 (0.40 / 0.53 / 1.18), 102 and 7;
+            // 0.9 alone 91 and 16: without the articulation placed afresh, a fresh start is
+            // what brought a wrong track back.
+            recover_keep: 0.95,
             // Over 120 held-out sequences (seeds 31337, 4242, 777, 999, 2024 | 4711, 8080,
             // 1234, 5555 | 2468, 1357, 8642, 9753) with the demo's forest: 5.25 / 6.18 /
             // 7.53 mm mean joint error, 0.82 / 1.25 / 1.23 re-initialisations per 100 frames,
@@ -214,6 +223,14 @@ impl Default for RefineParams {
             // within 20 mm of the truth, and no better on average (6.0 mm before, 6.3 after).
             // The SR305 open palm is unchanged (91.6 % inside the mask, 6 of 8 frames straight).
             recover_digits: true,
+            // Over the 120 held-out sequences with the demo's forest (with `recover_keep` 1):
+            // 4.88 / 5.37 / 7.07 mm, 0.62 / 0.85 / 0.95 re-initialisations per 100 frames,
+            // against 4.88 / 5.35 / 7.19 mm, 0.65 / 0.88 / 1.02 without; of 120 perturbed
+            // starts 110 back within 3 frames and 3 not at all, against 102 and 7. Kept by
+            // any lower energy (not `recover_gain`'s): 4.85 / 5.55 / 6.91 mm, 0.65 / 0.95 /
+            // 1.00; with the last frame's angles placed even after a poor frame: 4.85 / 6.07 /
+            // 6.94 mm, a lost track's angles placed again where the fresh start had found it.
+            recover_replace: true,
             // Over the 120 held-out sequences with the demo's forest: 45° 4.90 / 5.34 /
             // 7.37 mm, 94.6 / 94.5 / 94.3 % within 40 mm, 0.67 / 0.92 / 0.98
             // re-initialisations per 100 frames, against 5.19 / 6.07 / 7.63 mm, 92.8 / 92.8 /

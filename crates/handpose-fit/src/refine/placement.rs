@@ -104,6 +104,34 @@ impl Placement {
         template: usize,
     ) -> Option<HandPose> {
         let (shape, rest_centroids) = &self.templates[template];
+        self.align(centroids, shape, rest_centroids)
+    }
+
+    /// The articulation of `shape` (its root ignored) rigidly aligned to `centroids`, as
+    /// [`Placement::place`] aligns a template: a track whose palm slipped off the hand keeps
+    /// fingers that are often right, and its own shape places better than any template.
+    pub fn place_shape(
+        &self,
+        model: &HandModel,
+        centroids: &[Option<(Point3<f32>, f32)>; Bone::COUNT],
+        shape: &HandPose,
+    ) -> Option<HandPose> {
+        let at_origin = HandPose {
+            root: Isometry3::identity(),
+            joints: shape.joints,
+        };
+        let own = model.bone_centroids(&model.bone_poses(&at_origin));
+        self.align(centroids, &at_origin, &own)
+    }
+
+    /// `shape` moved so that its bone centroids `rest_centroids` (palm at the origin) lie on
+    /// `centroids` (weighted Kabsch).
+    fn align(
+        &self,
+        centroids: &[Option<(Point3<f32>, f32)>; Bone::COUNT],
+        shape: &HandPose,
+        rest_centroids: &[Point3<f32>; Bone::COUNT],
+    ) -> Option<HandPose> {
         let mut a = Vec::with_capacity(Bone::COUNT);
         let mut b = Vec::with_capacity(Bone::COUNT);
         let mut w = Vec::with_capacity(Bone::COUNT);
@@ -146,5 +174,44 @@ pub fn probability_weight(probability: f32, power: f32) -> f32 {
         probability
     } else {
         probability.powf(power)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::UnitQuaternion;
+
+    /// A bent hand's own bone centroids, moved rigidly, give back that move: the shape
+    /// placed is the shape given, whatever its root was.
+    #[test]
+    fn a_shape_placed_on_its_own_centroids_lands_where_they_are() {
+        let model = HandModel::mean();
+        let mut shape = HandPose::rest(Isometry3::identity());
+        for (k, finger) in Finger::ALL[1..].iter().enumerate() {
+            for j in finger.joints() {
+                let l = model.joint(j).limits;
+                shape.set_angles(j, 0.2 * (k + 1) as f32 * l.max[0], 0.0, 0.0);
+            }
+        }
+        let at = Isometry3::from_parts(
+            Translation3::new(30.0, -20.0, 400.0),
+            UnitQuaternion::from_euler_angles(0.3, -0.5, 1.1),
+        );
+        let moved = HandPose {
+            root: at,
+            ..shape.clone()
+        };
+        let centroids = model
+            .bone_centroids(&model.bone_poses(&moved))
+            .map(|c| Some((c, 1.0)));
+        // The root it was given is thrown away.
+        shape.root = Isometry3::translation(0.0, 0.0, 900.0);
+        let placed = Placement::new(&model)
+            .place_shape(&model, &centroids, &shape)
+            .expect("every bone labelled");
+        assert!((placed.root.translation.vector - at.translation.vector).norm() < 0.01);
+        assert!(placed.root.rotation.angle_to(&at.rotation) < 1e-3);
+        assert_eq!(placed.joints, shape.joints);
     }
 }

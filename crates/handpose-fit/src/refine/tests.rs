@@ -1,6 +1,7 @@
 //! The assembled energy against finite differences.
 use super::*;
 use handpose_depth::Intrinsics;
+use nalgebra::{Translation3, UnitQuaternion};
 
 /// A rendered hand as the refinement sees it: the renderer's labels on every `step`th pixel
 /// and the silhouette of the masked frame.
@@ -491,4 +492,67 @@ fn a_few_far_points_leave_the_core_rms_low() {
     eprintln!("every point {all:.2} mm, the best nine tenths {core:.2} mm");
     assert!(all > 3.0 && core < 1.0, "{all} {core}");
     assert_eq!(rms(1.0), (all, all));
+}
+
+/// A track whose palm slipped off the hand (moved 30 mm and turned 20°, the perturbed
+/// starts' size) while its fingers kept their angles comes back within the frame, and
+/// without a fresh start, when the last frame's articulation is placed afresh on the
+/// labels' centroids (`recover_replace`); without that step only the fresh start, from the
+/// templates, brings it back. Each finger is curled by its own amount, so that no template
+/// has its shape. Measured: 0.44 mm mean joint error after the frame, not re-initialised;
+/// without the step a fresh start replaced the track (0.44 mm).
+#[test]
+fn a_slipped_palm_is_placed_back_on_its_own_fingers() {
+    let model = HandModel::mean();
+    let mut truth_pose = HandPose::facing_camera(Point3::new(0.0, 10.0, 400.0));
+    for (finger, curl) in [
+        (Finger::Index, 0.2),
+        (Finger::Middle, 0.45),
+        (Finger::Ring, 0.7),
+        (Finger::Pinky, 0.35),
+    ] {
+        for j in finger.joints() {
+            let l = model.joint(j).limits;
+            truth_pose.set_angles(j, curl * l.max[0], 0.0, 0.0);
+        }
+    }
+    let frame = Rendered::new(&model, &truth_pose, 2);
+    let truth = model.icvl_joints(&model.bone_poses(&truth_pose));
+    let run = |replace: bool| {
+        let params = RefineParams {
+            recover_replace: replace,
+            ..RefineParams::default()
+        };
+        let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
+        r.initialise(&frame.observation()).expect("labels");
+        for _ in 0..3 {
+            assert!(!r.track(&frame.observation()).initialised);
+        }
+        let mut slipped = r.current.to_pose();
+        let turn = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 20f32.to_radians());
+        slipped.root = Isometry3::from_parts(
+            Translation3::from(
+                slipped.root.translation.vector * r.current.scale()
+                    + Vector3::new(21.0, -21.0, 0.0),
+            ),
+            turn * slipped.root.rotation,
+        );
+        r.set_tracked_pose(&slipped);
+        let report = r.track(&frame.observation());
+        let error = r
+            .icvl_joints()
+            .iter()
+            .zip(&truth)
+            .map(|(p, q)| (p - q).norm())
+            .sum::<f32>()
+            / 16.0;
+        (report.initialised, error)
+    };
+    let (with, without) = (run(true), run(false));
+    eprintln!("after the palm slipped: placed again {with:?}, without {without:?}");
+    assert!(!with.0 && with.1 < 2.0, "placed again: {with:?}");
+    assert!(
+        without.0,
+        "without the step the track needed a fresh start: {without:?}"
+    );
 }
