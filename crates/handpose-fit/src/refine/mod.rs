@@ -443,10 +443,7 @@ impl Refiner {
         // flexions are tried, but it does not try replacing the whole track.
         let core_rms = self.kept_rms(report.data_rms_mm);
         let typical = self.typical_rms.unwrap_or(report.data_rms_mm);
-        let limit = self
-            .params
-            .recover_rms_mm
-            .max(self.params.recover_ratio * typical);
+        let limit = self.poor_limit(typical);
         let poor = report.data_rms_mm > limit;
         let extra = self.params.recover_extra_iterations;
         if poor && self.recovering && extra > 0 {
@@ -522,6 +519,17 @@ impl Refiner {
         self.before = Some(prev);
         self.fitted = report.data_rms_mm <= limit;
         report
+    }
+
+    /// The data RMS (mm) above which a tracked frame whose recent typical RMS is `typical`
+    /// counts as poorly fitted: `recover_ratio` times the typical, but never below
+    /// `recover_rms_mm` nor above `recover_rms_max_mm`. The typical follows the frames under
+    /// the limit, so without the cap a track that started wrong (on the arm, or flipped)
+    /// makes its own poor fit typical and never tries anything else.
+    fn poor_limit(&self, typical: f32) -> f32 {
+        let p = &self.params;
+        p.recover_rms_mm
+            .max((p.recover_ratio * typical).min(p.recover_rms_max_mm))
     }
 
     /// The RMS distance of the `recover_keep` share of the last linearisation's points that

@@ -63,6 +63,10 @@ pub struct RefineParams {
     pub recover_rms_mm: f32,
     /// See `recover_rms_mm`.
     pub recover_ratio: f32,
+    /// `recover_ratio` times the typical RMS counts up to this (mm) at most, however large
+    /// the typical has grown (`f32::MAX`: no cap); `recover_rms_mm` still holds as the floor
+    /// (a very large one turns recovery off).
+    pub recover_rms_max_mm: f32,
     /// A poor tracked frame (see `recover_rms_mm`) tries a fresh initialisation only when
     /// this share of its points, those nearest their bones, is poor too (1: every point).
     pub recover_keep: f32,
@@ -193,6 +197,15 @@ impl Default for RefineParams {
             momentum: 0.0,
             recover_rms_mm: 3.0,
             recover_ratio: 1.8,
+            // Over the three held-out panels with the demo's forest: 4.78 / 5.48 / 4.81 mm,
+            // 94.6 / 94.2 / 96.5 % within 40 mm, against 4.92 / 5.48 / 7.12 mm, 94.4 / 94.2 /
+            // 94.3 % with no cap; 10 mm: 4.92 / 5.48 / 4.97 mm; 6 mm: 4.75 / 5.75 / 4.78 mm.
+            // At 8 mm two sequences change. Seed 2468's sequence 1: its first frames'
+            // segmentation finds the arm, and the track then lay flipped along the hand with
+            // an RMS of 8-10 mm that had become its typical (124.2 mm mean joint error; now
+            // 31.6 mm, the frames from 17 on 2-4 mm). Seed 4242's sequence 1: 9.43 -> 3.64 mm.
+            // Re-initialisations, the perturbed starts and the SR305 open palm are unchanged.
+            recover_rms_max_mm: 8.0,
             // 0.95, with `recover_replace` (session 22), over the three held-out panels (120
             // sequences) with the demo's forest: 4.92 / 5.48 / 7.12 mm mean joint error,
             // 0.32 / 0.38 / 0.43 re-initialisations per 100 frames (0.09 / 0.40 / 0.31 where
@@ -339,6 +352,7 @@ impl RefineParams {
             ("refine.momentum", self.momentum),
             ("refine.recover_rms_mm", self.recover_rms_mm),
             ("refine.recover_ratio", self.recover_ratio),
+            ("refine.recover_rms_max_mm", self.recover_rms_max_mm),
             ("refine.recover_gain", self.recover_gain),
             ("refine.scale_temporal", self.scale_temporal),
         ] {

@@ -556,3 +556,55 @@ fn a_slipped_palm_is_placed_back_on_its_own_fingers() {
         "without the step the track needed a fresh start: {without:?}"
     );
 }
+
+/// A track whose typical RMS has grown large (it started on the wrong part of the object,
+/// or lay flipped, and made its own poor fit typical) still counts a frame it fits badly as
+/// poor once that frame is over `recover_rms_max_mm`, and tries a fresh start; without the
+/// cap the limit follows the typical, and a hand that has closed under the track is left to
+/// the steps and the digits' trial. The cap here is 5 mm, under the 7.2 mm RMS the track's
+/// own steps leave on that frame (the default's 8 mm is for a forest's noisier labels).
+/// Measured: with the cap the fresh start replaced the track, 0.50 mm mean joint error after
+/// the frame; without it no fresh start, 4.05 mm.
+#[test]
+fn a_track_that_made_its_poor_fit_typical_still_recovers() {
+    let model = HandModel::mean();
+    let flat = HandPose::facing_camera(Point3::new(0.0, 10.0, 400.0));
+    let mut closed = flat.clone();
+    for finger in [Finger::Index, Finger::Middle, Finger::Ring, Finger::Pinky] {
+        for j in finger.joints() {
+            let l = model.joint(j).limits;
+            closed.set_angles(j, 0.6 * l.max[0], 0.0, 0.0);
+        }
+    }
+    let (a, b) = (
+        Rendered::new(&model, &flat, 2),
+        Rendered::new(&model, &closed, 2),
+    );
+    let truth = model.icvl_joints(&model.bone_poses(&closed));
+    let run = |cap: f32| {
+        let params = RefineParams {
+            recover_rms_max_mm: cap,
+            ..RefineParams::default()
+        };
+        let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
+        r.initialise(&a.observation()).expect("labels");
+        for _ in 0..3 {
+            assert!(!r.track(&a.observation()).initialised);
+        }
+        // As though the last frames had fitted at 12 mm RMS: a limit of 21.6 mm uncapped.
+        r.typical_rms = Some(12.0);
+        let report = r.track(&b.observation());
+        let error = r
+            .icvl_joints()
+            .iter()
+            .zip(&truth)
+            .map(|(p, q)| (p - q).norm())
+            .sum::<f32>()
+            / 16.0;
+        (report.initialised, error)
+    };
+    let (capped, uncapped) = (run(5.0), run(f32::MAX));
+    eprintln!("typical 12 mm, the hand closed: capped {capped:?}, uncapped {uncapped:?}");
+    assert!(capped.0 && capped.1 < 1.0, "capped: {capped:?}");
+    assert!(!uncapped.0 && uncapped.1 > 2.5, "uncapped: {uncapped:?}");
+}
