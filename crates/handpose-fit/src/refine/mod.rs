@@ -392,12 +392,12 @@ impl Refiner {
     }
 
     /// Tracks: refines the previous frame's pose, carried on by the momentum, on `obs` (at
-    /// most `iterations` steps); a poor fit takes `recover_extra_iterations` more, (with
+    /// most `iterations` steps). A poor fit takes `recover_extra_iterations` more; (with
     /// `recover_replace`, after a well fitted frame) tries the last frame's angles with the
-    /// palm placed afresh, (with `recover_digits`) tries the digits' flexions, then also
-    /// tries [`Refiner::initialise`] and keeps the better; a good fit in which a digit's flexion jumped by more than
-    /// `flexion_jump_deg` tries the digits' flexions. The result becomes the next frame's
-    /// temporal prior.
+    /// palm placed afresh; (with `recover_digits`) tries the digits' flexions; then also
+    /// tries [`Refiner::initialise`] and keeps the better. A good fit in which a digit's
+    /// flexion jumped by more than `flexion_jump_deg` tries the digits' flexions. The result
+    /// becomes the next frame's temporal prior.
     pub fn track(&mut self, obs: &Observation<'_>) -> RefineReport {
         let Some(prev) = self.previous.clone() else {
             return self.initialise(obs).unwrap_or_default();

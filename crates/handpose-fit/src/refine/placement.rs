@@ -132,9 +132,11 @@ impl Placement {
         shape: &HandPose,
         rest_centroids: &[Point3<f32>; Bone::COUNT],
     ) -> Option<HandPose> {
-        let mut a = Vec::with_capacity(Bone::COUNT);
-        let mut b = Vec::with_capacity(Bone::COUNT);
-        let mut w = Vec::with_capacity(Bone::COUNT);
+        // On the stack: a tracked frame's recovery places a shape too.
+        let mut a = [Point3::origin(); Bone::COUNT];
+        let mut b = [Point3::origin(); Bone::COUNT];
+        let mut w = [0.0f32; Bone::COUNT];
+        let mut n = 0;
         for (bone, c) in centroids.iter().enumerate() {
             if let Some((c, wt)) = c {
                 // The palm and forearm fix the hand's frame; finger bones may be bent.
@@ -143,12 +145,11 @@ impl Placement {
                     1 => 4.0,
                     _ => 1.0,
                 };
-                a.push(rest_centroids[bone]);
-                b.push(*c);
-                w.push(wt * boost);
+                (a[n], b[n], w[n]) = (rest_centroids[bone], *c, wt * boost);
+                n += 1;
             }
         }
-        let root = kabsch(&a, &b, &w).or_else(|| {
+        let root = kabsch(&a[..n], &b[..n], &w[..n]).or_else(|| {
             let (c, _) =
                 centroids[Bone::Palm.index()].or(centroids.iter().flatten().next().copied())?;
             let r = HandPose::facing_camera_rotation();
