@@ -52,6 +52,45 @@ impl Rendered {
     }
 }
 
+/// The mean distance (mm) of the refiner's ICVL joints from `truth`.
+fn mean_joint_error(r: &Refiner, truth: &[Point3<f32>; 16]) -> f32 {
+    r.icvl_joints()
+        .iter()
+        .zip(truth)
+        .map(|(p, q)| (p - q).norm())
+        .sum::<f32>()
+        / 16.0
+}
+
+/// A flat hand facing the camera, then the same hand with every finger but the thumb at 0.6
+/// of its flexion range (both rendered on every 2nd pixel), and the closed hand's ICVL joints.
+fn flat_then_closed(model: &HandModel) -> (Rendered, Rendered, [Point3<f32>; 16]) {
+    let flat = HandPose::facing_camera(Point3::new(0.0, 10.0, 400.0));
+    let mut closed = flat.clone();
+    for finger in [Finger::Index, Finger::Middle, Finger::Ring, Finger::Pinky] {
+        for j in finger.joints() {
+            let l = model.joint(j).limits;
+            closed.set_angles(j, 0.6 * l.max[0], 0.0, 0.0);
+        }
+    }
+    (
+        Rendered::new(model, &flat, 2),
+        Rendered::new(model, &closed, 2),
+        model.icvl_joints(&model.bone_poses(&closed)),
+    )
+}
+
+/// A refiner with `params`, initialised on `frame` and then tracked on it three times (each
+/// frame tracked, none re-initialised): a settled track with a typical RMS.
+fn settled_on(model: &HandModel, params: RefineParams, frame: &Rendered) -> Refiner {
+    let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
+    r.initialise(&frame.observation()).expect("labels");
+    for _ in 0..3 {
+        assert!(!r.track(&frame.observation()).initialised);
+    }
+    r
+}
+
 /// The gradient the normal equations hold agrees with finite differences of the energy,
 /// for every parameter including the scale, on a rendered cloud at a pose off the truth.
 #[test]
@@ -217,13 +256,7 @@ fn worst_tracked_error(model: &HandModel, poses: &[HandPose], params: RefinePara
         let report = r.track(&obs);
         assert!(!report.initialised);
         let truth = model.icvl_joints(&model.bone_poses(pose));
-        let mean = r
-            .icvl_joints()
-            .iter()
-            .zip(&truth)
-            .map(|(a, b)| (a - b).norm())
-            .sum::<f32>()
-            / 16.0;
+        let mean = mean_joint_error(&r, &truth);
         worst = worst.max(mean);
     }
     worst
@@ -361,19 +394,7 @@ fn a_curled_finger_over_a_straight_one_is_straightened_by_the_digits_trial() {
 #[test]
 fn a_hand_closing_between_frames_is_recovered_by_a_short_fresh_start() {
     let model = HandModel::mean();
-    let flat = HandPose::facing_camera(Point3::new(0.0, 10.0, 400.0));
-    let mut closed = flat.clone();
-    for finger in [Finger::Index, Finger::Middle, Finger::Ring, Finger::Pinky] {
-        for j in finger.joints() {
-            let l = model.joint(j).limits;
-            closed.set_angles(j, 0.6 * l.max[0], 0.0, 0.0);
-        }
-    }
-    let (a, b) = (
-        Rendered::new(&model, &flat, 2),
-        Rendered::new(&model, &closed, 2),
-    );
-    let truth = model.icvl_joints(&model.bone_poses(&closed));
+    let (a, b, truth) = flat_then_closed(&model);
     let run = |trial: usize, recovering: bool| {
         let params = RefineParams {
             recover_trial_iterations: trial,
@@ -387,13 +408,7 @@ fn a_hand_closing_between_frames_is_recovered_by_a_short_fresh_start() {
             assert!(!r.track(&a.observation()).initialised);
         }
         let report = r.track(&b.observation());
-        let error = r
-            .icvl_joints()
-            .iter()
-            .zip(&truth)
-            .map(|(p, q)| (p - q).norm())
-            .sum::<f32>()
-            / 16.0;
+        let error = mean_joint_error(&r, &truth);
         (report.initialised, error)
     };
     let (short, full, off) = (run(10, true), run(30, true), run(10, false));
@@ -523,11 +538,7 @@ fn a_slipped_palm_is_placed_back_on_its_own_fingers() {
             recover_replace: replace,
             ..RefineParams::default()
         };
-        let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
-        r.initialise(&frame.observation()).expect("labels");
-        for _ in 0..3 {
-            assert!(!r.track(&frame.observation()).initialised);
-        }
+        let mut r = settled_on(&model, params, &frame);
         let mut slipped = r.current.to_pose();
         let turn = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 20f32.to_radians());
         slipped.root = Isometry3::from_parts(
@@ -539,13 +550,7 @@ fn a_slipped_palm_is_placed_back_on_its_own_fingers() {
         );
         r.set_tracked_pose(&slipped);
         let report = r.track(&frame.observation());
-        let error = r
-            .icvl_joints()
-            .iter()
-            .zip(&truth)
-            .map(|(p, q)| (p - q).norm())
-            .sum::<f32>()
-            / 16.0;
+        let error = mean_joint_error(&r, &truth);
         (report.initialised, error)
     };
     let (with, without) = (run(true), run(false));
@@ -568,39 +573,17 @@ fn a_slipped_palm_is_placed_back_on_its_own_fingers() {
 #[test]
 fn a_track_that_made_its_poor_fit_typical_still_recovers() {
     let model = HandModel::mean();
-    let flat = HandPose::facing_camera(Point3::new(0.0, 10.0, 400.0));
-    let mut closed = flat.clone();
-    for finger in [Finger::Index, Finger::Middle, Finger::Ring, Finger::Pinky] {
-        for j in finger.joints() {
-            let l = model.joint(j).limits;
-            closed.set_angles(j, 0.6 * l.max[0], 0.0, 0.0);
-        }
-    }
-    let (a, b) = (
-        Rendered::new(&model, &flat, 2),
-        Rendered::new(&model, &closed, 2),
-    );
-    let truth = model.icvl_joints(&model.bone_poses(&closed));
+    let (a, b, truth) = flat_then_closed(&model);
     let run = |cap: f32| {
         let params = RefineParams {
             recover_rms_max_mm: cap,
             ..RefineParams::default()
         };
-        let mut r = Refiner::new(model.clone(), params.check().unwrap()).unwrap();
-        r.initialise(&a.observation()).expect("labels");
-        for _ in 0..3 {
-            assert!(!r.track(&a.observation()).initialised);
-        }
+        let mut r = settled_on(&model, params, &a);
         // As though the last frames had fitted at 12 mm RMS: a limit of 21.6 mm uncapped.
         r.typical_rms = Some(12.0);
         let report = r.track(&b.observation());
-        let error = r
-            .icvl_joints()
-            .iter()
-            .zip(&truth)
-            .map(|(p, q)| (p - q).norm())
-            .sum::<f32>()
-            / 16.0;
+        let error = mean_joint_error(&r, &truth);
         (report.initialised, error)
     };
     let (capped, uncapped) = (run(5.0), run(f32::MAX));
