@@ -93,6 +93,36 @@ pub struct HullPlanes {
     spheres: Vec<(Point3<f32>, f32)>,
 }
 
+/// Every bone's bounding sphere at one pose (world frame), the components apart: a point's
+/// distance to all of them is one vectorised pass, which rules out most bones of a
+/// nearest-bone search at once.
+#[derive(Clone, Copy, Debug)]
+pub struct BoneSpheres {
+    x: [f32; Bone::COUNT],
+    y: [f32; Bone::COUNT],
+    z: [f32; Bone::COUNT],
+    r: [f32; Bone::COUNT],
+}
+
+impl BoneSpheres {
+    /// Whether bone `c`'s sphere lies `bound` or farther from `p`: no point of the bone is
+    /// nearer than `bound`.
+    pub fn beyond(&self, c: usize, p: &Point3<f32>, bound: f32) -> bool {
+        let (dx, dy, dz) = (p.x - self.x[c], p.y - self.y[c], p.z - self.z[c]);
+        let reach = bound + self.r[c];
+        dx * dx + dy * dy + dz * dz >= reach * reach
+    }
+
+    /// Each bone's distance from `p` to its sphere (negative inside): a lower bound of the
+    /// distance to the bone.
+    pub fn gaps(&self, p: &Point3<f32>) -> [f32; Bone::COUNT] {
+        std::array::from_fn(|c| {
+            let (dx, dy, dz) = (p.x - self.x[c], p.y - self.y[c], p.z - self.z[c]);
+            (dx * dx + dy * dy + dz * dz).sqrt() - self.r[c]
+        })
+    }
+}
+
 /// A point's match on its bone.
 #[derive(Clone, Copy, Debug)]
 pub struct Match {
@@ -201,12 +231,16 @@ impl HullPlanes {
         }
     }
 
-    /// Every bone's bounding sphere at `poses`: world centre and radius.
-    pub fn spheres(&self, poses: &[Frame; Bone::COUNT]) -> [(Point3<f32>, f32); Bone::COUNT] {
-        std::array::from_fn(|b| {
-            let (c, r) = self.spheres[b];
-            (poses[b] * c, r)
-        })
+    /// Every bone's bounding sphere at `poses`.
+    pub fn spheres(&self, poses: &[Frame; Bone::COUNT]) -> BoneSpheres {
+        let centres: [Point3<f32>; Bone::COUNT] =
+            std::array::from_fn(|b| poses[b] * self.spheres[b].0);
+        BoneSpheres {
+            x: centres.map(|c| c.x),
+            y: centres.map(|c| c.y),
+            z: centres.map(|c| c.z),
+            r: std::array::from_fn(|b| self.spheres[b].1),
+        }
     }
 
     /// A lower bound of the distance from `local` (bone frame) to `bone`'s surface: the
