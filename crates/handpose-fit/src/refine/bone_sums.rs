@@ -80,8 +80,19 @@ impl BoneSums {
         self.used[bone] = true;
     }
 
-    /// Adds every bone's sums to `ne` through the parameters' twists at `kin`'s pose.
+    /// Adds only the energy of a residual (see [`BoneSums::add`]): the energy is the same sum
+    /// in the same order, and [`BoneSums::flush`] then adds only it.
+    pub fn add_energy(&mut self, e: f64, w: f64) {
+        self.energy += 0.5 * w * e * e;
+    }
+
+    /// Adds every bone's sums to `ne` through the parameters' twists at `kin`'s pose (only
+    /// their energy if `ne` sums only energy).
     pub fn flush(&self, kin: &Kinematics, layout: &DofLayout, ne: &mut NormalEquations) {
+        if ne.energy_only() {
+            ne.add_energy(self.energy);
+            return;
+        }
         // Buffers for the largest bone, filled as far as each bone needs: clearing them per
         // bone cost more than the products.
         let mut twists = [[0.0f64; 7]; MAX_DOFS];

@@ -626,7 +626,7 @@ impl Refiner {
     fn try_digits_sampled(&mut self, obs: &Observation<'_>, per_bone: usize) -> bool {
         let use_silhouette = obs.silhouette.is_some_and(Silhouette::is_ready);
         self.centroid_w = 0.0;
-        self.linearise_sampled(obs, use_silhouette, None, true, per_bone);
+        self.linearise_sampled(obs, use_silhouette, None, true, per_bone, Purpose::Energy);
         let mut best = self.fit_energy;
         let mut changed = false;
         for finger in Finger::ALL {
@@ -642,7 +642,7 @@ impl Refiner {
                         (curl * l.max[0]).clamp(l.min[0], l.max[0])
                     };
                 }
-                self.linearise_sampled(obs, use_silhouette, None, true, per_bone);
+                self.linearise_sampled(obs, use_silhouette, None, true, per_bone, Purpose::Energy);
                 if self.fit_energy < best {
                     best = self.fit_energy;
                     won = Some(self.current.angles);
@@ -679,8 +679,15 @@ impl Refiner {
             self.params.centroid_slack_mm,
         );
         let use_silhouette = obs.silhouette.is_some_and(Silhouette::is_ready);
-        self.linearise_sampled(obs, use_silhouette, previous, true, per_bone)
-            .0
+        self.linearise_sampled(
+            obs,
+            use_silhouette,
+            previous,
+            true,
+            per_bone,
+            Purpose::Energy,
+        )
+        .0
     }
 
     /// Each bone's label count on `obs`, which sets how its points are subsampled.
@@ -799,12 +806,12 @@ impl Refiner {
         }
         // The final step is only kept if it did not make things worse.
         self.centroid_w = 0.0;
-        let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref(), false);
+        let (energy, rms) = self.energy_at(obs, use_silhouette, previous.as_ref(), false);
         if let Some((e, p)) = best
             && energy > e
         {
             self.current = p;
-            let (energy, rms) = self.linearise(obs, use_silhouette, previous.as_ref(), false);
+            let (energy, rms) = self.energy_at(obs, use_silhouette, previous.as_ref(), false);
             report.energy = energy;
             report.data_rms_mm = rms;
         } else {
@@ -857,10 +864,38 @@ impl Refiner {
         search: bool,
     ) -> (f64, f32) {
         let per_bone = self.params.points_per_bone;
-        self.linearise_sampled(obs, use_silhouette, previous, search, per_bone)
+        self.linearise_sampled(
+            obs,
+            use_silhouette,
+            previous,
+            search,
+            per_bone,
+            Purpose::Step,
+        )
+    }
+
+    /// [`Refiner::linearise`]'s energy and RMS alone, for comparing poses: the same figures to
+    /// the last bit, but the normal equations are not summed, and are not to be solved.
+    fn energy_at(
+        &mut self,
+        obs: &Observation<'_>,
+        use_silhouette: bool,
+        previous: Option<&PoseParams>,
+        search: bool,
+    ) -> (f64, f32) {
+        let per_bone = self.params.points_per_bone;
+        self.linearise_sampled(
+            obs,
+            use_silhouette,
+            previous,
+            search,
+            per_bone,
+            Purpose::Energy,
+        )
     }
 
     /// [`Refiner::linearise`] on at most `per_bone` labelled points a bone.
+    #[allow(clippy::too_many_arguments)]
     fn linearise_sampled(
         &mut self,
         obs: &Observation<'_>,
@@ -868,12 +903,14 @@ impl Refiner {
         previous: Option<&PoseParams>,
         mut search: bool,
         per_bone: usize,
+        purpose: Purpose,
     ) -> (f64, f32) {
         // A copy (no heap in it), so that the correspondences' cache can be written below.
         let p = &self.params.clone();
         self.kin.update(&self.model, &self.layout, &self.current);
         self.residuals.clear();
-        self.ne.clear();
+        let energy_only = purpose == Purpose::Energy;
+        self.ne.clear_for(energy_only);
         self.sums.clear();
         self.bone_energy = [0.0; Bone::COUNT];
         let mut row = [0.0f64; MAX_DOFS];
@@ -966,11 +1003,15 @@ impl Refiner {
             } else {
                 1.0
             };
-            // e = n·(foot − x/s): the shrunk point moves by −x/s per unit of log scale.
-            let rate = m.normal.dot(&x.coords);
             let weight = (w * robust * bone_w) as f64;
             self.bone_energy[b] += weight * (e * e) as f64;
-            self.sums.add(b, &m.foot, &m.normal, rate, e as f64, weight);
+            if energy_only {
+                self.sums.add_energy(e as f64, weight);
+            } else {
+                // e = n·(foot − x/s): the shrunk point moves by −x/s per unit of log scale.
+                let rate = m.normal.dot(&x.coords);
+                self.sums.add(b, &m.foot, &m.normal, rate, e as f64, weight);
+            }
         }
         self.sums.flush(&self.kin, &self.layout, &mut self.ne);
         if let Some(silhouette) = obs.silhouette.filter(|_| use_silhouette) {
@@ -986,7 +1027,9 @@ impl Refiner {
                             let w = p.free_space_weight as f64;
                             self.bone_energy[b] += w * (e * e) as f64;
                             let r = &mut row[..moving.len()];
-                            self.kin.row(&self.layout, b, &q, &Vector3::z(), q.z - e, r);
+                            if !energy_only {
+                                self.kin.row(&self.layout, b, &q, &Vector3::z(), q.z - e, r);
+                            }
                             self.ne.add(moving, r, e as f64, w);
                         }
                         SampleTerm::Outside(dir) => {
@@ -995,7 +1038,9 @@ impl Refiner {
                                 (q.y - dir.y * q.z, Vector3::new(0.0, 1.0, -dir.y)),
                             ] {
                                 let r = &mut row[..moving.len()];
-                                self.kin.row(&self.layout, b, &q, &g, 0.0, r);
+                                if !energy_only {
+                                    self.kin.row(&self.layout, b, &q, &g, 0.0, r);
+                                }
                                 let sh = p.silhouette_huber_mm;
                                 let robust = if axis.abs() <= sh {
                                     1.0
@@ -1029,8 +1074,10 @@ impl Refiner {
                 let n = off / dist;
                 let moving = self.layout.moving(b);
                 let r = &mut row[..moving.len()];
-                self.kin
-                    .row(&self.layout, b, &c, &n, n.dot(&target.coords), r);
+                if !energy_only {
+                    self.kin
+                        .row(&self.layout, b, &c, &n, n.dot(&target.coords), r);
+                }
                 let e = dist - self.centroid_slack;
                 self.ne.add(moving, r, e as f64, self.centroid_w as f64);
             }
@@ -1075,6 +1122,15 @@ impl Refiner {
         };
         (self.ne.energy(), rms)
     }
+}
+
+/// What a linearisation is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Purpose {
+    /// A step: the normal equations are summed and solved.
+    Step,
+    /// Comparing poses: only the energy and the RMS are wanted.
+    Energy,
 }
 
 /// A fixed sequence of numbers in [0, 1) (a linear congruential generator): tests that draw

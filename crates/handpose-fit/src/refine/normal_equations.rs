@@ -12,6 +12,8 @@ pub struct NormalEquations {
     energy: f64,
     factor: Vec<f64>,
     step: Vec<f64>,
+    /// Only the energy is summed: a linearisation that compares poses needs no step.
+    energy_only: bool,
 }
 
 impl NormalEquations {
@@ -25,6 +27,7 @@ impl NormalEquations {
             energy: 0.0,
             factor: vec![0.0; n * n],
             step: vec![0.0; n],
+            energy_only: false,
         }
     }
 
@@ -35,16 +38,38 @@ impl NormalEquations {
         self.energy = 0.0;
     }
 
+    /// Forgets every residual; from now on, with `energy_only`, sums only their energy (the
+    /// same sum, to the last bit, as with the rest), and the system is not to be solved
+    /// until the next [`NormalEquations::clear_for`] without it.
+    pub fn clear_for(&mut self, energy_only: bool) {
+        self.energy_only = energy_only;
+        if energy_only {
+            self.energy = 0.0;
+        } else {
+            self.clear();
+        }
+    }
+
+    /// Whether only the energy is being summed (see [`NormalEquations::clear_for`]).
+    pub fn energy_only(&self) -> bool {
+        self.energy_only
+    }
+
     /// Takes `other`'s residuals in place of its own (the same size; no allocation).
     pub fn copy_from(&mut self, other: &NormalEquations) {
         self.h.copy_from_slice(&other.h);
         self.g.copy_from_slice(&other.g);
         self.energy = other.energy;
+        self.energy_only = other.energy_only;
     }
 
     /// Adds residual `e` with weight `w` whose derivative is `row[i]` for parameter
     /// `index[i]` (zero for every other parameter).
     pub fn add(&mut self, index: &[usize], row: &[f64], e: f64, w: f64) {
+        if self.energy_only {
+            self.energy += 0.5 * w * e * e;
+            return;
+        }
         let n = self.n;
         for (a, (&i, &ri)) in index.iter().zip(row).enumerate() {
             let wri = w * ri;
@@ -60,6 +85,9 @@ impl NormalEquations {
     /// parameters `index[i]`, `index[j]` (read for `j ≤ i`), `g[i]` the `JᵀWe` entry of
     /// `index[i]`. Their energy is added by [`NormalEquations::add_energy`].
     pub fn add_block(&mut self, index: &[usize], h: impl Fn(usize, usize) -> f64, g: &[f64]) {
+        if self.energy_only {
+            return;
+        }
         let n = self.n;
         for (a, &i) in index.iter().enumerate() {
             self.g[i] += g[a];
@@ -111,6 +139,10 @@ impl NormalEquations {
     /// so that parameters no residual touches stay put); `None` if the system is not positive
     /// definite (non-finite input).
     pub fn solve(&mut self, lambda: f64, mu: f64) -> Option<&[f64]> {
+        debug_assert!(
+            !self.energy_only,
+            "an energy-only linearisation has no step"
+        );
         let n = self.n;
         // Only the lower triangle was accumulated; the factorisation reads only that.
         for i in 0..n {

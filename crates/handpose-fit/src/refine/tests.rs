@@ -480,6 +480,35 @@ fn an_undone_step_restores_the_normal_equations_of_its_start() {
     assert_eq!(restored, summary(&mut fresh, rms));
 }
 
+/// A linearisation for comparing poses gives a step's energy, data RMS and per-bone energies
+/// to the last bit, with the correspondences searched and held, the silhouette's terms and
+/// the priors in: the digits' trials and the solver's last evaluation compare exactly what
+/// they compared before they stopped summing the normal equations.
+#[test]
+fn an_energy_only_linearisation_gives_a_steps_energy() {
+    let model = HandModel::mean();
+    let truth = HandPose::facing_camera(Point3::new(10.0, 40.0, 380.0));
+    let rendered = Rendered::new(&model, &truth, 3);
+    let obs = rendered.observation();
+    let params = RefineParams::default().check().unwrap();
+    let mut r = Refiner::new(model.clone(), params).unwrap();
+    r.count_labels(&obs);
+    let previous = PoseParams::from_pose(&model, &truth, 1.0);
+    let mut start = previous.clone();
+    start.root.translation.vector += Vector3::new(4.0, -3.0, 6.0);
+    start.angles[3][0] += 0.3;
+    for search in [true, false] {
+        r.current = start.clone();
+        let step = r.linearise(&obs, true, Some(&previous), search);
+        let (fit, bones) = (r.fit_energy, r.bone_energy);
+        let energy = r.energy_at(&obs, true, Some(&previous), search);
+        assert!(step.0 > fit && fit > 0.0, "{step:?}, fit {fit}");
+        assert_eq!(energy, step, "search {search}");
+        assert_eq!(r.fit_energy, fit);
+        assert_eq!(r.bone_energy, bones);
+    }
+}
+
 /// Whether a poor frame tries a fresh start is decided on the points the track explains best:
 /// with one point in 15 pushed 20 mm towards the camera (as a finger's wrong labels leave
 /// points no bone explains), the RMS of every point says poor and that of the best nine
