@@ -804,19 +804,27 @@ impl Refiner {
                 break;
             }
         }
-        // The final step is only kept if it did not make things worse.
+        // The final step is only kept if it did not make things worse. The energies are only
+        // compared (here, then by the caller): no step is solved from them.
         self.centroid_w = 0.0;
-        let (energy, rms) = self.energy_at(obs, use_silhouette, previous.as_ref(), false);
+        let per_bone = self.params.points_per_bone;
+        let previous = previous.as_ref();
+        let evaluate = |r: &mut Refiner| {
+            r.linearise_sampled(
+                obs,
+                use_silhouette,
+                previous,
+                false,
+                per_bone,
+                Purpose::Energy,
+            )
+        };
+        (report.energy, report.data_rms_mm) = evaluate(self);
         if let Some((e, p)) = best
-            && energy > e
+            && report.energy > e
         {
             self.current = p;
-            let (energy, rms) = self.energy_at(obs, use_silhouette, previous.as_ref(), false);
-            report.energy = energy;
-            report.data_rms_mm = rms;
-        } else {
-            report.energy = energy;
-            report.data_rms_mm = rms;
+            (report.energy, report.data_rms_mm) = evaluate(self);
         }
         report.fit_energy = self.fit_energy;
         for (d, finger) in report.digit_energy.iter_mut().zip(Finger::ALL) {
@@ -874,27 +882,9 @@ impl Refiner {
         )
     }
 
-    /// [`Refiner::linearise`]'s energy and RMS alone, for comparing poses: the same figures to
-    /// the last bit, but the normal equations are not summed, and are not to be solved.
-    fn energy_at(
-        &mut self,
-        obs: &Observation<'_>,
-        use_silhouette: bool,
-        previous: Option<&PoseParams>,
-        search: bool,
-    ) -> (f64, f32) {
-        let per_bone = self.params.points_per_bone;
-        self.linearise_sampled(
-            obs,
-            use_silhouette,
-            previous,
-            search,
-            per_bone,
-            Purpose::Energy,
-        )
-    }
-
-    /// [`Refiner::linearise`] on at most `per_bone` labelled points a bone.
+    /// [`Refiner::linearise`] on at most `per_bone` labelled points a bone. For a `purpose` of
+    /// [`Purpose::Energy`], only the energy and the RMS are summed (the same figures to the
+    /// last bit), and the normal equations are not to be solved.
     #[allow(clippy::too_many_arguments)]
     fn linearise_sampled(
         &mut self,

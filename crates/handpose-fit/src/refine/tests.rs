@@ -501,7 +501,15 @@ fn an_energy_only_linearisation_gives_a_steps_energy() {
         r.current = start.clone();
         let step = r.linearise(&obs, true, Some(&previous), search);
         let (fit, bones) = (r.fit_energy, r.bone_energy);
-        let energy = r.energy_at(&obs, true, Some(&previous), search);
+        let per_bone = r.params.points_per_bone;
+        let energy = r.linearise_sampled(
+            &obs,
+            true,
+            Some(&previous),
+            search,
+            per_bone,
+            Purpose::Energy,
+        );
         assert!(step.0 > fit && fit > 0.0, "{step:?}, fit {fit}");
         assert_eq!(energy, step, "search {search}");
         assert_eq!(r.fit_energy, fit);
