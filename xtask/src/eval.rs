@@ -395,6 +395,26 @@ fn fit_alone(run: &MethodRun) -> Vec<(&'static str, serde_json::Value)> {
             "perturb_replay_diff_mm",
             conv.map_or(Value::Null, |c| c.replay_diff_max_mm().into()),
         ),
+        // Each start's errors beside the reference's, to see which starts stay away and how.
+        (
+            "perturb_outcomes",
+            conv.map_or(Value::Null, |c| {
+                Value::from(
+                    c.starts
+                        .iter()
+                        .map(|s| {
+                            serde_json::json!({
+                                "sequence": s.sequence,
+                                "start": s.start,
+                                "frames_to_converge": s.frames_to_converge,
+                                "errors_mm": s.errors_mm,
+                                "reference_mm": s.reference_mm,
+                            })
+                        })
+                        .collect::<Vec<_>>(),
+                )
+            }),
+        ),
     ]
 }
 
