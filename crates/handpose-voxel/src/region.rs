@@ -137,7 +137,19 @@ impl Region {
         near: Option<Sphere>,
         step: f32,
     ) -> Option<usize> {
-        let (depth, lo, hi) = (scan.depth, scan.lo, scan.hi);
+        let (depth, mut lo, mut hi) = (scan.depth, scan.lo, scan.hi);
+        if let Some(s) = near {
+            // A reading's depth is its point's z, so one nearer than the sphere's front or
+            // farther than its back lies outside it: the band shrinks to the sphere's depths,
+            // and the chunks' minimum passes over noise in front of the hand and the
+            // background behind it without a pixel's test.
+            let (front, back) = (s.centre.z - s.radius, s.centre.z + s.radius);
+            if !(back >= lo as f32 && front <= hi as f32) {
+                return None;
+            }
+            lo = lo.max(front.ceil().max(0.0) as u16);
+            hi = hi.min(back.floor() as u16);
+        }
         let (w, h) = (self.raster.w, self.raster.h);
         let (x0, y0, x1, y1) = window;
         let mut best: Option<(u16, usize)> = None;
@@ -456,4 +468,85 @@ pub(crate) fn bridges(
         }
     }
     (n, out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With a sphere, the seed is the one a test of every pixel finds: the nearest reading in
+    /// the band and the sphere with three of its four neighbours on its surface (the first of
+    /// equals in raster order), past noise in front of the hand and a wall behind it.
+    #[test]
+    fn the_seed_in_a_sphere_is_the_nearest_supported_reading_in_it() {
+        let (w, h) = (64usize, 48usize);
+        let k = Intrinsics::ICVL;
+        let mut depth = vec![900u16; w * h];
+        let mut state = 7u32;
+        for (i, d) in depth.iter_mut().enumerate() {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let (x, y) = (i % w, i / w);
+            if (20..40).contains(&x) && (10..34).contains(&y) {
+                *d = 400 + ((x + y) % 7) as u16;
+            }
+            match state >> 28 {
+                0 => *d = 150 + (state >> 20 & 0xff) as u16,
+                1 => *d = 0,
+                _ => {}
+            }
+        }
+        let mut region = Region::new();
+        region.resize(Raster::new(w as u32, h as u32));
+        region.start_frame(1);
+        let scan = Scan {
+            depth: &depth,
+            k: &k,
+            lo: 100,
+            hi: 2000,
+        };
+        let step = 10.0;
+        for (centre, radius) in [
+            (k.back_project(30.0, 20.0, 420.0), 60.0f32),
+            (k.back_project(25.0, 30.0, 300.0), 120.0),
+            (k.back_project(50.0, 5.0, 900.0), 30.0),
+            (k.back_project(30.0, 20.0, 3000.0), 50.0),
+        ] {
+            let sphere = Sphere { centre, radius };
+            let got = region.nearest_seed(&scan, (0, 0, w, h), Some(sphere), step);
+            let mut best: Option<(u16, usize)> = None;
+            for y in 0..h {
+                for x in 0..w {
+                    let i = y * w + x;
+                    let d = depth[i];
+                    if d < scan.lo || d > scan.hi {
+                        continue;
+                    }
+                    let q = k.back_project(x as f32, y as f32, d as f32);
+                    if (q - centre).norm_squared() > radius * radius {
+                        continue;
+                    }
+                    let support = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+                        .iter()
+                        .filter(|&&(dx, dy)| {
+                            let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                            nx >= 0
+                                && ny >= 0
+                                && (nx as usize) < w
+                                && (ny as usize) < h
+                                && (depth[ny as usize * w + nx as usize] as f32 - d as f32).abs()
+                                    <= step
+                        })
+                        .count();
+                    if support >= 3 && best.is_none_or(|(b, _)| d < b) {
+                        best = Some((d, i));
+                    }
+                }
+            }
+            assert_eq!(
+                got,
+                best.map(|(_, i)| i),
+                "sphere at {centre:?}, radius {radius}"
+            );
+        }
+    }
 }
