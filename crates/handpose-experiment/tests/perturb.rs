@@ -31,6 +31,7 @@ fn perturbed_starts_are_replayed_exactly_and_counted() {
         if one_step {
             setup.params.refine.iterations = 1;
             setup.params.refine.recover_rms_mm = 1e4;
+            setup.params.refine.recover_energy_ratio = f32::MAX;
         }
         run_method(
             &setup,

@@ -179,6 +179,7 @@ fn perturb_moves_the_track_and_needs_one() {
         // (measured: 0.06 mm from the unperturbed track); one step and no recovery show it.
         params.refine.iterations = 1;
         params.refine.recover_rms_mm = 1e4;
+        params.refine.recover_energy_ratio = f32::MAX;
         let params = params.check().unwrap();
         let mut kept = Tracker::without_forest(HandModel::mean(), params.clone()).unwrap();
         let mut moved = Tracker::without_forest(HandModel::mean(), params).unwrap();

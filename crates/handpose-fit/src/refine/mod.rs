@@ -78,6 +78,8 @@ pub struct RefineReport {
     /// The energy of the data and model-to-data terms alone (no priors): what a fresh start
     /// and a tracked pose are compared on.
     pub fit_energy: f64,
+    /// Labelled points in the data term of the last linearisation (each bone's subsample).
+    pub points: usize,
     /// Whether the pose was found afresh (a first frame, or a recovery that won).
     pub initialised: bool,
     /// The share of `fit_energy` of each digit's bones (thumb first): what the digits'
@@ -163,6 +165,11 @@ pub struct Refiner {
     bone_energy: [f64; Bone::COUNT],
     /// Running mean of the tracked frames' data RMS (mm), `None` until one is tracked.
     typical_rms: Option<f32>,
+    /// Running mean of the well tracked frames' fit energy per labelled point, `None` until
+    /// one is tracked.
+    typical_fit: Option<f64>,
+    /// Labelled points in the data term of the last linearisation.
+    points: usize,
     /// Whether the last frame was tracked (not initialised) and fitted well: only then are
     /// its angles what `recover_replace` places afresh.
     fitted: bool,
@@ -211,6 +218,8 @@ impl Refiner {
             fit_energy: 0.0,
             bone_energy: [0.0; Bone::COUNT],
             typical_rms: None,
+            typical_fit: None,
+            points: 0,
             fitted: false,
             model,
             params: params.0,
@@ -336,6 +345,7 @@ impl Refiner {
     pub fn reset(&mut self, scale: f32) {
         self.set_scale(scale);
         self.typical_rms = None;
+        self.typical_fit = None;
         self.fitted = false;
     }
 
@@ -392,7 +402,8 @@ impl Refiner {
     }
 
     /// Tracks: refines the previous frame's pose, carried on by the momentum, on `obs` (at
-    /// most `iterations` steps). A poor fit takes `recover_extra_iterations` more; (with
+    /// most `iterations` steps). A poor fit (by its data RMS, or its energy per point against
+    /// the typical: `recover_energy_ratio`) takes `recover_extra_iterations` more; (with
     /// `recover_replace`, after a well fitted frame) tries the last frame's angles with the
     /// palm placed afresh; (with `recover_digits`) tries the digits' flexions; then also
     /// tries [`Refiner::initialise`] and keeps the better. A good fit in which a digit's
@@ -444,7 +455,13 @@ impl Refiner {
         let core_rms = self.kept_rms(report.data_rms_mm);
         let typical = self.typical_rms.unwrap_or(report.data_rms_mm);
         let limit = self.poor_limit(typical);
-        let poor = report.data_rms_mm > limit;
+        // Per labelled point, so that a hand nearer the camera (more points, more energy)
+        // does not look poor.
+        let per_point = |r: &RefineReport| r.fit_energy / r.points.max(1) as f64;
+        let typical_fit = self.typical_fit.unwrap_or(per_point(&report));
+        let fit_limit = self.params.recover_energy_ratio as f64 * typical_fit;
+        let poor_rms = report.data_rms_mm > limit;
+        let poor = poor_rms || per_point(&report) > fit_limit;
         let extra = self.params.recover_extra_iterations;
         if poor && self.recovering && extra > 0 {
             // A hand that moved or turned far leaves a frame's steps short of it; more steps
@@ -482,8 +499,15 @@ impl Refiner {
             // A digit fitted curled where the camera sees it straight (or the reverse) is out
             // of any step's reach; the fresh start below tries the digits' flexions too, and
             // would otherwise win for that one digit alone, a jump of the whole track.
-            let all = self.params.points_per_bone;
-            report = self.try_digits_on_track(obs, &prev, report, all);
+            // A frame poor by its energy alone is usually a track stuck in a wrong pose,
+            // which tries again on every frame it stays there: its digits' flexions are
+            // ranked on the sparser sample, as a flexion jump's are.
+            let per_bone = if poor_rms {
+                self.params.points_per_bone
+            } else {
+                self.params.flexion_jump_points_per_bone
+            };
+            report = self.try_digits_on_track(obs, &prev, report, per_bone);
         }
         if !poor
             && self.params.digit_starts
@@ -495,8 +519,11 @@ impl Refiner {
             report = self.try_digits_on_track(obs, &prev, report, sparse);
         }
         let tracked = (report, self.current.clone());
-        if report.data_rms_mm <= limit {
+        // A frame poor by its energy alone does not make its energy typical, else a track
+        // that slid into a wrong pose would stop trying after a frame or two.
+        if report.data_rms_mm <= limit && per_point(&report) <= fit_limit {
             self.typical_rms = Some(0.9 * typical + 0.1 * report.data_rms_mm);
+            self.typical_fit = Some(0.9 * typical_fit + 0.1 * per_point(&report));
         }
         if poor && self.recovering && core_rms > limit {
             let kept_before = Some(prev.clone());
@@ -827,6 +854,7 @@ impl Refiner {
             (report.energy, report.data_rms_mm) = evaluate(self);
         }
         report.fit_energy = self.fit_energy;
+        report.points = self.points;
         for (d, finger) in report.digit_energy.iter_mut().zip(Finger::ALL) {
             *d = 0.5
                 * finger
@@ -1105,6 +1133,7 @@ impl Refiner {
         } else {
             self.ne.fix(k);
         }
+        self.points = n;
         let rms = if n > 0 {
             (sq / n as f64).sqrt() as f32 * scale
         } else {

@@ -67,6 +67,12 @@ pub struct RefineParams {
     /// the typical has grown (`f32::MAX`: no cap); `recover_rms_mm` still holds as the floor
     /// (a very large one turns recovery off).
     pub recover_rms_max_mm: f32,
+    /// A tracked frame whose fit energy (data and model-to-data terms) per labelled point is
+    /// more than this times the recent typical also counts as poor, whatever its data RMS,
+    /// and tries the recovery's steps, palm and digits (not a fresh start, which the RMS
+    /// alone decides): a track that slid into a wrong pose can still lie near the points
+    /// while the silhouette and free space show it (a very large value turns the test off).
+    pub recover_energy_ratio: f32,
     /// A poor tracked frame (see `recover_rms_mm`) tries a fresh initialisation only when
     /// this share of its points, those nearest their bones, is poor too (1: every point).
     pub recover_keep: f32,
@@ -206,6 +212,15 @@ impl Default for RefineParams {
             // 31.6 mm, the frames from 17 on 2-4 mm). Seed 4242's sequence 1: 9.43 -> 3.64 mm.
             // Re-initialisations, the perturbed starts and the SR305 open palm are unchanged.
             recover_rms_max_mm: 8.0,
+            // Session 25, over the three held-out panels (120 sequences) with the demo's
+            // forest: 4.28 / 5.18 / 4.65 mm mean joint error against 4.78 / 5.48 / 4.81 with
+            // no energy test (82 sequences better by more than 0.05 mm, 16 worse), 96.4 / 95.1
+            // / 96.7 % of frames within 40 mm against 94.6 / 94.2 / 96.5, re-initialisations
+            // per 100 frames 0.42 / 0.55 / 0.53 (in view 0.04 / 0.33 / 0.26); oracle 2.03 /
+            // 2.05 / 1.94 against 2.08 / 2.21 / 2.06 mm. The price is on the bad stretches,
+            // which now try their recovery on more frames: +30 % of the bench's instructions
+            // (docs/results.md, session 25).
+            recover_energy_ratio: 2.0,
             // 0.95, with `recover_replace` (session 22), over the three held-out panels (120
             // sequences) with the demo's forest: 4.92 / 5.48 / 7.12 mm mean joint error,
             // 0.32 / 0.38 / 0.43 re-initialisations per 100 frames (0.09 / 0.40 / 0.31 where
@@ -353,6 +368,7 @@ impl RefineParams {
             ("refine.recover_rms_mm", self.recover_rms_mm),
             ("refine.recover_ratio", self.recover_ratio),
             ("refine.recover_rms_max_mm", self.recover_rms_max_mm),
+            ("refine.recover_energy_ratio", self.recover_energy_ratio),
             ("refine.recover_gain", self.recover_gain),
             ("refine.scale_temporal", self.scale_temporal),
         ] {

@@ -612,8 +612,10 @@ fn a_track_that_made_its_poor_fit_typical_still_recovers() {
     let model = HandModel::mean();
     let (a, b, truth) = flat_then_closed(&model);
     let run = |cap: f32| {
+        // The energy test would recover either way: the cap alone is measured.
         let params = RefineParams {
             recover_rms_max_mm: cap,
+            recover_energy_ratio: f32::MAX,
             ..RefineParams::default()
         };
         let mut r = settled_on(&model, params, &a);
@@ -627,4 +629,31 @@ fn a_track_that_made_its_poor_fit_typical_still_recovers() {
     eprintln!("typical 12 mm, the hand closed: capped {capped:?}, uncapped {uncapped:?}");
     assert!(capped.0 && capped.1 < 1.0, "capped: {capped:?}");
     assert!(!uncapped.0 && uncapped.1 > 2.5, "uncapped: {uncapped:?}");
+}
+
+/// A frame whose data RMS stays under the poor limit while its energy jumps (the hand closed,
+/// the track still flat, the limit high) is poor too, by its energy: its recovery's tries
+/// close the hand, which without the energy test the track never tries.
+#[test]
+fn a_frame_whose_energy_jumped_is_poor_whatever_its_rms() {
+    let model = HandModel::mean();
+    let (a, b, truth) = flat_then_closed(&model);
+    let run = |ratio: f32| {
+        let params = RefineParams {
+            recover_rms_max_mm: f32::MAX,
+            recover_energy_ratio: ratio,
+            ..RefineParams::default()
+        };
+        let mut r = settled_on(&model, params, &a);
+        // A limit of 21.6 mm: the closed hand's RMS from the flat track is below it.
+        r.typical_rms = Some(12.0);
+        r.track(&b.observation());
+        mean_joint_error(&r, &truth)
+    };
+    let (tested, untested) = (run(2.0), run(f32::MAX));
+    eprintln!(
+        "the hand closed under a high RMS limit: energy test {tested} mm, none {untested} mm"
+    );
+    assert!(tested < 1.0, "with the energy test: {tested} mm");
+    assert!(untested > 2.5, "without: {untested} mm");
 }
