@@ -170,6 +170,9 @@ pub struct Refiner {
     typical_fit: Option<f64>,
     /// Labelled points in the data term of the last linearisation.
     points: usize,
+    /// Frames still to pass before a frame poor by its energy alone tries its recovery again,
+    /// after one whose tries all lost.
+    energy_wait: usize,
     /// Whether the last frame was tracked (not initialised) and fitted well: only then are
     /// its angles what `recover_replace` places afresh.
     fitted: bool,
@@ -220,6 +223,7 @@ impl Refiner {
             typical_rms: None,
             typical_fit: None,
             points: 0,
+            energy_wait: 0,
             fitted: false,
             model,
             params: params.0,
@@ -346,6 +350,7 @@ impl Refiner {
         self.set_scale(scale);
         self.typical_rms = None;
         self.typical_fit = None;
+        self.energy_wait = 0;
         self.fitted = false;
     }
 
@@ -461,7 +466,14 @@ impl Refiner {
         let typical_fit = self.typical_fit.unwrap_or(per_point(&report));
         let fit_limit = self.params.recover_energy_ratio as f64 * typical_fit;
         let poor_rms = report.data_rms_mm > limit;
-        let poor = poor_rms || per_point(&report) > fit_limit;
+        let poor_energy = per_point(&report) > fit_limit;
+        // A track stuck in a wrong pose stays poor by its energy frame after frame, and its
+        // tries, once they lost, mostly lose again: it tries again every few frames.
+        let energy_only = poor_energy && !poor_rms;
+        let retry = !energy_only || self.energy_wait == 0;
+        self.energy_wait = self.energy_wait.saturating_sub(1);
+        let poor = poor_rms || (poor_energy && retry);
+        let untried = report.energy;
         let extra = self.params.recover_extra_iterations;
         if poor && self.recovering && extra > 0 {
             // A hand that moved or turned far leaves a frame's steps short of it; more steps
@@ -517,6 +529,13 @@ impl Refiner {
             // The trial only ranks flexions, on a sparser sample; the steps after it use all.
             let sparse = self.params.flexion_jump_points_per_bone;
             report = self.try_digits_on_track(obs, &prev, report, sparse);
+        }
+        if energy_only && retry {
+            self.energy_wait = if report.energy < untried {
+                0
+            } else {
+                self.params.recover_energy_every.saturating_sub(1)
+            };
         }
         let tracked = (report, self.current.clone());
         // A frame poor by its energy alone does not make its energy typical, else a track

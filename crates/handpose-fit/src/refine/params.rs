@@ -73,6 +73,9 @@ pub struct RefineParams {
     /// alone decides): a track that slid into a wrong pose can still lie near the points
     /// while the silhouette and free space show it (a very large value turns the test off).
     pub recover_energy_ratio: f32,
+    /// A frame poor by its energy alone (see `recover_energy_ratio`) whose tries all lost
+    /// lets the next ones try only every this many frames (1: every frame).
+    pub recover_energy_every: usize,
     /// A poor tracked frame (see `recover_rms_mm`) tries a fresh initialisation only when
     /// this share of its points, those nearest their bones, is poor too (1: every point).
     pub recover_keep: f32,
@@ -221,6 +224,12 @@ impl Default for RefineParams {
             // which now try their recovery on more frames: +30 % of the bench's instructions
             // (docs/results.md, session 25).
             recover_energy_ratio: 2.0,
+            // Trying again only every 5th frame once the tries lost: 4.29 / 5.19 / 4.63 mm,
+            // 96.4 / 95.0 / 96.7 %, 0.38 / 0.58 / 0.55 (0.04 / 0.33 / 0.31), oracle 2.04 /
+            // 2.05 / 1.95 mm, perturbed starts 113 of 120 within 3 frames (every frame: the
+            // same 113), and the bench's fit mean 2.90-2.95 ms against 3.16-3.67 every frame
+            // and 2.26-2.31 with no energy test (docs/results.md).
+            recover_energy_every: 5,
             // 0.95, with `recover_replace` (session 22), over the three held-out panels (120
             // sequences) with the demo's forest: 4.92 / 5.48 / 7.12 mm mean joint error,
             // 0.32 / 0.38 / 0.43 re-initialisations per 100 frames (0.09 / 0.40 / 0.31 where

@@ -657,3 +657,30 @@ fn a_frame_whose_energy_jumped_is_poor_whatever_its_rms() {
     assert!(tested < 1.0, "with the energy test: {tested} mm");
     assert!(untested > 2.5, "without: {untested} mm");
 }
+
+/// A track poor by its energy alone whose tries all lose (its typical energy set out of
+/// reach) tries again only every `recover_energy_every` frames, and every frame at 1.
+#[test]
+fn a_track_stuck_poor_by_its_energy_tries_again_every_few_frames() {
+    let model = HandModel::mean();
+    let (a, _, _) = flat_then_closed(&model);
+    let waits = |every: usize| {
+        let params = RefineParams {
+            recover_rms_max_mm: f32::MAX,
+            recover_energy_every: every,
+            ..RefineParams::default()
+        };
+        let mut r = settled_on(&model, params, &a);
+        // A limit of 21.6 mm on the RMS, and an energy per point no pose reaches.
+        r.typical_rms = Some(12.0);
+        r.typical_fit = Some(1e-9);
+        (0..7)
+            .map(|_| {
+                r.track(&a.observation());
+                r.energy_wait
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(waits(5), [4, 3, 2, 1, 0, 4, 3]);
+    assert_eq!(waits(1), [0; 7]);
+}
