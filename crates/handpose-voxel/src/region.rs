@@ -187,21 +187,7 @@ impl Region {
                     {
                         continue;
                     }
-                    // A seed needs three of its four neighbours on the same surface: single
-                    // flying pixels never become seeds, so they cost no growing attempt.
-                    let support = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
-                        .iter()
-                        .filter(|&&(dx, dy)| {
-                            let (nx, ny) = (x as i32 + dx, y as i32 + dy);
-                            nx >= 0
-                                && ny >= 0
-                                && (nx as usize) < w
-                                && (ny as usize) < h
-                                && (depth[ny as usize * w + nx as usize] as f32 - d as f32).abs()
-                                    <= step
-                        })
-                        .count();
-                    if support < 3 {
+                    if !supported(depth, (w, h), (x, y), step) {
                         continue;
                     }
                     best = Some((d, i));
@@ -470,6 +456,26 @@ pub(crate) fn bridges(
     (n, out)
 }
 
+/// Whether the reading at pixel `(x, y)` of a `size` frame has three of its four neighbours
+/// within `step` mm of it: a seed must, so that single flying pixels never become seeds and
+/// cost no growing attempt.
+fn supported(depth: &[u16], size: (usize, usize), (x, y): (usize, usize), step: f32) -> bool {
+    let (w, h) = size;
+    let d = depth[y * w + x] as f32;
+    [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+        .iter()
+        .filter(|&&(dx, dy)| {
+            let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+            nx >= 0
+                && ny >= 0
+                && (nx as usize) < w
+                && (ny as usize) < h
+                && (depth[ny as usize * w + nx as usize] as f32 - d).abs() <= step
+        })
+        .count()
+        >= 3
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -525,19 +531,7 @@ mod tests {
                     if (q - centre).norm_squared() > radius * radius {
                         continue;
                     }
-                    let support = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
-                        .iter()
-                        .filter(|&&(dx, dy)| {
-                            let (nx, ny) = (x as i32 + dx, y as i32 + dy);
-                            nx >= 0
-                                && ny >= 0
-                                && (nx as usize) < w
-                                && (ny as usize) < h
-                                && (depth[ny as usize * w + nx as usize] as f32 - d as f32).abs()
-                                    <= step
-                        })
-                        .count();
-                    if support >= 3 && best.is_none_or(|(b, _)| d < b) {
+                    if supported(&depth, (w, h), (x, y), step) && best.is_none_or(|(b, _)| d < b) {
                         best = Some((d, i));
                     }
                 }
