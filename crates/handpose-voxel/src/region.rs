@@ -150,7 +150,7 @@ impl Region {
             lo = lo.max(front.ceil().max(0.0) as u16);
             hi = hi.min(back.floor() as u16);
         }
-        let (w, h) = (self.raster.w, self.raster.h);
+        let w = self.raster.w;
         let (x0, y0, x1, y1) = window;
         let mut best: Option<(u16, usize)> = None;
         // `bound` is the best depth so far (exclusive) so most pixels cost one comparison.
@@ -187,7 +187,7 @@ impl Region {
                     {
                         continue;
                     }
-                    if !supported(depth, (w, h), (x, y), step) {
+                    if !supported(depth, &self.raster, (x, y), step) {
                         continue;
                     }
                     best = Some((d, i));
@@ -456,21 +456,17 @@ pub(crate) fn bridges(
     (n, out)
 }
 
-/// Whether the reading at pixel `(x, y)` of a `size` frame has three of its four neighbours
-/// within `step` mm of it: a seed must, so that single flying pixels never become seeds and
-/// cost no growing attempt.
-fn supported(depth: &[u16], size: (usize, usize), (x, y): (usize, usize), step: f32) -> bool {
-    let (w, h) = size;
-    let d = depth[y * w + x] as f32;
-    [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+/// Whether the reading at pixel `(x, y)` of a `raster` frame has three of its four
+/// neighbours within `step` mm of it: a seed must, so that single flying pixels never become
+/// seeds and cost no growing attempt.
+fn supported(depth: &[u16], raster: &Raster, (x, y): (usize, usize), step: f32) -> bool {
+    let d = depth[y * raster.w + x] as f32;
+    NEIGHBOURS[..4]
         .iter()
         .filter(|&&(dx, dy)| {
             let (nx, ny) = (x as i32 + dx, y as i32 + dy);
-            nx >= 0
-                && ny >= 0
-                && (nx as usize) < w
-                && (ny as usize) < h
-                && (depth[ny as usize * w + nx as usize] as f32 - d).abs() <= step
+            raster.inside(nx, ny)
+                && (depth[ny as usize * raster.w + nx as usize] as f32 - d).abs() <= step
         })
         .count()
         >= 3
@@ -502,7 +498,8 @@ mod tests {
             }
         }
         let mut region = Region::new();
-        region.resize(Raster::new(w as u32, h as u32));
+        let raster = Raster::new(w as u32, h as u32);
+        region.resize(raster);
         region.start_frame(1);
         let scan = Scan {
             depth: &depth,
@@ -531,7 +528,7 @@ mod tests {
                     if (q - centre).norm_squared() > radius * radius {
                         continue;
                     }
-                    if supported(&depth, (w, h), (x, y), step) && best.is_none_or(|(b, _)| d < b) {
+                    if supported(&depth, &raster, (x, y), step) && best.is_none_or(|(b, _)| d < b) {
                         best = Some((d, i));
                     }
                 }

@@ -91,6 +91,14 @@ fn settled_on(model: &HandModel, params: RefineParams, frame: &Rendered) -> Refi
     r
 }
 
+/// [`settled_on`], then as though the last frames had fitted at 12 mm RMS: a poor-frame
+/// limit of 21.6 mm unless `params` caps it.
+fn settled_at_12_mm(model: &HandModel, params: RefineParams, frame: &Rendered) -> Refiner {
+    let mut r = settled_on(model, params, frame);
+    r.typical_rms = Some(12.0);
+    r
+}
+
 /// The gradient the normal equations hold agrees with finite differences of the energy,
 /// for every parameter including the scale, on a rendered cloud at a pose off the truth.
 #[test]
@@ -618,9 +626,7 @@ fn a_track_that_made_its_poor_fit_typical_still_recovers() {
             recover_energy_ratio: f32::MAX,
             ..RefineParams::default()
         };
-        let mut r = settled_on(&model, params, &a);
-        // As though the last frames had fitted at 12 mm RMS: a limit of 21.6 mm uncapped.
-        r.typical_rms = Some(12.0);
+        let mut r = settled_at_12_mm(&model, params, &a);
         let report = r.track(&b.observation());
         let error = mean_joint_error(&r, &truth);
         (report.initialised, error)
@@ -644,9 +650,8 @@ fn a_frame_whose_energy_jumped_is_poor_whatever_its_rms() {
             recover_energy_ratio: ratio,
             ..RefineParams::default()
         };
-        let mut r = settled_on(&model, params, &a);
-        // A limit of 21.6 mm: the closed hand's RMS from the flat track is below it.
-        r.typical_rms = Some(12.0);
+        // The closed hand's RMS from the flat track is below the 21.6 mm limit.
+        let mut r = settled_at_12_mm(&model, params, &a);
         r.track(&b.observation());
         mean_joint_error(&r, &truth)
     };
@@ -670,9 +675,8 @@ fn a_track_stuck_poor_by_its_energy_tries_again_every_few_frames() {
             recover_energy_every: every,
             ..RefineParams::default()
         };
-        let mut r = settled_on(&model, params, &a);
-        // A limit of 21.6 mm on the RMS, and an energy per point no pose reaches.
-        r.typical_rms = Some(12.0);
+        let mut r = settled_at_12_mm(&model, params, &a);
+        // An energy per point no pose reaches.
         r.typical_fit = Some(1e-9);
         (0..7)
             .map(|_| {
