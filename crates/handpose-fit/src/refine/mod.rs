@@ -327,12 +327,24 @@ impl Refiner {
     }
 
     /// Changes the hand's scale (clamped into the range) keeping the pose and the track: the
-    /// next frame tracks on at the new size.
+    /// next frame tracks on at the new size, the palm's centre where it was in the camera's
+    /// space. (The pose lives in the space shrunk by the scale: a new scale alone would move
+    /// the hand along its ray by the scale's change, 16 mm at 400 mm for 4 %.)
     pub fn rescale(&mut self, scale: f32) {
         let (lo, hi) = self.params.scale_range;
         let log = scale.clamp(lo, hi).ln();
-        self.current.log_scale = log;
-        for p in [&mut self.previous, &mut self.before].into_iter().flatten() {
+        let centre = self.model.bones[Bone::Palm.index()].centroid;
+        for p in [
+            Some(&mut self.current),
+            self.previous.as_mut(),
+            self.before.as_mut(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            let at = p.root * centre;
+            let kept = at.coords * (p.log_scale - log).exp();
+            p.root.translation.vector += kept - at.coords;
             p.log_scale = log;
         }
     }

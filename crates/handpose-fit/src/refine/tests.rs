@@ -688,3 +688,30 @@ fn a_track_stuck_poor_by_its_energy_tries_again_every_few_frames() {
     assert_eq!(waits(5), [4, 3, 2, 1, 0, 4, 3]);
     assert_eq!(waits(1), [0; 7]);
 }
+
+/// A new size keeps the hand where it is: the palm's centre stays put in the camera's space
+/// (the pose lives in the space shrunk by the scale, and rescaling used to move the hand
+/// along its ray by the scale's change: 16 mm at 400 mm for the size search's 4 % steps),
+/// and the rescaled track's first frame fits as well as the track's own.
+#[test]
+fn a_rescaled_track_keeps_the_palm_where_it_was() {
+    let model = HandModel::mean();
+    let (flat, _, _) = flat_then_closed(&model);
+    let mut r = settled_on(&model, RefineParams::default(), &flat);
+    let palm = Bone::Palm.index();
+    let centre = |r: &Refiner| r.bone_poses()[palm] * (model.bones[palm].centroid * r.scale());
+    let before = centre(&r);
+    let kept = r.track(&flat.observation()).data_rms_mm;
+    for f in [0.96, 1.04] {
+        let mut rescaled = r.clone();
+        rescaled.rescale(r.scale() * f);
+        let after = centre(&rescaled);
+        assert!(
+            (after - before).norm() < 1e-3 * before.coords.norm(),
+            "scale × {f}: the palm's centre moved from {before} to {after}"
+        );
+        let rms = rescaled.track(&flat.observation()).data_rms_mm;
+        eprintln!("scale × {f}: RMS {rms:.2} mm against {kept:.2}");
+        assert!(rms < kept + 1.0, "scale × {f}: RMS {rms} against {kept}");
+    }
+}
