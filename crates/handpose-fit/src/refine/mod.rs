@@ -22,6 +22,7 @@ pub mod bone_sums;
 pub mod collision;
 pub mod correspondence;
 pub mod digit_search;
+mod digit_trials;
 pub mod dofs;
 pub mod jacobian;
 pub mod label_motion;
@@ -35,6 +36,7 @@ pub mod surface;
 
 use crate::{Error, Result};
 use bone_sums::BoneSums;
+use digit_trials::{TrialPoint, Trials};
 use dofs::{DofLayout, MAX_DOFS, PoseParams};
 use handpose_model::{Bone, Finger, HandModel, HandPose};
 use jacobian::Kinematics;
@@ -44,7 +46,7 @@ use normal_equations::NormalEquations;
 pub use params::{RefineParams, ValidRefineParams};
 use placement::Placement;
 use silhouette::{SampleTerm, Silhouette};
-use surface::{HullPlanes, Match};
+use surface::{BoneSpheres, HullPlanes, Match};
 
 /// One frame's observation: the labelled voxels and, for the model-to-data terms, the hand's
 /// silhouette.
@@ -176,6 +178,8 @@ pub struct Refiner {
     /// Whether the last frame was tracked (not initialised) and fitted well: only then are
     /// its angles what `recover_replace` places afresh.
     fitted: bool,
+    /// The energy of the pose the digits' trials start from, term by term.
+    trials: Trials,
 }
 
 impl Refiner {
@@ -225,6 +229,7 @@ impl Refiner {
             points: 0,
             energy_wait: 0,
             fitted: false,
+            trials: Trials::default(),
             model,
             params: params.0,
             layout,
@@ -681,10 +686,14 @@ impl Refiner {
     }
 
     /// [`Refiner::try_digits`] comparing the flexions on at most `per_bone` points a bone.
+    /// Each trial is measured on what its digit changes ([`digit_trials`]).
     fn try_digits_sampled(&mut self, obs: &Observation<'_>, per_bone: usize) -> bool {
         let use_silhouette = obs.silhouette.is_some_and(Silhouette::is_ready);
         self.centroid_w = 0.0;
-        self.linearise_sampled(obs, use_silhouette, None, true, per_bone, Purpose::Energy);
+        let record = |r: &mut Refiner| {
+            r.linearise_sampled(obs, use_silhouette, None, true, per_bone, Purpose::Record);
+        };
+        record(self);
         let mut best = self.fit_energy;
         let mut changed = false;
         for finger in Finger::ALL {
@@ -700,9 +709,9 @@ impl Refiner {
                         (curl * l.max[0]).clamp(l.min[0], l.max[0])
                     };
                 }
-                self.linearise_sampled(obs, use_silhouette, None, true, per_bone, Purpose::Energy);
-                if self.fit_energy < best {
-                    best = self.fit_energy;
+                let (energy, _) = self.trial_energy(obs, use_silhouette);
+                if energy < best {
+                    best = energy;
                     won = Some(self.current.angles);
                 }
                 self.current.angles = kept;
@@ -710,6 +719,8 @@ impl Refiner {
             if let Some(a) = won {
                 self.current.angles = a;
                 changed = true;
+                // The next digit's trials differ from this pose.
+                record(self);
             }
         }
         changed
@@ -921,6 +932,44 @@ impl Refiner {
         self.kept.rms
     }
 
+    /// Searches point `i` (at `x`, shrunk space, labelled `label`) against the bones at the
+    /// current frames, and holds what it finds for the steps that do not search.
+    fn search_point(
+        &mut self,
+        obs: &Observation<'_>,
+        spheres: &BoneSpheres,
+        i: usize,
+        x: &Point3<f32>,
+        label: usize,
+        margin: Option<f32>,
+    ) -> Option<(usize, Match)> {
+        let alt = obs
+            .alternatives
+            .get(i)
+            .map(|&a| a as usize)
+            .filter(|&a| a < Bone::COUNT);
+        let last = Some(self.held[i].bone as usize).filter(|&c| c < Bone::COUNT);
+        let found = correspondence::correspond(
+            &self.planes,
+            &self.kin.frames,
+            spheres,
+            x,
+            label,
+            alt,
+            margin,
+            last,
+        );
+        self.held[i] = match &found {
+            Some((c, m)) => Held {
+                bone: *c as u8,
+                foot: m.local_foot,
+                normal: m.local_normal,
+            },
+            None => Held::NONE,
+        };
+        found
+    }
+
     /// Forward kinematics, correspondences and every residual at the current parameters into
     /// the normal equations; returns the energy and the data term's RMS distance.
     fn linearise(
@@ -958,12 +1007,15 @@ impl Refiner {
         let p = &self.params.clone();
         self.kin.update(&self.model, &self.layout, &self.current);
         self.residuals.clear();
-        let energy_only = purpose == Purpose::Energy;
+        let energy_only = purpose != Purpose::Step;
+        if purpose == Purpose::Record {
+            self.trials.points.clear();
+            self.trials.sample_ranges = [(0, 0); Bone::COUNT];
+        }
         self.ne.clear_for(energy_only);
         self.sums.clear();
         self.bone_energy = [0.0; Bone::COUNT];
         let mut row = [0.0f64; MAX_DOFS];
-        let huber = p.huber_mm;
         let (mut sq, mut n) = (0.0f64, 0usize);
         let stride: [usize; Bone::COUNT] =
             std::array::from_fn(|b| self.counts[b].div_ceil(per_bone).max(1));
@@ -1002,37 +1054,14 @@ impl Refiner {
             // moved with the bone (ICP's correspondences, held while the pose moves a
             // little), which costs a transform instead of a search.
             let found = if search {
-                let alt = obs
-                    .alternatives
-                    .get(i)
-                    .map(|&a| a as usize)
-                    .filter(|&a| a < Bone::COUNT);
-                let last = Some(self.held[i].bone as usize).filter(|&c| c < Bone::COUNT);
-                let found = correspondence::correspond(
-                    &self.planes,
-                    &self.kin.frames,
-                    &spheres,
-                    &x,
-                    b,
-                    alt,
-                    p.reassign_mm,
-                    last,
-                );
-                self.held[i] = match &found {
-                    Some((c, m)) => Held {
-                        bone: *c as u8,
-                        foot: m.local_foot,
-                        normal: m.local_normal,
-                    },
-                    None => Held::NONE,
-                };
-                found
+                self.search_point(obs, &spheres, i, &x, b, p.reassign_mm)
             } else {
                 let h = &self.held[i];
                 let c = h.bone as usize;
                 (c < Bone::COUNT)
                     .then(|| (c, Match::held(&self.kin.frames[c], h.foot, h.normal, &x)))
             };
+            let label = b;
             let Some((b, m)) = found else {
                 continue;
             };
@@ -1042,18 +1071,17 @@ impl Refiner {
             }
             sq += (e * e) as f64;
             n += 1;
-            let robust = if e.abs() <= huber {
-                1.0
-            } else {
-                huber / e.abs()
-            };
-            let bone_w = if b == Bone::Forearm.index() {
-                p.forearm_weight
-            } else {
-                1.0
-            };
-            let weight = (w * robust * bone_w) as f64;
+            let weight = data_weight(p, e, w, b);
             self.bone_energy[b] += weight * (e * e) as f64;
+            if purpose == Purpose::Record {
+                self.trials.points.push(TrialPoint {
+                    index: i as u32,
+                    label: label as u8,
+                    bone: b as u8,
+                    reach: m.distance.abs(),
+                    term: energy_term(e as f64, weight),
+                });
+            }
             if energy_only {
                 self.sums.add_energy(e as f64, weight);
             } else {
@@ -1063,45 +1091,33 @@ impl Refiner {
             }
         }
         self.sums.flush(&self.kin, &self.layout, &mut self.ne);
+        if purpose == Purpose::Record {
+            self.trials.frames = self.kin.frames;
+            self.trials.sample_terms.clear();
+        }
         if let Some(silhouette) = obs.silhouette.filter(|_| use_silhouette) {
             for (b, samples) in self.samples.iter().enumerate() {
                 let moving = self.layout.moving(b);
+                let first = self.trials.sample_terms.len();
                 for s in samples {
                     let q = self.kin.poses[b] * s;
-                    // Pixels do not change with the scale about the camera; depths do.
-                    match silhouette.term(&(q * scale)) {
-                        SampleTerm::Fine => {}
-                        SampleTerm::InFront(dz) => {
-                            let e = dz * shrink;
-                            let w = p.free_space_weight as f64;
-                            self.bone_energy[b] += w * (e * e) as f64;
-                            let r = &mut row[..moving.len()];
-                            if !energy_only {
-                                self.kin.row(&self.layout, b, &q, &Vector3::z(), q.z - e, r);
-                            }
-                            self.ne.add(moving, r, e as f64, w);
+                    let residuals = sample_residuals(silhouette, &q, scale, shrink, p);
+                    for k in 0..residuals.n {
+                        let (e, w) = (residuals.e[k], residuals.w[k]);
+                        self.bone_energy[b] += w * (e * e) as f64;
+                        let r = &mut row[..moving.len()];
+                        if !energy_only {
+                            let (dir, offset) = (residuals.dir[k], residuals.offset[k]);
+                            self.kin.row(&self.layout, b, &q, &dir, offset, r);
                         }
-                        SampleTerm::Outside(dir) => {
-                            for (axis, g) in [
-                                (q.x - dir.x * q.z, Vector3::new(1.0, 0.0, -dir.x)),
-                                (q.y - dir.y * q.z, Vector3::new(0.0, 1.0, -dir.y)),
-                            ] {
-                                let r = &mut row[..moving.len()];
-                                if !energy_only {
-                                    self.kin.row(&self.layout, b, &q, &g, 0.0, r);
-                                }
-                                let sh = p.silhouette_huber_mm;
-                                let robust = if axis.abs() <= sh {
-                                    1.0
-                                } else {
-                                    sh / axis.abs()
-                                };
-                                let w = (p.silhouette_weight * robust) as f64;
-                                self.bone_energy[b] += w * (axis * axis) as f64;
-                                self.ne.add(moving, r, axis as f64, w);
-                            }
+                        self.ne.add(moving, r, e as f64, w);
+                        if purpose == Purpose::Record {
+                            self.trials.sample_terms.push(energy_term(e as f64, w));
                         }
                     }
+                }
+                if purpose == Purpose::Record {
+                    self.trials.sample_ranges[b] = (first, self.trials.sample_terms.len());
                 }
             }
         }
@@ -1181,6 +1197,95 @@ enum Purpose {
     Step,
     /// Comparing poses: only the energy and the RMS are wanted.
     Energy,
+    /// [`Purpose::Energy`], every term's share kept for the digits' trials
+    /// ([`digit_trials`]).
+    Record,
+}
+
+/// A data point's weight in the energy: its probability's weight `w`, down by the Huber
+/// loss beyond `huber_mm` of its residual `e`, and the forearm's.
+fn data_weight(p: &RefineParams, e: f32, w: f32, bone: usize) -> f64 {
+    let huber = p.huber_mm;
+    let robust = if e.abs() <= huber {
+        1.0
+    } else {
+        huber / e.abs()
+    };
+    let bone_w = if bone == Bone::Forearm.index() {
+        p.forearm_weight
+    } else {
+        1.0
+    };
+    (w * robust * bone_w) as f64
+}
+
+/// A residual's share of the energy, `w·e²/2`, in the normal equations' own order of
+/// operations: shares summed again in their order give the same energy to the bit.
+fn energy_term(e: f64, w: f64) -> f64 {
+    0.5 * w * e * e
+}
+
+/// A bone sample's model-to-data residuals: none (inside the silhouette and behind the
+/// surface), one (in front of the surface: back along z) or two (outside the silhouette:
+/// one an image axis). Each with its weight, and the direction and offset of its Jacobian's
+/// row (see [`Kinematics::row`]).
+struct SampleResiduals {
+    n: usize,
+    e: [f32; 2],
+    w: [f64; 2],
+    dir: [Vector3<f32>; 2],
+    offset: [f32; 2],
+}
+
+/// The residuals of a sample at `q` (shrunk space) of a hand at `scale` (`shrink` its
+/// inverse).
+fn sample_residuals(
+    silhouette: &Silhouette,
+    q: &Point3<f32>,
+    scale: f32,
+    shrink: f32,
+    p: &RefineParams,
+) -> SampleResiduals {
+    let mut r = SampleResiduals {
+        n: 0,
+        e: [0.0; 2],
+        w: [0.0; 2],
+        dir: [Vector3::zeros(); 2],
+        offset: [0.0; 2],
+    };
+    // Pixels do not change with the scale about the camera; depths do.
+    match silhouette.term(&(q * scale)) {
+        SampleTerm::Fine => {}
+        SampleTerm::InFront(dz) => {
+            let e = dz * shrink;
+            r.n = 1;
+            r.e[0] = e;
+            r.w[0] = p.free_space_weight as f64;
+            r.dir[0] = Vector3::z();
+            r.offset[0] = q.z - e;
+        }
+        SampleTerm::Outside(dir) => {
+            r.n = 2;
+            let sh = p.silhouette_huber_mm;
+            for (k, (axis, g)) in [
+                (q.x - dir.x * q.z, Vector3::new(1.0, 0.0, -dir.x)),
+                (q.y - dir.y * q.z, Vector3::new(0.0, 1.0, -dir.y)),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let robust = if axis.abs() <= sh {
+                    1.0
+                } else {
+                    sh / axis.abs()
+                };
+                r.e[k] = axis;
+                r.w[k] = (p.silhouette_weight * robust) as f64;
+                r.dir[k] = g;
+            }
+        }
+    }
+    r
 }
 
 /// A fixed sequence of numbers in [0, 1) (a linear congruential generator): tests that draw

@@ -715,3 +715,74 @@ fn a_rescaled_track_keeps_the_palm_where_it_was() {
         assert!(rms < kept + 1.0, "scale × {f}: RMS {rms} against {kept}");
     }
 }
+
+/// A digit's trial measured on what it changes has the full linearisation's energy to the
+/// bit, for every digit and flexion the trials try, from a pose off the truth, with wrong
+/// labels and runner-up labels (so that points move between bones); and it searches far
+/// fewer points.
+#[test]
+fn a_digit_trials_energy_is_the_full_linearisations() {
+    let model = HandModel::mean();
+    let mut truth = HandPose::facing_camera(Point3::new(10.0, 20.0, 390.0));
+    truth.set_angles(handpose_model::Joint::IndexPip, 0.5, 0.0, 0.0);
+    let mut rendered = Rendered::new(&model, &truth, 2);
+    // A forest's mistakes: every fifth point labelled a bone five along the list, so that
+    // bones other than its label compete for it; every third point's runner-up is its
+    // bone's neighbour in the list.
+    for l in rendered.labels.iter_mut().step_by(5) {
+        *l = (*l + 5) % 17;
+    }
+    let alternatives: Vec<u8> = (0..rendered.labels.len())
+        .map(|i| {
+            if i % 3 == 0 {
+                (rendered.labels[i] + 1) % 17
+            } else {
+                u8::MAX
+            }
+        })
+        .collect();
+    let obs = Observation {
+        alternatives: &alternatives,
+        ..rendered.observation()
+    };
+    let params = RefineParams::default().check().unwrap();
+    let per_bone = params.0.points_per_bone;
+    let mut r = Refiner::new(model.clone(), params).unwrap();
+    r.count_labels(&obs);
+    let mut start = PoseParams::from_pose(&model, &truth, 1.0);
+    start.root.translation.vector += Vector3::new(3.0, -2.0, 4.0);
+    start.angles[5][0] += 0.25;
+    r.current = start.clone();
+    r.linearise_sampled(&obs, true, None, true, per_bone, Purpose::Record);
+    let recorded = r.trials.points.len();
+    let (mut trials, mut searched) = (0, 0);
+    for finger in Finger::ALL {
+        for curl in [-1.0f32, 0.0, 0.5, 0.9] {
+            r.current = start.clone();
+            for j in finger.joints() {
+                let l = &model.joints[j.index()].limits;
+                r.current.angles[j.index()][0] = if curl < 0.0 {
+                    l.min[0]
+                } else {
+                    (curl * l.max[0]).clamp(l.min[0], l.max[0])
+                };
+            }
+            let (trial, n) = r.trial_energy(&obs, true);
+            r.linearise_sampled(&obs, true, None, true, per_bone, Purpose::Energy);
+            assert_eq!(
+                trial.to_bits(),
+                r.fit_energy.to_bits(),
+                "{finger:?} at {curl}: {trial} against {}",
+                r.fit_energy
+            );
+            trials += 1;
+            searched += n;
+        }
+    }
+    let share = searched as f64 / (trials * recorded) as f64;
+    eprintln!(
+        "{recorded} points recorded, {:.1} % searched a trial",
+        100.0 * share
+    );
+    assert!(share < 0.5, "{:.1} % of the points searched", 100.0 * share);
+}
