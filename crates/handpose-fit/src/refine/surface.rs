@@ -333,29 +333,16 @@ impl HullPlanes {
         if any.0 > 0.0 {
             return self.outside(bone, pose, &local, signed, any, bound * bound);
         }
-        // Faces turned away from the camera cannot be where the camera saw the point. The
-        // nearest facing plane's distance is found a lane at a time, then its first face.
-        let r = pose.inverse_transform_vector(ray);
-        let limit = 0.2 * r.norm();
-        let facing =
-            |k: usize| planes.nx[k] * r.x + planes.ny[k] * r.y + planes.nz[k] * r.z < limit;
-        let mut lanes = [f32::NEG_INFINITY; LANES];
-        for (((s, nx), ny), nz) in signed
-            .chunks_exact(LANES)
-            .zip(planes.nx.chunks_exact(LANES))
-            .zip(planes.ny.chunks_exact(LANES))
-            .zip(planes.nz.chunks_exact(LANES))
-        {
-            for k in 0..LANES {
-                let towards = nx[k] * r.x + ny[k] * r.y + nz[k] * r.z < limit;
-                lanes[k] = lanes[k].max(if towards { s[k] } else { f32::NEG_INFINITY });
+        // Faces turned away from the camera cannot be where the camera saw the point.
+        let local_ray = pose.inverse_transform_vector(ray);
+        let limit = 0.2 * local_ray.norm();
+        let mut best = (f32::NEG_INFINITY, usize::MAX);
+        for (f, (n, &s)) in planes.normals.iter().zip(signed.iter()).enumerate() {
+            if s > best.0 && n.dot(&local_ray) < limit {
+                best = (s, f);
             }
         }
-        let nearest = lanes.into_iter().fold(f32::NEG_INFINITY, f32::max);
-        let first = (nearest > f32::NEG_INFINITY)
-            .then(|| (0..planes.normals.len()).find(|&f| signed[f] == nearest && facing(f)))
-            .flatten();
-        let (distance, f) = first.map_or(any, |f| (nearest, f));
+        let (distance, f) = if best.1 == usize::MAX { any } else { best };
         if planes.ignored[f] {
             return None;
         }
