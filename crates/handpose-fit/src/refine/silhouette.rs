@@ -208,3 +208,58 @@ pub fn bone_samples(model: &HandModel) -> Vec<Vec<Point3<f32>>> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Outside a mask of two blobs (a ring and a bar), every pixel's pull points to a mask
+    /// pixel within a cell's diagonal of the nearest one (brute force over the mask): the
+    /// propagation from cells' sites is exact up to the cell's size.
+    #[test]
+    fn the_pull_points_at_about_the_nearest_mask_pixel() {
+        let (w, h) = (120u32, 90u32);
+        let k = Intrinsics::ICVL;
+        let mut depth = vec![0u16; (w * h) as usize];
+        let mut mask = Vec::new();
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                let r2 = (x - 40) * (x - 40) + (y - 45) * (y - 45);
+                let ring = (100..=400).contains(&r2);
+                let bar = (75..85).contains(&x) && (20..70).contains(&y);
+                if ring || bar {
+                    depth[(y * w as i32 + x) as usize] = 500;
+                    mask.push((x, y));
+                }
+            }
+        }
+        let frame = DepthFrame::new(w, h, depth.clone(), k).unwrap();
+        let mut s = Silhouette::new();
+        s.update(&frame);
+        let mut outside = 0;
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                if depth[(y * w as i32 + x) as usize] > 0 {
+                    continue;
+                }
+                let p = k.back_project(x as f32, y as f32, 450.0);
+                let SampleTerm::Outside(dir) = s.term(&p) else {
+                    continue;
+                };
+                outside += 1;
+                let q = k.project(&Point3::from(dir * 500.0));
+                let found = ((q.x - x as f32).powi(2) + (q.y - y as f32).powi(2)).sqrt();
+                let nearest = mask
+                    .iter()
+                    .map(|&(u, v)| (((u - x) * (u - x) + (v - y) * (v - y)) as f32).sqrt())
+                    .fold(f32::INFINITY, f32::min);
+                assert!(
+                    found <= nearest + 2.0 * CELL as f32,
+                    "({x}, {y}): pulled {found} px away, the nearest mask pixel is {nearest}"
+                );
+            }
+        }
+        // The ring's hole and the margins round both blobs: a real share of the frame.
+        assert!(outside > 2000, "{outside} pixels outside");
+    }
+}
