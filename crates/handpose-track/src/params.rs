@@ -42,7 +42,9 @@ pub struct TrackerParams {
     /// `size_prune_ratio` times the leader's stops being tracked (each size costs a whole fit
     /// a frame). A ratio of 0 keeps every size to the round's end. At 8 frames and 2 the
     /// three held-out panels' figures are the same to the last digit as without, and 16 % of
-    /// the search's fits are saved (docs/results.md, session 18).
+    /// the search's fits are saved (docs/results.md, session 18); at 5 frames and 1.1 (the
+    /// default) 97 of their 120 sequences are the same, and the bench's instructions 7.8 %
+    /// fewer (session 26).
     pub size_prune_frames: usize,
     /// See `size_prune_frames`.
     pub size_prune_ratio: f64,
@@ -84,8 +86,14 @@ impl Default for TrackerParams {
             size_factors: vec![0.88, 1.0, 1.12],
             size_search_frames: 20,
             size_fine_step: 0.04,
-            size_prune_frames: 8,
-            size_prune_ratio: 2.0,
+            // Session 26, over the three held-out panels (120 sequences) with the demo's
+            // forest: 97 sequences' figures the same as at 8 frames and 2 (session 18), 10
+            // better and 13 worse by more than 0.05 mm; 4.03 / 5.49 / 4.49 mm mean joint
+            // error against 4.06 / 5.63 / 4.46; oracle labels 115 the same, 1.98 / 1.98 /
+            // 1.90 against 1.97 / 1.98 / 1.87 mm. The bench's instructions fall by 7.8 %
+            // (33.29 -> 30.68 G); 1.25 after 5 frames saved 2 %.
+            size_prune_frames: 5,
+            size_prune_ratio: 1.1,
             // 10, with the margin below: over the 20 held-out sequences (seeds 31337, 4242,
             // 777; their digits drawn ±6 %) with oracle labels 2.40 → 2.16 mm mean joint error,
             // 1.17 → 0.90 re-initialisations per 100 frames; with the demo's forest 4.79 →
