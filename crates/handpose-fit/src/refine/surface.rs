@@ -29,22 +29,49 @@ const USUAL_FACES: usize = 32;
 #[derive(Clone, Debug)]
 struct BonePlanes {
     normals: Vec<Vector3<f32>>,
-    /// The normals' components apart, so that the distance to every plane vectorises, padded
-    /// to whole [`LANES`] with planes no point lies in front of (normal 0, offset +∞).
-    nx: Vec<f32>,
-    ny: Vec<f32>,
-    nz: Vec<f32>,
-    offsets: Vec<f32>,
+    /// The planes [`LANES`] at a time, components apart, so that the distance to every plane
+    /// vectorises; padded to whole lanes with planes no point lies in front of (normal 0,
+    /// offset +∞).
+    planes: Vec<Lanes>,
     /// Each face's edges, in order round the face.
     polygons: Vec<Vec<Edge>>,
     /// Faces whose points are not the model's to explain: the forearm's cut end, where the
     /// segmentation's sphere, not the arm, ends the cloud.
     ignored: Vec<bool>,
-    /// The hull's corners, components apart and padded to whole [`LANES`] with copies of the
-    /// first, for [`is_nearest`]'s test against every corner at once.
-    vx: Vec<f32>,
-    vy: Vec<f32>,
-    vz: Vec<f32>,
+    /// The hull's corners [`LANES`] at a time, padded to whole lanes with copies of the
+    /// first, for [`is_nearest`]'s test against every corner at once (`d` unused).
+    corners: Vec<Lanes>,
+}
+
+/// [`LANES`] vectors (planes' normals, or points) and offsets, the components apart: one
+/// array a component, so that the loops over them compile to whole-register arithmetic
+/// with no iterator to step for each.
+#[derive(Clone, Copy, Debug)]
+struct Lanes {
+    x: [f32; LANES],
+    y: [f32; LANES],
+    z: [f32; LANES],
+    d: [f32; LANES],
+}
+
+/// `xs`, `ys`, `zs` and `ds` (equally long, a whole number of [`LANES`]) as lanes.
+fn to_lanes(xs: &[f32], ys: &[f32], zs: &[f32], ds: &[f32]) -> Vec<Lanes> {
+    let at = |v: &[f32], c: usize| -> [f32; LANES] { std::array::from_fn(|k| v[c * LANES + k]) };
+    (0..xs.len() / LANES)
+        .map(|c| Lanes {
+            x: at(xs, c),
+            y: at(ys, c),
+            z: at(zs, c),
+            d: at(ds, c),
+        })
+        .collect()
+}
+
+/// The larger of `a` and `b`, neither of which is NaN: a comparison and a select, where
+/// `f32::max` also tests for NaN.
+#[inline(always)]
+fn larger(a: f32, b: f32) -> f32 {
+    if b > a { b } else { a }
 }
 
 /// Planes and corners measured at a time: the width of the vector registers every x86-64
@@ -185,17 +212,14 @@ impl HullPlanes {
                     v
                 };
                 let component = |k: usize| padded(normals.iter().map(|n| n[k]).collect(), 0.0);
+                let offsets = padded(
+                    shape.faces.iter().map(|f| f.offset).collect(),
+                    f32::INFINITY,
+                );
+                let unused = vec![0.0; corner(0).len()];
                 BonePlanes {
-                    vx: corner(0),
-                    vy: corner(1),
-                    vz: corner(2),
-                    nx: component(0),
-                    ny: component(1),
-                    nz: component(2),
-                    offsets: padded(
-                        shape.faces.iter().map(|f| f.offset).collect(),
-                        f32::INFINITY,
-                    ),
+                    corners: to_lanes(&corner(0), &corner(1), &corner(2), &unused),
+                    planes: to_lanes(&component(0), &component(1), &component(2), &offsets),
                     polygons: shape
                         .faces
                         .iter()
@@ -285,7 +309,7 @@ impl HullPlanes {
         }
         // The signed distances' buffer is cleared on every call: one sized for the usual
         // hull, not the largest, keeps that to a few stores.
-        let nf = self.bones[bone].offsets.len();
+        let nf = self.bones[bone].planes.len() * LANES;
         debug_assert!(nf <= MAX_FACES && nf.is_multiple_of(LANES));
         if nf <= USUAL_FACES {
             let mut signed = [0.0f32; USUAL_FACES];
@@ -312,16 +336,10 @@ impl HullPlanes {
         // Whole lanes at a time, so that the planes' distances and their maximum vectorise;
         // the padding's planes give −∞.
         let mut top = [f32::NEG_INFINITY; LANES];
-        for ((((s, nx), ny), nz), d) in signed
-            .chunks_exact_mut(LANES)
-            .zip(planes.nx.chunks_exact(LANES))
-            .zip(planes.ny.chunks_exact(LANES))
-            .zip(planes.nz.chunks_exact(LANES))
-            .zip(planes.offsets.chunks_exact(LANES))
-        {
+        for (s, p) in signed.chunks_exact_mut(LANES).zip(&planes.planes) {
             for k in 0..LANES {
-                s[k] = nx[k] * local.x + ny[k] * local.y + nz[k] * local.z - d[k];
-                top[k] = top[k].max(s[k]);
+                s[k] = p.x[k] * local.x + p.y[k] * local.y + p.z[k] * local.z - p.d[k];
+                top[k] = larger(top[k], s[k]);
             }
         }
         let top = top.into_iter().fold(f32::NEG_INFINITY, f32::max);
@@ -437,15 +455,10 @@ fn is_nearest(planes: &BonePlanes, x: &Point3<f32>, q: &Point3<f32>) -> bool {
     let d = x - q;
     let tolerance = 1e-3 * d.norm();
     let mut ahead = [f32::NEG_INFINITY; LANES];
-    for ((vx, vy), vz) in planes
-        .vx
-        .chunks_exact(LANES)
-        .zip(planes.vy.chunks_exact(LANES))
-        .zip(planes.vz.chunks_exact(LANES))
-    {
+    for v in &planes.corners {
         for k in 0..LANES {
-            let along = d.x * (vx[k] - q.x) + d.y * (vy[k] - q.y) + d.z * (vz[k] - q.z);
-            ahead[k] = ahead[k].max(along);
+            let along = d.x * (v.x[k] - q.x) + d.y * (v.y[k] - q.y) + d.z * (v.z[k] - q.z);
+            ahead[k] = larger(ahead[k], along);
         }
     }
     ahead.into_iter().fold(f32::NEG_INFINITY, f32::max) <= tolerance
@@ -498,8 +511,8 @@ mod tests {
                 let signed: Vec<f32> = bone
                     .normals
                     .iter()
-                    .zip(&bone.offsets)
-                    .map(|(n, d)| n.dot(&local.coords) - d)
+                    .enumerate()
+                    .map(|(f, n)| n.dot(&local.coords) - bone.planes[f / LANES].d[f % LANES])
                     .collect();
                 if signed.iter().all(|&s| s <= 0.0) {
                     continue;
