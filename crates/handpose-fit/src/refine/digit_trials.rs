@@ -10,8 +10,9 @@
 //! sums every term in the recorded order: the same energy to the bit as the full
 //! linearisation (test `a_digit_trials_energy_is_the_full_linearisations`).
 
+use super::placement::ProbabilityWeight;
 use super::surface::Frame;
-use super::{Observation, Refiner, data_weight, energy_term, placement, sample_residuals};
+use super::{Observation, Refiner, data_weight, energy_term, sample_residuals};
 use handpose_model::Bone;
 
 /// A data point's share of the recorded energy.
@@ -71,6 +72,7 @@ impl Refiner {
         let shrink = 1.0 / self.current.scale();
         let in_moved = |b: u8| (b as usize) < Bone::COUNT && moved & (1 << b) != 0;
         let (mut data, mut searched) = (0.0f64, 0usize);
+        let weighting = ProbabilityWeight::new(p.probability_power);
         for k in 0..self.trials.points.len() {
             let t = self.trials.points[k];
             let i = t.index as usize;
@@ -96,7 +98,7 @@ impl Refiner {
             // on an ignored face (the forearm's cut end), so it has one again.
             if let Some((b, m)) = self.search_point(obs, &spheres, i, &x, label, p.reassign_mm) {
                 let e = -m.distance;
-                let w = placement::probability_weight(obs.weights[i], p.probability_power);
+                let w = weighting.of(obs.weights[i]);
                 data += energy_term(e as f64, data_weight(p, e, w, b));
             }
         }

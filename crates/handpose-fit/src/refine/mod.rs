@@ -44,7 +44,7 @@ use label_motion::label_motion;
 use nalgebra::{Isometry3, Point3, Vector3};
 use normal_equations::NormalEquations;
 pub use params::{RefineParams, ValidRefineParams};
-use placement::Placement;
+use placement::{Placement, ProbabilityWeight};
 use silhouette::{SampleTerm, Silhouette};
 use surface::{BoneSpheres, HullPlanes, Match};
 
@@ -1016,6 +1016,7 @@ impl Refiner {
         self.sums.clear();
         self.bone_energy = [0.0; Bone::COUNT];
         let mut row = [0.0f64; MAX_DOFS];
+        let weighting = ProbabilityWeight::new(p.probability_power);
         let (mut sq, mut n) = (0.0f64, 0usize);
         let stride: [usize; Bone::COUNT] =
             std::array::from_fn(|b| self.counts[b].div_ceil(per_bone).max(1));
@@ -1047,7 +1048,7 @@ impl Refiner {
                 continue;
             }
             skip[b] = stride[b] - 1;
-            let w = placement::probability_weight(w, p.probability_power);
+            let w = weighting.of(w);
             let x = x * shrink;
             // The search for the nearest bone and its nearest surface point runs at the
             // steps `search` says; in between each point keeps its bone, foot and normal,

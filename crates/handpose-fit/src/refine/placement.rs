@@ -61,9 +61,10 @@ impl Placement {
         power: f32,
     ) -> [Option<(Point3<f32>, f32)>; Bone::COUNT] {
         let mut acc = [(Vector3::<f32>::zeros(), 0.0f32, 0usize); Bone::COUNT];
+        let weighting = ProbabilityWeight::new(power);
         for ((p, &l), &w) in points.iter().zip(labels).zip(weights) {
             if (l as usize) < Bone::COUNT && w > 0.0 {
-                let w = probability_weight(w, power);
+                let w = weighting.of(w);
                 let a = &mut acc[l as usize];
                 a.0 += p.coords * w;
                 a.1 += w;
@@ -166,15 +167,40 @@ impl Placement {
     }
 }
 
-/// A labelled point's weight: its label's probability to `power` (0: 1 for every point, 1:
-/// the probability itself, both without a `powf`).
-pub fn probability_weight(probability: f32, power: f32) -> f32 {
-    if power == 0.0 {
-        1.0
-    } else if power == 1.0 {
-        probability
-    } else {
-        probability.powf(power)
+/// How a labelled point weighs: its label's probability to a power, decided once for a
+/// loop over the points. (A function of the power branching to 1 and to the probability
+/// itself was folded by the compiler into one `powf` a point, since `p⁰ = 1` and `p¹ = p`:
+/// 1.4 % of the bench's instructions.)
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ProbabilityWeight {
+    /// Power 0: every point weighs 1.
+    One,
+    /// Power 1: the probability itself.
+    Probability,
+    /// Any other power.
+    Power(f32),
+}
+
+impl ProbabilityWeight {
+    /// The weighting of the probability to `power`.
+    pub fn new(power: f32) -> ProbabilityWeight {
+        if power == 0.0 {
+            ProbabilityWeight::One
+        } else if power == 1.0 {
+            ProbabilityWeight::Probability
+        } else {
+            ProbabilityWeight::Power(power)
+        }
+    }
+
+    /// The weight of a point whose label has `probability`.
+    #[inline(always)]
+    pub fn of(self, probability: f32) -> f32 {
+        match self {
+            ProbabilityWeight::One => 1.0,
+            ProbabilityWeight::Probability => probability,
+            ProbabilityWeight::Power(q) => probability.powf(q),
+        }
     }
 }
 
