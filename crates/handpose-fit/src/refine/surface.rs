@@ -456,9 +456,9 @@ fn is_nearest(planes: &BonePlanes, x: &Point3<f32>, q: &Point3<f32>) -> bool {
     let tolerance = 1e-3 * d.norm();
     let mut ahead = [f32::NEG_INFINITY; LANES];
     for v in &planes.corners {
-        for k in 0..LANES {
+        for (k, a) in ahead.iter_mut().enumerate() {
             let along = d.x * (v.x[k] - q.x) + d.y * (v.y[k] - q.y) + d.z * (v.z[k] - q.z);
-            ahead[k] = larger(ahead[k], along);
+            *a = larger(*a, along);
         }
     }
     ahead.into_iter().fold(f32::NEG_INFINITY, f32::max) <= tolerance
