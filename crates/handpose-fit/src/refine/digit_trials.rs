@@ -53,6 +53,16 @@ impl Default for Trials {
     }
 }
 
+impl Trials {
+    /// Forgets the last recording, for one at `frames`.
+    pub fn start(&mut self, frames: &[Frame; Bone::COUNT]) {
+        self.points.clear();
+        self.sample_terms.clear();
+        self.sample_ranges = [(0, 0); Bone::COUNT];
+        self.frames = *frames;
+    }
+}
+
 impl Refiner {
     /// The data and model-to-data energy (`fit_energy`) of the current pose, which differs
     /// from the last [`Purpose::Record`](super::Purpose) linearisation's only in some bones'

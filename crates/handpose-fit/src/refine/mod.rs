@@ -1009,8 +1009,7 @@ impl Refiner {
         self.residuals.clear();
         let energy_only = purpose != Purpose::Step;
         if purpose == Purpose::Record {
-            self.trials.points.clear();
-            self.trials.sample_ranges = [(0, 0); Bone::COUNT];
+            self.trials.start(&self.kin.frames);
         }
         self.ne.clear_for(energy_only);
         self.sums.clear();
@@ -1092,10 +1091,6 @@ impl Refiner {
             }
         }
         self.sums.flush(&self.kin, &self.layout, &mut self.ne);
-        if purpose == Purpose::Record {
-            self.trials.frames = self.kin.frames;
-            self.trials.sample_terms.clear();
-        }
         if let Some(silhouette) = obs.silhouette.filter(|_| use_silhouette) {
             for (b, samples) in self.samples.iter().enumerate() {
                 let moving = self.layout.moving(b);

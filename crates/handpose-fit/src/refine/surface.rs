@@ -32,37 +32,46 @@ struct BonePlanes {
     /// The planes [`LANES`] at a time, components apart, so that the distance to every plane
     /// vectorises; padded to whole lanes with planes no point lies in front of (normal 0,
     /// offset +∞).
-    planes: Vec<Lanes>,
+    planes: Vec<PlaneLanes>,
     /// Each face's edges, in order round the face.
     polygons: Vec<Vec<Edge>>,
     /// Faces whose points are not the model's to explain: the forearm's cut end, where the
     /// segmentation's sphere, not the arm, ends the cloud.
     ignored: Vec<bool>,
     /// The hull's corners [`LANES`] at a time, padded to whole lanes with copies of the
-    /// first, for [`is_nearest`]'s test against every corner at once (`d` unused).
+    /// first, for [`is_nearest`]'s test against every corner at once.
     corners: Vec<Lanes>,
 }
 
-/// [`LANES`] vectors (planes' normals, or points) and offsets, the components apart: one
-/// array a component, so that the loops over them compile to whole-register arithmetic
-/// with no iterator to step for each.
+/// [`LANES`] vectors (planes' normals, or points), the components apart: one array a
+/// component, so that the loops over them compile to whole-register arithmetic with no
+/// iterator to step for each.
 #[derive(Clone, Copy, Debug)]
 struct Lanes {
     x: [f32; LANES],
     y: [f32; LANES],
     z: [f32; LANES],
+}
+
+/// [`LANES`] planes: their normals and offsets.
+#[derive(Clone, Copy, Debug)]
+struct PlaneLanes {
+    n: Lanes,
     d: [f32; LANES],
 }
 
-/// `xs`, `ys`, `zs` and `ds` (equally long, a whole number of [`LANES`]) as lanes.
-fn to_lanes(xs: &[f32], ys: &[f32], zs: &[f32], ds: &[f32]) -> Vec<Lanes> {
-    let at = |v: &[f32], c: usize| -> [f32; LANES] { std::array::from_fn(|k| v[c * LANES + k]) };
+/// Lane `c` of `v` (a whole number of [`LANES`] long).
+fn lane(v: &[f32], c: usize) -> [f32; LANES] {
+    std::array::from_fn(|k| v[c * LANES + k])
+}
+
+/// `xs`, `ys` and `zs` (equally long, a whole number of [`LANES`]) as lanes.
+fn to_lanes(xs: &[f32], ys: &[f32], zs: &[f32]) -> Vec<Lanes> {
     (0..xs.len() / LANES)
         .map(|c| Lanes {
-            x: at(xs, c),
-            y: at(ys, c),
-            z: at(zs, c),
-            d: at(ds, c),
+            x: lane(xs, c),
+            y: lane(ys, c),
+            z: lane(zs, c),
         })
         .collect()
 }
@@ -216,10 +225,17 @@ impl HullPlanes {
                     shape.faces.iter().map(|f| f.offset).collect(),
                     f32::INFINITY,
                 );
-                let unused = vec![0.0; corner(0).len()];
+                let normals_lanes = to_lanes(&component(0), &component(1), &component(2));
                 BonePlanes {
-                    corners: to_lanes(&corner(0), &corner(1), &corner(2), &unused),
-                    planes: to_lanes(&component(0), &component(1), &component(2), &offsets),
+                    corners: to_lanes(&corner(0), &corner(1), &corner(2)),
+                    planes: normals_lanes
+                        .into_iter()
+                        .enumerate()
+                        .map(|(c, n)| PlaneLanes {
+                            n,
+                            d: lane(&offsets, c),
+                        })
+                        .collect(),
                     polygons: shape
                         .faces
                         .iter()
@@ -338,7 +354,7 @@ impl HullPlanes {
         let mut top = [f32::NEG_INFINITY; LANES];
         for (s, p) in signed.chunks_exact_mut(LANES).zip(&planes.planes) {
             for k in 0..LANES {
-                s[k] = p.x[k] * local.x + p.y[k] * local.y + p.z[k] * local.z - p.d[k];
+                s[k] = p.n.x[k] * local.x + p.n.y[k] * local.y + p.n.z[k] * local.z - p.d[k];
                 top[k] = larger(top[k], s[k]);
             }
         }
